@@ -1,0 +1,410 @@
+//! The textual form of controllers: s-expressions such as
+//! `(+ (* 27 (- R P)) (U (S V)))`.
+//!
+//! The parser accepts any finite decimal literal as a constant (with an
+//! optional sign, fraction and exponent) and reports errors with their line
+//! and column. Parser and printer are iterative, so any nesting depth works,
+//! and `parse(print(t)) == t` bit for bit.
+
+use std::fmt::Write as _;
+
+use crate::tree::{Node, Signal, Tree};
+
+/// Where in the input an error was found (1-based line and column, 0-based byte offset).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Position {
+    pub offset: usize,
+    pub line: usize,
+    pub column: usize,
+}
+
+impl std::fmt::Display for Position {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "line {}, column {}", self.line, self.column)
+    }
+}
+
+/// What went wrong while parsing an s-expression.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ParseErrorKind {
+    /// The input holds no expression at all.
+    #[error("empty expression")]
+    Empty,
+    /// The input ended inside an unfinished list.
+    #[error("unexpected end of input: `(` opened at {opened} is not closed")]
+    Unclosed { opened: Position },
+    /// A `)` with no matching `(`.
+    #[error("unexpected `)`")]
+    UnexpectedClose,
+    /// `(` directly followed by `)` or another `(`.
+    #[error("expected an operator after `(`, found {found}")]
+    MissingOperator { found: String },
+    /// A token that is neither an operator, a signal nor a number.
+    #[error("unknown symbol `{symbol}`")]
+    UnknownSymbol { symbol: String },
+    /// An operator applied to the wrong number of arguments.
+    #[error("`{op}` takes {expected} argument{}, found {found}", if *expected == 1 { "" } else { "s" })]
+    Arity {
+        op: String,
+        expected: usize,
+        found: usize,
+    },
+    /// A terminal written in parentheses, such as `(R)`.
+    #[error("`{symbol}` is a terminal and takes no arguments; write it without parentheses")]
+    TerminalInParens { symbol: String },
+    /// A bare operator outside parentheses.
+    #[error("operator `{op}` must be applied: write `({op} ...)`")]
+    BareOperator { op: String },
+    /// A numeric literal that is not finite (overflows to infinity) or malformed.
+    #[error("number `{literal}` is not a finite decimal")]
+    BadNumber { literal: String },
+    /// Text after a complete expression.
+    #[error("unexpected text after the end of the expression")]
+    Trailing,
+    /// A byte that cannot start a token.
+    #[error("unexpected character {ch:?}")]
+    BadChar { ch: char },
+}
+
+/// A parse error with its position.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{position}: {kind}")]
+pub struct ParseError {
+    pub position: Position,
+    pub kind: ParseErrorKind,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+enum Tok<'a> {
+    Open,
+    Close,
+    Atom(&'a str),
+}
+
+struct Lexer<'a> {
+    src: &'a str,
+    at: usize,
+    line: usize,
+    line_start: usize,
+}
+
+impl<'a> Lexer<'a> {
+    fn new(src: &'a str) -> Self {
+        Lexer {
+            src,
+            at: 0,
+            line: 1,
+            line_start: 0,
+        }
+    }
+
+    fn pos(&self) -> Position {
+        Position {
+            offset: self.at,
+            line: self.line,
+            column: self.src[self.line_start..self.at].chars().count() + 1,
+        }
+    }
+
+    /// The next token and its start position, or `None` at the end.
+    fn next(&mut self) -> Result<Option<(Tok<'a>, Position)>, ParseError> {
+        let bytes = self.src.as_bytes();
+        // Skip white space and `;` comments.
+        while self.at < bytes.len() {
+            match bytes[self.at] {
+                b'\n' => {
+                    self.at += 1;
+                    self.line += 1;
+                    self.line_start = self.at;
+                }
+                b' ' | b'\t' | b'\r' => self.at += 1,
+                b';' => {
+                    while self.at < bytes.len() && bytes[self.at] != b'\n' {
+                        self.at += 1;
+                    }
+                }
+                _ => break,
+            }
+        }
+        if self.at >= bytes.len() {
+            return Ok(None);
+        }
+        let pos = self.pos();
+        let tok = match bytes[self.at] {
+            b'(' => {
+                self.at += 1;
+                Tok::Open
+            }
+            b')' => {
+                self.at += 1;
+                Tok::Close
+            }
+            _ => {
+                let start = self.at;
+                let rest = &self.src[start..];
+                let len = rest
+                    .find(|c: char| c.is_whitespace() || c == '(' || c == ')' || c == ';')
+                    .unwrap_or(rest.len());
+                let atom = &rest[..len];
+                if let Some(ch) = atom.chars().find(|c| c.is_control()) {
+                    return Err(ParseError {
+                        position: pos,
+                        kind: ParseErrorKind::BadChar { ch },
+                    });
+                }
+                self.at += len;
+                Tok::Atom(atom)
+            }
+        };
+        Ok(Some((tok, pos)))
+    }
+}
+
+/// Classifies an atom: a function node, a terminal, or an error.
+fn atom_node(atom: &str) -> Result<Node, ParseErrorKind> {
+    if let Some(f) = Node::from_symbol(atom) {
+        return Ok(f);
+    }
+    if let Some(s) = Signal::from_name(atom) {
+        return Ok(Node::Input(s));
+    }
+    if looks_numeric(atom) {
+        return parse_number(atom).map(Node::Const);
+    }
+    Err(ParseErrorKind::UnknownSymbol {
+        symbol: atom.to_string(),
+    })
+}
+
+fn looks_numeric(atom: &str) -> bool {
+    let body = atom.strip_prefix(['-', '+']).unwrap_or(atom);
+    body.starts_with(|c: char| c.is_ascii_digit() || c == '.')
+}
+
+/// A finite decimal literal: `[+-]digits[.digits][(e|E)[+-]digits]`.
+fn parse_number(atom: &str) -> Result<f64, ParseErrorKind> {
+    let bad = || ParseErrorKind::BadNumber {
+        literal: atom.to_string(),
+    };
+    let b = atom.as_bytes();
+    let mut i = 0;
+    if i < b.len() && (b[i] == b'+' || b[i] == b'-') {
+        i += 1;
+    }
+    let int_start = i;
+    while i < b.len() && b[i].is_ascii_digit() {
+        i += 1;
+    }
+    let mut digits = i - int_start;
+    if i < b.len() && b[i] == b'.' {
+        i += 1;
+        let frac_start = i;
+        while i < b.len() && b[i].is_ascii_digit() {
+            i += 1;
+        }
+        digits += i - frac_start;
+    }
+    if digits == 0 {
+        return Err(bad());
+    }
+    if i < b.len() && (b[i] == b'e' || b[i] == b'E') {
+        i += 1;
+        if i < b.len() && (b[i] == b'+' || b[i] == b'-') {
+            i += 1;
+        }
+        let exp_start = i;
+        while i < b.len() && b[i].is_ascii_digit() {
+            i += 1;
+        }
+        if i == exp_start {
+            return Err(bad());
+        }
+    }
+    if i != b.len() {
+        return Err(bad());
+    }
+    let v: f64 = atom.parse().map_err(|_| bad())?;
+    if v.is_finite() { Ok(v) } else { Err(bad()) }
+}
+
+/// Parses one s-expression into a tree.
+pub fn parse(src: &str) -> Result<Tree, ParseError> {
+    struct Frame {
+        op: Node,
+        op_text: String,
+        opened: Position,
+        found: usize,
+    }
+    let mut lex = Lexer::new(src);
+    let mut nodes: Vec<Node> = Vec::new();
+    let mut stack: Vec<Frame> = Vec::new();
+    let err = |position, kind| Err(ParseError { position, kind });
+    loop {
+        let Some((tok, pos)) = lex.next()? else {
+            if let Some(f) = stack.last() {
+                return err(lex.pos(), ParseErrorKind::Unclosed { opened: f.opened });
+            }
+            if nodes.is_empty() {
+                return err(lex.pos(), ParseErrorKind::Empty);
+            }
+            break;
+        };
+        if stack.is_empty() && !nodes.is_empty() {
+            return err(pos, ParseErrorKind::Trailing);
+        }
+        match tok {
+            Tok::Open => {
+                let Some((op_tok, op_pos)) = lex.next()? else {
+                    return err(lex.pos(), ParseErrorKind::Unclosed { opened: pos });
+                };
+                let atom = match op_tok {
+                    Tok::Atom(a) => a,
+                    Tok::Open => {
+                        return err(
+                            op_pos,
+                            ParseErrorKind::MissingOperator {
+                                found: "`(`".into(),
+                            },
+                        );
+                    }
+                    Tok::Close => {
+                        return err(
+                            op_pos,
+                            ParseErrorKind::MissingOperator {
+                                found: "`)`".into(),
+                            },
+                        );
+                    }
+                };
+                let node = atom_node(atom).map_err(|kind| ParseError {
+                    position: op_pos,
+                    kind,
+                })?;
+                if node.is_terminal() {
+                    return err(
+                        op_pos,
+                        ParseErrorKind::TerminalInParens {
+                            symbol: atom.to_string(),
+                        },
+                    );
+                }
+                if let Some(parent) = stack.last_mut() {
+                    parent.found += 1;
+                    if parent.found > parent.op.arity() {
+                        return err(
+                            pos,
+                            arity_error_of(&parent.op_text, parent.op, parent.found),
+                        );
+                    }
+                }
+                nodes.push(node);
+                stack.push(Frame {
+                    op: node,
+                    op_text: atom.to_string(),
+                    opened: pos,
+                    found: 0,
+                });
+            }
+            Tok::Close => {
+                let Some(f) = stack.pop() else {
+                    return err(pos, ParseErrorKind::UnexpectedClose);
+                };
+                if f.found != f.op.arity() {
+                    return err(f.opened, arity_error_of(&f.op_text, f.op, f.found));
+                }
+            }
+            Tok::Atom(atom) => {
+                let node = atom_node(atom).map_err(|kind| ParseError {
+                    position: pos,
+                    kind,
+                })?;
+                if !node.is_terminal() {
+                    return err(
+                        pos,
+                        ParseErrorKind::BareOperator {
+                            op: atom.to_string(),
+                        },
+                    );
+                }
+                if let Some(parent) = stack.last_mut() {
+                    parent.found += 1;
+                    if parent.found > parent.op.arity() {
+                        return err(
+                            pos,
+                            arity_error_of(&parent.op_text, parent.op, parent.found),
+                        );
+                    }
+                }
+                nodes.push(node);
+            }
+        }
+    }
+    Ok(Tree::from_prefix(nodes).expect("parser builds complete prefix trees"))
+}
+
+/// The arity error for an operator frame that has `found` arguments.
+fn arity_error_of(op: &str, op_node: Node, found: usize) -> ParseErrorKind {
+    ParseErrorKind::Arity {
+        op: op.to_string(),
+        expected: op_node.arity(),
+        found,
+    }
+}
+
+/// Formats a constant so that parsing gives back the same bits: integers
+/// plainly, others in Rust's shortest round-trip form.
+pub fn format_constant(c: f64) -> String {
+    if c == c.trunc() && c.abs() < 1e15 {
+        if c == 0.0 && c.is_sign_negative() {
+            // `-0` parses back to -0.0, keeping the sign bit.
+            return "-0".to_string();
+        }
+        format!("{}", c as i64)
+    } else if (1e-5..1e15).contains(&c.abs()) {
+        format!("{c}")
+    } else {
+        format!("{c:e}")
+    }
+}
+
+/// Prints a tree as an s-expression on one line.
+pub fn print(tree: &Tree) -> String {
+    let mut out = String::with_capacity(tree.len() * 3);
+    // Stack of children still to print for each open list.
+    let mut open: Vec<usize> = Vec::new();
+    for n in tree.nodes() {
+        if let Some(top) = open.last_mut() {
+            *top -= 1;
+            out.push(' ');
+        }
+        match n {
+            Node::Const(c) => out.push_str(&format_constant(*c)),
+            Node::Input(s) => out.push_str(s.name()),
+            f => {
+                let _ = write!(out, "({}", f.symbol().expect("function node"));
+            }
+        }
+        if n.arity() > 0 {
+            open.push(n.arity());
+        } else {
+            while matches!(open.last(), Some(0)) {
+                open.pop();
+                out.push(')');
+            }
+        }
+    }
+    out
+}
+
+impl std::fmt::Display for Tree {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&print(self))
+    }
+}
+
+impl std::str::FromStr for Tree {
+    type Err = ParseError;
+    fn from_str(s: &str) -> Result<Tree, ParseError> {
+        parse(s)
+    }
+}

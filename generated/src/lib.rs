@@ -1,0 +1,1 @@
+//! Champion controllers emitted by `servogp export`. Generated code only: never edit by hand.

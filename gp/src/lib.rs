@@ -1,0 +1,1 @@
+//! Servo simulation, PID baseline, GP engine and experiments.

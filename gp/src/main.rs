@@ -1,0 +1,2 @@
+//! The `servogp` command line.
+fn main() {}
