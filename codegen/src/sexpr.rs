@@ -84,40 +84,40 @@ enum Tok<'a> {
 struct Lexer<'a> {
     src: &'a str,
     at: usize,
-    line: usize,
-    line_start: usize,
+}
+
+/// The line and column of a byte offset, computed only when an error is
+/// reported (tracking them per token would cost time on every token).
+fn position_at(src: &str, offset: usize) -> Position {
+    let before = &src[..offset];
+    let line = before.matches('\n').count() + 1;
+    let line_start = before.rfind('\n').map(|i| i + 1).unwrap_or(0);
+    Position {
+        offset,
+        line,
+        column: before[line_start..].chars().count() + 1,
+    }
 }
 
 impl<'a> Lexer<'a> {
     fn new(src: &'a str) -> Self {
-        Lexer {
-            src,
-            at: 0,
-            line: 1,
-            line_start: 0,
+        Lexer { src, at: 0 }
+    }
+
+    fn error(&self, offset: usize, kind: ParseErrorKind) -> ParseError {
+        ParseError {
+            position: position_at(self.src, offset),
+            kind,
         }
     }
 
-    fn pos(&self) -> Position {
-        Position {
-            offset: self.at,
-            line: self.line,
-            column: self.src[self.line_start..self.at].chars().count() + 1,
-        }
-    }
-
-    /// The next token and its start position, or `None` at the end.
-    fn next(&mut self) -> Result<Option<(Tok<'a>, Position)>, ParseError> {
+    /// The next token and its start offset, or `None` at the end.
+    fn next(&mut self) -> Result<Option<(Tok<'a>, usize)>, ParseError> {
         let bytes = self.src.as_bytes();
         // Skip white space and `;` comments.
         while self.at < bytes.len() {
             match bytes[self.at] {
-                b'\n' => {
-                    self.at += 1;
-                    self.line += 1;
-                    self.line_start = self.at;
-                }
-                b' ' | b'\t' | b'\r' => self.at += 1,
+                b' ' | b'\t' | b'\r' | b'\n' => self.at += 1,
                 b';' => {
                     while self.at < bytes.len() && bytes[self.at] != b'\n' {
                         self.at += 1;
@@ -129,7 +129,7 @@ impl<'a> Lexer<'a> {
         if self.at >= bytes.len() {
             return Ok(None);
         }
-        let pos = self.pos();
+        let pos = self.at;
         let tok = match bytes[self.at] {
             b'(' => {
                 self.at += 1;
@@ -140,17 +140,13 @@ impl<'a> Lexer<'a> {
                 Tok::Close
             }
             _ => {
-                let start = self.at;
-                let rest = &self.src[start..];
+                let rest = &self.src[pos..];
                 let len = rest
                     .find(|c: char| c.is_whitespace() || c == '(' || c == ')' || c == ';')
                     .unwrap_or(rest.len());
                 let atom = &rest[..len];
-                if let Some(ch) = atom.chars().find(|c| c.is_control()) {
-                    return Err(ParseError {
-                        position: pos,
-                        kind: ParseErrorKind::BadChar { ch },
-                    });
+                if let Some((i, ch)) = atom.char_indices().find(|(_, c)| c.is_control()) {
+                    return Err(self.error(pos + i, ParseErrorKind::BadChar { ch }));
                 }
                 self.at += len;
                 Tok::Atom(atom)
@@ -232,20 +228,30 @@ pub fn parse(src: &str) -> Result<Tree, ParseError> {
     struct Frame {
         op: Node,
         op_text: String,
-        opened: Position,
+        opened: usize,
         found: usize,
     }
     let mut lex = Lexer::new(src);
     let mut nodes: Vec<Node> = Vec::new();
     let mut stack: Vec<Frame> = Vec::new();
-    let err = |position, kind| Err(ParseError { position, kind });
+    let err = |offset: usize, kind| {
+        Err(ParseError {
+            position: position_at(src, offset),
+            kind,
+        })
+    };
     loop {
         let Some((tok, pos)) = lex.next()? else {
             if let Some(f) = stack.last() {
-                return err(lex.pos(), ParseErrorKind::Unclosed { opened: f.opened });
+                return err(
+                    src.len(),
+                    ParseErrorKind::Unclosed {
+                        opened: position_at(src, f.opened),
+                    },
+                );
             }
             if nodes.is_empty() {
-                return err(lex.pos(), ParseErrorKind::Empty);
+                return err(src.len(), ParseErrorKind::Empty);
             }
             break;
         };
@@ -255,7 +261,12 @@ pub fn parse(src: &str) -> Result<Tree, ParseError> {
         match tok {
             Tok::Open => {
                 let Some((op_tok, op_pos)) = lex.next()? else {
-                    return err(lex.pos(), ParseErrorKind::Unclosed { opened: pos });
+                    return err(
+                        src.len(),
+                        ParseErrorKind::Unclosed {
+                            opened: position_at(src, pos),
+                        },
+                    );
                 };
                 let atom = match op_tok {
                     Tok::Atom(a) => a,
@@ -276,10 +287,7 @@ pub fn parse(src: &str) -> Result<Tree, ParseError> {
                         );
                     }
                 };
-                let node = atom_node(atom).map_err(|kind| ParseError {
-                    position: op_pos,
-                    kind,
-                })?;
+                let node = atom_node(atom).map_err(|kind| lex.error(op_pos, kind))?;
                 if node.is_terminal() {
                     return err(
                         op_pos,
@@ -314,10 +322,7 @@ pub fn parse(src: &str) -> Result<Tree, ParseError> {
                 }
             }
             Tok::Atom(atom) => {
-                let node = atom_node(atom).map_err(|kind| ParseError {
-                    position: pos,
-                    kind,
-                })?;
+                let node = atom_node(atom).map_err(|kind| lex.error(pos, kind))?;
                 if !node.is_terminal() {
                     return err(
                         pos,
@@ -406,5 +411,136 @@ impl std::str::FromStr for Tree {
     type Err = ParseError;
     fn from_str(s: &str) -> Result<Tree, ParseError> {
         parse(s)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn err(src: &str) -> ParseError {
+        parse(src).expect_err(src)
+    }
+
+    #[test]
+    fn round_trips_through_the_printer() {
+        for src in [
+            "R",
+            "27",
+            "(+ (* 27 (- R P)) (U (S V)))",
+            "(I (- A C) (/ R 0.5) (U (U -3)))",
+            "(* 1e-300 (+ 0.1 -0))",
+            "(+ 123456789012345680000 1.7976931348623157e308)",
+        ] {
+            let tree = parse(src).unwrap();
+            let printed = print(&tree);
+            let again = parse(&printed).unwrap();
+            assert_eq!(tree, again, "{src} -> {printed}");
+            assert_eq!(print(&again), printed);
+        }
+        assert_eq!(
+            print(&parse("( +  R\n\t P ) ; comment").unwrap()),
+            "(+ R P)"
+        );
+    }
+
+    #[test]
+    fn constants_keep_their_bits() {
+        for c in [
+            0.1,
+            -0.0,
+            1e-7,
+            5e-324,
+            1.5e300,
+            -42.0,
+            1.0 / 3.0,
+            123456.789,
+        ] {
+            let tree = Tree::leaf(Node::Const(c));
+            let back = parse(&print(&tree)).unwrap();
+            assert!(
+                back.root().same(&Node::Const(c)),
+                "{c:e} printed as {}",
+                print(&tree)
+            );
+        }
+    }
+
+    #[test]
+    fn errors_name_their_position() {
+        let e = err("(+ R X)");
+        assert_eq!(e.kind, ParseErrorKind::UnknownSymbol { symbol: "X".into() });
+        assert_eq!((e.position.line, e.position.column), (1, 6));
+
+        let e = err("(+ R\n   (S P V))");
+        assert!(
+            matches!(e.kind, ParseErrorKind::Arity { expected: 1, .. }),
+            "{e}"
+        );
+        assert_eq!((e.position.line, e.position.column), (2, 9));
+
+        let e = err("(- R)");
+        assert!(
+            matches!(
+                e.kind,
+                ParseErrorKind::Arity {
+                    expected: 2,
+                    found: 1,
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        assert_eq!(e.position.column, 1);
+
+        assert!(matches!(
+            err("(+ R (S P)").kind,
+            ParseErrorKind::Unclosed { .. }
+        ));
+        assert!(matches!(err("R)").kind, ParseErrorKind::Trailing));
+        assert!(matches!(err(")").kind, ParseErrorKind::UnexpectedClose));
+        assert!(matches!(err("").kind, ParseErrorKind::Empty));
+        assert!(matches!(
+            err("  ; only a comment").kind,
+            ParseErrorKind::Empty
+        ));
+        assert!(matches!(
+            err("()").kind,
+            ParseErrorKind::MissingOperator { .. }
+        ));
+        assert!(matches!(
+            err("(R)").kind,
+            ParseErrorKind::TerminalInParens { .. }
+        ));
+        assert!(matches!(err("+").kind, ParseErrorKind::BareOperator { .. }));
+        assert!(matches!(
+            err("1e999").kind,
+            ParseErrorKind::BadNumber { .. }
+        ));
+        assert!(matches!(
+            err("1.2.3").kind,
+            ParseErrorKind::BadNumber { .. }
+        ));
+        assert!(matches!(
+            err("(+ R nan)").kind,
+            ParseErrorKind::UnknownSymbol { .. }
+        ));
+        assert!(matches!(
+            err("(+ R \u{1}P)").kind,
+            ParseErrorKind::BadChar { .. }
+        ));
+        assert_eq!(
+            err("(+ R X)").to_string(),
+            "line 1, column 6: unknown symbol `X`"
+        );
+    }
+
+    #[test]
+    fn deep_nesting_parses_and_prints_without_recursion() {
+        let depth = 1_000_000;
+        let src = format!("{}R{}", "(S ".repeat(depth), ")".repeat(depth));
+        let tree = parse(&src).unwrap();
+        assert_eq!(tree.len(), depth + 1);
+        assert_eq!(print(&tree), src);
     }
 }
