@@ -1,0 +1,65 @@
+//! `servogp eval`: one controller expression in the closed loop.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::Args;
+use serde_json::json;
+
+use codegen::Interpreter;
+use gp::sim::{simulate_traced, write_trace_csv};
+
+use super::servo_args::ServoArgs;
+use super::{num, print_json};
+
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    /// The controller as an s-expression, e.g. "(- (* 600 (- R P)) (* 40 V))".
+    #[arg(long, value_name = "SEXP")]
+    expr: String,
+    #[command(flatten)]
+    servo: ServoArgs,
+    /// Write t, reference, position, measured position, error and control per cycle to this CSV file.
+    #[arg(long, value_name = "FILE")]
+    trace: Option<PathBuf>,
+    /// Print one JSON object instead of a report.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(a: EvalArgs) -> anyhow::Result<ExitCode> {
+    let tree = codegen::parse(&a.expr).context("--expr")?;
+    let scenario = a.servo.scenario()?;
+    let mut controller = Interpreter::new(&tree);
+    let (outcome, rows) = simulate_traced(&scenario, &mut controller);
+    if let Some(path) = &a.trace {
+        let mut buf = Vec::new();
+        write_trace_csv(&rows, &mut buf)?;
+        gp::atomic_file::write_atomic(path, &buf)?;
+    }
+    if a.json {
+        print_json(&json!({
+            "j": num(outcome.j),
+            "mse": num(outcome.mse),
+            "zero_crossings": outcome.zero_crossings,
+            "penalized": outcome.penalized,
+            "valid": outcome.valid,
+            "nodes": tree.len(),
+            "depth": tree.depth(),
+        }));
+    } else {
+        println!("controller     {tree}");
+        println!("nodes, depth   {}, {}", tree.len(), tree.depth());
+        println!("J              {:.6e}{}", outcome.j, if outcome.penalized { "  (penalized)" } else { "" });
+        println!("MSE            {:.6e}", outcome.mse);
+        println!("zero crossings {}", outcome.zero_crossings);
+        if !outcome.valid {
+            println!("invalid        the controller produced a non-finite control; J = +inf");
+        }
+        if let Some(path) = &a.trace {
+            println!("trace          {}", path.display());
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,179 @@
+//! `servogp evolve` (one GP run) and `servogp config` (the built-in configurations).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use serde_json::json;
+
+use gp::config::{DEFAULT_PRESET, RunConfig, preset_names};
+use gp::engine::{GenerationStats, Individual, Observer};
+use gp::evaluate::EvalEngine;
+use gp::run::{RunOptions, execute};
+
+use super::servo_args::{SensorArg, apply};
+use super::{num, print_json};
+
+#[derive(Debug, Args)]
+pub struct EvolveArgs {
+    /// Built-in configuration (F01 … NAVC03, F01a … NA03b); see `servogp config`.
+    #[arg(long, value_name = "NAME", default_value = DEFAULT_PRESET)]
+    config: String,
+    /// Seed: the run is fully determined by configuration and seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// TOML file laid over the configuration.
+    #[arg(long, value_name = "FILE")]
+    config_file: Option<PathBuf>,
+    /// Override one setting, e.g. `--set gp.tournament_size=5` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    overrides: Vec<String>,
+    /// Population size (overrides gp.population).
+    #[arg(long, value_name = "N")]
+    pop: Option<usize>,
+    /// Number of generations (overrides gp.generations).
+    #[arg(long, value_name = "G")]
+    gens: Option<usize>,
+    /// Sensor scenario (overrides the configuration's).
+    #[arg(long, value_enum)]
+    sensor: Option<SensorArg>,
+    /// Worker threads for fitness evaluation (default: all cores). Results do not depend on it.
+    #[arg(long, value_name = "T")]
+    threads: Option<usize>,
+    /// Run directory (default: runs/CONFIG-seedSEED).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Replace an earlier run in the run directory.
+    #[arg(long)]
+    force: bool,
+    /// Controller back end for fitness evaluation.
+    #[arg(long, value_enum, default_value_t = EvalEngine::default())]
+    engine: EvalEngine,
+    /// Print one JSON object instead of a report.
+    #[arg(long)]
+    json: bool,
+}
+
+impl Default for EvolveArgs {
+    fn default() -> Self {
+        EvolveArgs {
+            config: DEFAULT_PRESET.to_string(),
+            seed: 1,
+            config_file: None,
+            overrides: Vec::new(),
+            pop: None,
+            gens: None,
+            sensor: None,
+            threads: None,
+            out: None,
+            force: false,
+            engine: EvalEngine::default(),
+            json: false,
+        }
+    }
+}
+
+/// Shows generation, best J and evaluation speed on a progress bar (stderr, terminals only).
+struct Progress {
+    bar: ProgressBar,
+    start: Instant,
+    evaluations: u64,
+}
+
+impl Observer for Progress {
+    fn generation(&mut self, stats: &GenerationStats, best: &Individual) {
+        self.evaluations += stats.evaluations;
+        let rate = self.evaluations as f64 / self.start.elapsed().as_secs_f64().max(1e-9);
+        self.bar.set_position(stats.generation as u64 + 1);
+        self.bar.set_message(format!(
+            "best J {:.3e}  gen best {:.3e}  mean size {:.0}  {:.0} evals/s",
+            best.fitness, stats.best_j, stats.mean_size, rate
+        ));
+    }
+}
+
+pub fn run(a: EvolveArgs) -> anyhow::Result<ExitCode> {
+    let mut overrides = a.overrides.clone();
+    if let Some(p) = a.pop {
+        overrides.push(format!("gp.population={p}"));
+    }
+    if let Some(g) = a.gens {
+        overrides.push(format!("gp.generations={g}"));
+    }
+    let mut config = RunConfig::load(&a.config, a.config_file.as_deref(), &overrides)?;
+    apply(&mut config.servo, a.sensor, None)?;
+    config.validate()?;
+
+    if let Some(t) = a.threads {
+        anyhow::ensure!(t >= 1, "--threads must be at least 1");
+        rayon::ThreadPoolBuilder::new().num_threads(t).build_global()?;
+    }
+    let out_dir = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(format!("{}-seed{}", config.name, a.seed)));
+    let options = RunOptions { out_dir: out_dir.clone(), engine: a.engine, force: a.force };
+
+    let bar = ProgressBar::new(config.gp.generations as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{elapsed_precise} gen {pos}/{len} [{bar:30}] {msg}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    let mut progress = Progress { bar, start: Instant::now(), evaluations: 0 };
+    let record = execute(&config, a.seed, &options, &mut progress)?;
+    progress.bar.finish_and_clear();
+
+    if a.json {
+        print_json(&json!({
+            "best_j": num(record.best.j),
+            "best_expr": record.best.expr,
+            "best_generation": record.best.generation,
+            "generations": record.generations,
+            "evaluations": record.evaluations,
+            "wall_s": record.timing.wall_s,
+            "evals_per_s": record.timing.evals_per_s,
+            "config": record.config.name,
+            "seed": record.seed,
+            "run_dir": out_dir.display().to_string(),
+        }));
+    } else {
+        println!("configuration  {} (seed {})", record.config.name, record.seed);
+        println!("best J         {:.6e} (generation {})", record.best.j, record.best.generation);
+        println!("zero crossings {}", record.best.zero_crossings);
+        println!("best tree      {} nodes, depth {}", record.best.size, record.best.depth);
+        println!("best           {}", record.best.expr);
+        println!("generations    {}{}", record.generations, if record.ideal_found { " (ideal found)" } else { "" });
+        println!(
+            "evaluations    {} in {:.1} s ({:.0}/s, {} threads)",
+            record.evaluations, record.timing.wall_s, record.timing.evals_per_s, record.timing.threads
+        );
+        println!("run directory  {}", out_dir.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+#[derive(Debug, Args)]
+pub struct ConfigArgs {
+    /// Print this configuration as TOML (a starting point for --config-file).
+    #[arg(long, value_name = "NAME")]
+    show: Option<String>,
+}
+
+pub fn config(a: ConfigArgs) -> anyhow::Result<ExitCode> {
+    match a.show {
+        Some(name) => print!("{}", gp::config::preset(&name)?.to_toml()),
+        None => {
+            for name in preset_names() {
+                let c = gp::config::preset(&name)?;
+                let terminals: Vec<&str> = c.gp.terminals.iter().map(|s| s.name()).collect();
+                println!(
+                    "{name:<7} terminals {:<10} mutation {:.1}  sensor {:?}",
+                    terminals.join(" "),
+                    c.gp.mutation_prob,
+                    c.servo.sensor.kind
+                );
+            }
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,50 @@
+//! Argument definitions and dispatch for the `servogp` subcommands.
+
+mod eval;
+mod evolve;
+mod pid;
+mod servo_args;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Discover stick-slip-resistant servo controllers by genetic programming.
+#[derive(Debug, Parser)]
+#[command(name = "servogp", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run a GP search (default: the paper's NA02 configuration at full scale).
+    Evolve(evolve::EvolveArgs),
+    /// Simulate one controller expression in the closed loop and report J.
+    Eval(eval::EvalArgs),
+    /// Simulate the PID baseline for one settling time or sweep the settling time.
+    Pid(pid::PidArgs),
+    /// List the built-in configurations or print one as TOML.
+    Config(evolve::ConfigArgs),
+}
+
+/// Runs the parsed command line.
+pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
+    match cli.command.unwrap_or(Command::Evolve(evolve::EvolveArgs::default())) {
+        Command::Evolve(a) => evolve::run(a),
+        Command::Eval(a) => eval::run(a),
+        Command::Pid(a) => pid::run(a),
+        Command::Config(a) => evolve::config(a),
+    }
+}
+
+/// Prints a JSON value on one line.
+fn print_json(value: &serde_json::Value) {
+    println!("{value}");
+}
+
+/// A finite number as JSON, and `null` for ±∞ or NaN.
+fn num(x: f64) -> serde_json::Value {
+    serde_json::Number::from_f64(x).map(serde_json::Value::Number).unwrap_or(serde_json::Value::Null)
+}

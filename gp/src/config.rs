@@ -1,0 +1,307 @@
+//! Run configurations: the paper's 27 presets and how a user changes them.
+//!
+//! A [`RunConfig`] is everything that determines a run besides its seed: the
+//! GP settings and the servo model. It starts from a built-in preset (`F01` …
+//! `NAVC03` for ideal sensors, Table 3; `F01a` … `NA03b` for real sensors,
+//! Table 5), then a TOML file and `key=value` overrides are laid over it, and
+//! the result is validated as a whole. Unknown keys and wrong types are errors
+//! that name the key and, for files, the line.
+
+use std::path::Path;
+
+use codegen::Signal;
+use serde::{Deserialize, Serialize};
+
+use crate::engine::GpParams;
+use crate::params::{SensorKind, ServoParams};
+
+/// The preset used when none is named: the paper's best configuration.
+pub const DEFAULT_PRESET: &str = "NA02";
+
+/// Everything that determines a run except its seed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunConfig {
+    /// The configuration's name, e.g. `NA02`; it names run directories.
+    pub name: String,
+    /// GP settings (population, operators, terminal set…).
+    pub gp: GpParams,
+    /// The servo model, sensors, trajectory and fitness.
+    pub servo: ServoParams,
+}
+
+impl Default for RunConfig {
+    fn default() -> Self {
+        preset(DEFAULT_PRESET).expect("the default preset exists")
+    }
+}
+
+/// Why a configuration could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// The preset name is not one of the 27.
+    #[error("unknown configuration `{name}`; known: {}", preset_names().join(" "))]
+    UnknownPreset { name: String },
+    /// The TOML file could not be read.
+    #[error("cannot read config file {path}: {source}")]
+    Read { path: String, source: std::io::Error },
+    /// The TOML file is not valid TOML or does not fit the configuration schema.
+    #[error("config file {path}: {message}")]
+    File { path: String, message: String },
+    /// A `--set key=value` override is malformed or does not fit the schema.
+    #[error("override `{text}`: {message}")]
+    Override { text: String, message: String },
+    /// The merged configuration has an invalid value.
+    #[error("invalid configuration: {0}")]
+    Invalid(String),
+}
+
+/// A terminal-set family of Table 3.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Family {
+    prefix: &'static str,
+    terminals: &'static [Signal],
+}
+
+const FAMILIES: [Family; 5] = [
+    Family { prefix: "F", terminals: &[Signal::R, Signal::C, Signal::P, Signal::V, Signal::A] },
+    Family { prefix: "NA", terminals: &[Signal::R, Signal::C, Signal::P, Signal::V] },
+    Family { prefix: "NV", terminals: &[Signal::R, Signal::C, Signal::P, Signal::A] },
+    Family { prefix: "NAV", terminals: &[Signal::R, Signal::C, Signal::P] },
+    Family { prefix: "NAVC", terminals: &[Signal::R, Signal::P] },
+];
+
+/// Families run with real sensors in Table 5.
+const REAL_SENSOR_FAMILIES: [&str; 2] = ["F", "NA"];
+
+/// The names of all 27 presets, in the paper's order (Table 3, then Table 5).
+pub fn preset_names() -> Vec<String> {
+    let mut names = Vec::with_capacity(27);
+    for f in &FAMILIES {
+        for m in 1..=3 {
+            names.push(format!("{}0{m}", f.prefix));
+        }
+    }
+    for suffix in ["a", "b"] {
+        for f in REAL_SENSOR_FAMILIES {
+            for m in 1..=3 {
+                names.push(format!("{f}0{m}{suffix}"));
+            }
+        }
+    }
+    names
+}
+
+/// The built-in configuration `name` (case-sensitive, e.g. `NA02`, `F01a`).
+pub fn preset(name: &str) -> Result<RunConfig, ConfigError> {
+    let unknown = || ConfigError::UnknownPreset { name: name.to_string() };
+    if !preset_names().iter().any(|n| n == name) {
+        return Err(unknown());
+    }
+    let (stem, sensor) = match name.strip_suffix('a') {
+        Some(stem) => (stem, SensorKind::RealA),
+        None => match name.strip_suffix('b') {
+            Some(stem) => (stem, SensorKind::RealB),
+            None => (name, SensorKind::Ideal),
+        },
+    };
+    let (prefix, digits) = stem.split_at(stem.len() - 2);
+    let family = FAMILIES.iter().find(|f| f.prefix == prefix).ok_or_else(unknown)?;
+    let mutation = match digits {
+        "01" => 0.1,
+        "02" => 0.2,
+        "03" => 0.3,
+        _ => return Err(unknown()),
+    };
+    let gp = GpParams { terminals: family.terminals.to_vec(), mutation_prob: mutation, ..GpParams::default() };
+    let mut servo = ServoParams::default();
+    servo.sensor.kind = sensor;
+    Ok(RunConfig { name: name.to_string(), gp, servo })
+}
+
+impl RunConfig {
+    /// Builds a configuration: the preset, then the TOML file, then the
+    /// `key=value` overrides (TOML values, dotted keys such as
+    /// `gp.population=100`; a bare word is taken as a string), then validation.
+    pub fn load(preset_name: &str, file: Option<&Path>, overrides: &[String]) -> Result<RunConfig, ConfigError> {
+        let base = preset(preset_name)?;
+        let mut merged = toml::Table::try_from(&base).expect("configurations serialize to TOML");
+        if let Some(path) = file {
+            let shown = path.display().to_string();
+            let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read { path: shown.clone(), source })?;
+            let table = parse_layer(&text).map_err(|message| ConfigError::File { path: shown, message })?;
+            merge(&mut merged, table);
+        }
+        for text in overrides {
+            let table = parse_override(text).map_err(|message| ConfigError::Override { text: text.clone(), message })?;
+            merge(&mut merged, table);
+        }
+        let config: RunConfig = toml::Value::Table(merged)
+            .try_into()
+            .map_err(|e: toml::de::Error| ConfigError::Invalid(e.message().to_string()))?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// Checks every value of the GP and servo settings.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if self.name.is_empty() || !self.name.chars().all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c)) {
+            return Err(ConfigError::Invalid(format!(
+                "name must be non-empty and use only letters, digits, `-`, `_` and `.`, got {:?}",
+                self.name
+            )));
+        }
+        self.gp.validate().map_err(|e| ConfigError::Invalid(e.to_string()))?;
+        self.servo.validate().map_err(|e| ConfigError::Invalid(e.to_string()))?;
+        Ok(())
+    }
+
+    /// The configuration as TOML text (what `servogp config --show` prints).
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).expect("configurations serialize to TOML")
+    }
+}
+
+/// Parses one layer (file text) and checks its keys and types against the
+/// schema, so that errors carry the file's line and column.
+fn parse_layer(text: &str) -> Result<toml::Table, String> {
+    toml::from_str::<RunConfig>(text).map_err(|e| e.to_string().trim_end().to_string())?;
+    toml::from_str::<toml::Table>(text).map_err(|e| e.to_string().trim_end().to_string())
+}
+
+/// Parses `key=value` as a one-line TOML document; a value that is not TOML
+/// (such as `real-a`) is taken as a string.
+fn parse_override(text: &str) -> Result<toml::Table, String> {
+    let (key, value) = text.split_once('=').ok_or("expected KEY=VALUE, e.g. gp.population=100")?;
+    let (key, value) = (key.trim(), value.trim());
+    if key.is_empty() {
+        return Err("empty key".into());
+    }
+    let doc = format!("{key} = {value}");
+    let table = match toml::from_str::<toml::Table>(&doc) {
+        Ok(t) => t,
+        Err(_) => toml::from_str::<toml::Table>(&format!("{key} = {}", toml::Value::String(value.into())))
+            .map_err(|e| e.message().to_string())?,
+    };
+    toml::from_str::<RunConfig>(&toml::to_string(&table).map_err(|e| e.to_string())?)
+        .map_err(|e| e.message().to_string())?;
+    Ok(table)
+}
+
+/// Lays `top` over `base`: tables merge key by key, other values replace.
+fn merge(base: &mut toml::Table, top: toml::Table) {
+    for (key, value) in top {
+        match (base.get_mut(&key), value) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(t)) => merge(b, t),
+            (_, v) => {
+                base.insert(key, v);
+            }
+        }
+    }
+}
+
+/// The seed of repetition `rep` of configuration `config` in an experiment
+/// seeded with `experiment_seed`: a stable hash (FNV-1a over the name, mixed
+/// with SplitMix64), identical on every platform and release.
+pub fn repetition_seed(experiment_seed: u64, config: &str, rep: u32) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in config.bytes() {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    splitmix64(splitmix64(experiment_seed ^ h) ^ u64::from(rep))
+}
+
+fn splitmix64(x: u64) -> u64 {
+    let mut z = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn there_are_27_presets_matching_tables_3_and_5() {
+        let names = preset_names();
+        assert_eq!(names.len(), 27);
+        assert_eq!(names[0], "F01");
+        assert_eq!(names[14], "NAVC03");
+        assert_eq!(names[15], "F01a");
+        assert_eq!(names[26], "NA03b");
+        for n in &names {
+            let c = preset(n).unwrap();
+            c.validate().unwrap();
+            assert_eq!(&c.name, n);
+        }
+    }
+
+    #[test]
+    fn presets_set_terminals_mutation_and_sensor() {
+        let c = preset("NAVC03").unwrap();
+        assert_eq!(c.gp.terminals, vec![Signal::R, Signal::P]);
+        assert_eq!(c.gp.mutation_prob, 0.3);
+        assert_eq!(c.servo.sensor.kind, SensorKind::Ideal);
+        let c = preset("F01b").unwrap();
+        assert_eq!(c.gp.terminals.len(), 5);
+        assert_eq!(c.gp.mutation_prob, 0.1);
+        assert_eq!(c.servo.sensor.kind, SensorKind::RealB);
+        assert_eq!(preset("NA02a").unwrap().servo.sensor.kind, SensorKind::RealA);
+        assert!(matches!(preset("NV01a"), Err(ConfigError::UnknownPreset { .. })));
+        assert!(matches!(preset("NA04"), Err(ConfigError::UnknownPreset { .. })));
+    }
+
+    #[test]
+    fn layers_override_in_order() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("c.toml");
+        std::fs::write(&file, "[gp]\npopulation = 50\ngenerations = 7\n[servo.plant]\nstatic_friction = 2.5\n").unwrap();
+        let c = RunConfig::load("NA01", Some(&file), &["gp.generations=3".into(), "servo.sensor.kind=real-b".into()])
+            .unwrap();
+        assert_eq!(c.gp.population, 50);
+        assert_eq!(c.gp.generations, 3);
+        assert_eq!(c.gp.mutation_prob, 0.1);
+        assert_eq!(c.servo.plant.static_friction, 2.5);
+        assert_eq!(c.servo.sensor.kind, SensorKind::RealB);
+    }
+
+    #[test]
+    fn bad_layers_name_the_problem() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("bad.toml");
+        std::fs::write(&file, "[gp]\npopulaton = 50\n").unwrap();
+        let e = RunConfig::load("NA02", Some(&file), &[]).unwrap_err().to_string();
+        assert!(e.contains("bad.toml") && e.contains("populaton") && e.contains("line 2"), "{e}");
+
+        std::fs::write(&file, "[gp]\npopulation = \"many\"\n").unwrap();
+        let e = RunConfig::load("NA02", Some(&file), &[]).unwrap_err().to_string();
+        assert!(e.contains("population") && e.contains("line 2"), "{e}");
+
+        let e = RunConfig::load("NA02", None, &["gp.population=1".into()]).unwrap_err().to_string();
+        assert!(e.contains("population"), "{e}");
+        let e = RunConfig::load("NA02", None, &["gp.nope=1".into()]).unwrap_err().to_string();
+        assert!(e.contains("nope"), "{e}");
+        let e = RunConfig::load("NA02", None, &["population".into()]).unwrap_err().to_string();
+        assert!(e.contains("KEY=VALUE"), "{e}");
+    }
+
+    #[test]
+    fn toml_round_trip() {
+        let c = preset("F03a").unwrap();
+        let back: RunConfig = toml::from_str(&c.to_toml()).unwrap();
+        assert_eq!(back, c);
+    }
+
+    #[test]
+    fn repetition_seeds_are_stable_and_distinct() {
+        assert_eq!(repetition_seed(1, "NA02", 0), repetition_seed(1, "NA02", 0));
+        let mut seen = std::collections::HashSet::new();
+        for name in preset_names() {
+            for rep in 0..100 {
+                assert!(seen.insert(repetition_seed(7, &name, rep)));
+            }
+        }
+    }
+}

@@ -1,0 +1,180 @@
+//! One GP run from configuration and seed to a finished run directory.
+//!
+//! A run is fully determined by its [`RunConfig`] and seed and writes only its
+//! own directory: `run.json` (configuration, seed, best-of-run, per-generation
+//! statistics, counts, timing) and the champion as `best.sexp`. Both are
+//! written atomically, so a directory never holds a half-written result.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use crate::atomic_file::write_atomic;
+use crate::config::RunConfig;
+use crate::engine::{Engine, GenerationStats, Individual, Observer};
+use crate::evaluate::{EvalEngine, SimEvaluator};
+use crate::sim::Scenario;
+
+/// The file holding a run's record.
+pub const RUN_FILE: &str = "run.json";
+/// The file holding a run's champion as an s-expression.
+pub const CHAMPION_FILE: &str = "best.sexp";
+
+/// How a run is executed (none of this changes its result).
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    /// The run directory; created if missing.
+    pub out_dir: PathBuf,
+    /// The controller back end used for fitness evaluation.
+    pub engine: EvalEngine,
+    /// Replace the results of an earlier run in `out_dir`.
+    pub force: bool,
+}
+
+/// The best-of-run individual with its closed-loop figures.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BestRecord {
+    /// The champion as an s-expression.
+    pub expr: String,
+    /// Its fitness J (with the penalty, if it applied); `null` means +∞.
+    pub j: f64,
+    /// Its mean squared tracking error over the fitness windows.
+    pub mse: f64,
+    /// Zero crossings of its control signal.
+    pub zero_crossings: u32,
+    /// The generation in which it was found.
+    pub generation: usize,
+    /// Nodes in its tree.
+    pub size: usize,
+    /// Depth of its tree in levels.
+    pub depth: usize,
+}
+
+/// Figures that depend on the machine, not on the seed: excluded when runs are compared.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Timing {
+    /// The back end that evaluated fitness.
+    pub engine: String,
+    /// Worker threads used for evaluation.
+    pub threads: usize,
+    /// Wall-clock time of the run in seconds.
+    pub wall_s: f64,
+    /// Simulated controllers per second of wall time.
+    pub evals_per_s: f64,
+}
+
+/// Everything `run.json` holds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunRecord {
+    /// Program and version that wrote the record.
+    pub tool: String,
+    /// The configuration run.
+    pub config: RunConfig,
+    /// The seed.
+    pub seed: u64,
+    /// The best of run.
+    pub best: BestRecord,
+    /// Generations evaluated (fewer than configured if an ideal individual stopped the run).
+    pub generations: usize,
+    /// Controllers simulated in the whole run (copies are not re-simulated).
+    pub evaluations: u64,
+    /// Whether an individual with J = 0 was found.
+    pub ideal_found: bool,
+    /// Statistics of every generation.
+    pub per_generation: Vec<GenerationStats>,
+    /// Machine-dependent figures.
+    pub timing: Timing,
+}
+
+/// Why a run could not be carried out.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The configuration is invalid.
+    #[error(transparent)]
+    Config(#[from] crate::config::ConfigError),
+    /// The servo scenario could not be built (e.g. a bad trajectory file).
+    #[error(transparent)]
+    Scenario(#[from] crate::sim::SimError),
+    /// The run directory already holds a finished run.
+    #[error("{} already holds a run; choose another --out or pass --force to replace it", .0.display())]
+    Exists(PathBuf),
+    /// Writing the results failed.
+    #[error("{0}")]
+    Io(#[from] std::io::Error),
+}
+
+/// The program name and version written into every result file.
+pub fn tool_version() -> String {
+    format!("servogp {}", env!("CARGO_PKG_VERSION"))
+}
+
+/// Runs the GP for `config` and `seed`, writes the run directory, and returns the record.
+pub fn execute(
+    config: &RunConfig,
+    seed: u64,
+    options: &RunOptions,
+    observer: &mut dyn Observer,
+) -> Result<RunRecord, RunError> {
+    config.validate()?;
+    let run_file = options.out_dir.join(RUN_FILE);
+    if run_file.exists() && !options.force {
+        return Err(RunError::Exists(options.out_dir.clone()));
+    }
+    std::fs::create_dir_all(&options.out_dir)
+        .map_err(|e| std::io::Error::new(e.kind(), format!("cannot create {}: {e}", options.out_dir.display())))?;
+    let scenario = Scenario::new(&config.servo)?;
+    let evaluator = SimEvaluator::new(scenario, options.engine);
+    let mut engine = Engine::new(config.gp.clone(), seed).map_err(|e| crate::config::ConfigError::Invalid(e.to_string()))?;
+
+    let start = Instant::now();
+    let summary = engine.run(&evaluator, observer);
+    let wall_s = start.elapsed().as_secs_f64();
+
+    let record = RunRecord {
+        tool: tool_version(),
+        config: config.clone(),
+        seed,
+        best: best_record(&evaluator, &summary.best, summary.best_generation),
+        generations: summary.generations,
+        evaluations: summary.evaluations,
+        ideal_found: summary.ideal_found,
+        per_generation: summary.stats,
+        timing: Timing {
+            engine: options.engine.name().to_string(),
+            threads: rayon::current_num_threads(),
+            wall_s,
+            evals_per_s: summary.evaluations as f64 / wall_s.max(1e-9),
+        },
+    };
+    write_run_dir(&options.out_dir, &record)?;
+    Ok(record)
+}
+
+fn best_record(evaluator: &SimEvaluator, best: &Individual, generation: usize) -> BestRecord {
+    let outcome = evaluator.outcome(&best.tree);
+    BestRecord {
+        expr: best.tree.to_string(),
+        j: best.fitness,
+        mse: outcome.mse,
+        zero_crossings: outcome.zero_crossings,
+        generation,
+        size: best.tree.len(),
+        depth: best.tree.depth(),
+    }
+}
+
+/// Writes `run.json` and `best.sexp` into `dir`, each atomically.
+pub fn write_run_dir(dir: &Path, record: &RunRecord) -> std::io::Result<()> {
+    let mut json = serde_json::to_string_pretty(record).map_err(std::io::Error::other)?;
+    json.push('\n');
+    write_atomic(&dir.join(CHAMPION_FILE), format!("{}\n", record.best.expr).as_bytes())?;
+    write_atomic(&dir.join(RUN_FILE), json.as_bytes())
+}
+
+/// Reads a run directory's record.
+pub fn read_run(dir: &Path) -> Result<RunRecord, String> {
+    let path = dir.join(RUN_FILE);
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+}
