@@ -1,0 +1,267 @@
+//! The fitness of one run (SPEC §6): the mean squared tracking error of the
+//! true position over the fitness windows, plus the zero-crossing penalty.
+//!
+//! `J = (1/|W|)·Σ_{k∈W} (R_k − p_k)²`, summed in increasing k, then divided
+//! once. A window (a, b] in seconds covers the cycles `a/Δ* < k ≤ b/Δ*`, with
+//! `a/Δ*` and `b/Δ*` rounded to the nearest integer; k may reach K (the sample
+//! taken after the last cycle). W is the union of the windows: overlapping
+//! windows count each cycle once.
+//!
+//! Zero crossings: `Z = #{k ∈ 0..K−1 : u*_k·u*_{k+1} < 0}`, so a zero control
+//! between two signs is not a crossing. The run is penalized iff the penalty is
+//! enabled and `Z > zero_crossing_limit`; then `J = mse + penalty`.
+//!
+//! Serialization: an invalid run (non-finite raw control) has `j = mse = +∞`.
+//! JSON cannot hold infinities, so non-finite `j` and `mse` are written as
+//! `null` (and `null` reads back as +∞); `valid: false` says why.
+
+use std::ops::RangeInclusive;
+
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+use crate::params::FitnessParams;
+
+/// The result of simulating one controller on one scenario.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Outcome {
+    /// Fitness J: `mse`, plus the penalty if `penalized`; +∞ if not `valid`. Lower is better.
+    #[serde(
+        serialize_with = "finite_or_null",
+        deserialize_with = "null_is_infinite"
+    )]
+    pub j: f64,
+    /// Mean squared tracking error over the fitness windows (+∞ if not `valid`).
+    #[serde(
+        serialize_with = "finite_or_null",
+        deserialize_with = "null_is_infinite"
+    )]
+    pub mse: f64,
+    /// Sign changes of the applied control (counted up to where an invalid run stopped).
+    pub zero_crossings: u32,
+    /// Whether the zero-crossing penalty was added.
+    pub penalized: bool,
+    /// False when the controller produced a non-finite raw control and the run stopped.
+    pub valid: bool,
+}
+
+impl Outcome {
+    /// The outcome of a run that stopped at a non-finite control.
+    pub fn invalid(zero_crossings: u32) -> Outcome {
+        Outcome {
+            j: f64::INFINITY,
+            mse: f64::INFINITY,
+            zero_crossings,
+            penalized: false,
+            valid: false,
+        }
+    }
+}
+
+fn finite_or_null<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
+    if x.is_finite() {
+        s.serialize_some(x)
+    } else {
+        s.serialize_none()
+    }
+}
+
+fn null_is_infinite<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::INFINITY))
+}
+
+/// Fitness windows that do not fit the run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum WindowError {
+    /// A window ends after the last sample k = K.
+    #[error("fitness window ({a}, {b}] s ends at cycle {last}, after the last sample K = {cycles}")]
+    PastEnd {
+        a: f64,
+        b: f64,
+        last: usize,
+        cycles: usize,
+    },
+    /// A window is not finite, starts before 0 or has a ≥ b.
+    #[error("fitness window ({a}, {b}] s must be finite with 0 ≤ a < b")]
+    Malformed { a: f64, b: f64 },
+    /// After rounding to whole cycles the windows cover no sample.
+    #[error(
+        "the fitness windows cover no control cycle (windows shorter than Δ* = {control_period} s?)"
+    )]
+    Empty { control_period: f64 },
+}
+
+/// The cycle indices covered by the windows, as sorted, disjoint, non-empty
+/// inclusive ranges within `0..=cycles`.
+pub fn window_indices(
+    windows: &[[f64; 2]],
+    control_period: f64,
+    cycles: usize,
+) -> Result<Vec<RangeInclusive<usize>>, WindowError> {
+    let mut ranges: Vec<(usize, usize)> = Vec::with_capacity(windows.len());
+    for &[a, b] in windows {
+        if !(a.is_finite() && b.is_finite() && a >= 0.0 && a < b) {
+            return Err(WindowError::Malformed { a, b });
+        }
+        let first = (a / control_period).round() as usize + 1;
+        let last = (b / control_period).round() as usize;
+        if last > cycles {
+            return Err(WindowError::PastEnd { a, b, last, cycles });
+        }
+        if first <= last {
+            ranges.push((first, last));
+        }
+    }
+    ranges.sort_unstable();
+    let mut merged: Vec<(usize, usize)> = Vec::with_capacity(ranges.len());
+    for (first, last) in ranges {
+        match merged.last_mut() {
+            Some(prev) if first <= prev.1 + 1 => prev.1 = prev.1.max(last),
+            _ => merged.push((first, last)),
+        }
+    }
+    if merged.is_empty() {
+        return Err(WindowError::Empty { control_period });
+    }
+    Ok(merged.into_iter().map(|(f, l)| f..=l).collect())
+}
+
+/// Accumulates the squared errors and the zero crossings of one run.
+#[derive(Clone, Debug, Default)]
+pub struct Score {
+    squared_error_sum: f64,
+    zero_crossings: u32,
+    previous_control: f64,
+}
+
+impl Score {
+    /// A fresh score (the control before k = 0 counts as 0, which never crosses).
+    pub fn new() -> Score {
+        Score::default()
+    }
+
+    /// Adds one windowed sample's squared tracking error `(reference − position)²`.
+    #[inline]
+    pub fn add_error(&mut self, reference: f64, position: f64) {
+        let e = reference - position;
+        self.squared_error_sum += e * e;
+    }
+
+    /// Records the applied control of the next cycle, counting a sign change.
+    #[inline]
+    pub fn add_control(&mut self, control: f64) {
+        if self.previous_control * control < 0.0 {
+            self.zero_crossings += 1;
+        }
+        self.previous_control = control;
+    }
+
+    /// Zero crossings so far.
+    pub fn zero_crossings(&self) -> u32 {
+        self.zero_crossings
+    }
+
+    /// The outcome of a completed run whose windows hold `window_len` samples.
+    pub fn finish(&self, window_len: usize, params: &FitnessParams) -> Outcome {
+        let mse = self.squared_error_sum / window_len as f64;
+        let penalized = params.penalty_enabled && self.zero_crossings > params.zero_crossing_limit;
+        Outcome {
+            j: if penalized { mse + params.penalty } else { mse },
+            mse,
+            zero_crossings: self.zero_crossings,
+            penalized,
+            valid: true,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn learning_windows_are_the_papers() {
+        let w = window_indices(&[[2.0, 5.0], [7.0, 10.0]], 1e-3, 10_000).unwrap();
+        assert_eq!(w, vec![2001..=5000, 7001..=10_000]);
+        let len: usize = w.iter().map(|r| r.clone().count()).sum();
+        assert_eq!(len, 6000);
+    }
+
+    #[test]
+    fn custom_windows_round_merge_and_check() {
+        // Decimal inputs that are not exact multiples of Δ* round to whole cycles.
+        let w = window_indices(&[[0.3, 0.7]], 0.1, 10).unwrap();
+        assert_eq!(w, vec![4..=7]);
+        // Overlapping and touching windows merge; order does not matter.
+        let w = window_indices(&[[5.0, 8.0], [0.0, 2.0], [1.0, 3.0], [8.0, 9.0]], 1.0, 10).unwrap();
+        assert_eq!(w, vec![1..=3, 6..=9]);
+        // The whole run (0, T] covers 1..=K.
+        assert_eq!(
+            window_indices(&[[0.0, 16.0]], 1e-3, 16_000).unwrap(),
+            vec![1..=16_000]
+        );
+        assert!(matches!(
+            window_indices(&[[0.0, 10.5]], 1.0, 10),
+            Err(WindowError::PastEnd { last: 11, .. })
+        ));
+        assert!(matches!(
+            window_indices(&[[0.0, 0.0001]], 1e-3, 10),
+            Err(WindowError::Empty { .. })
+        ));
+        assert!(matches!(
+            window_indices(&[[2.0, 1.0]], 1e-3, 10_000),
+            Err(WindowError::Malformed { .. })
+        ));
+    }
+
+    #[test]
+    fn zero_crossings_ignore_zero() {
+        let mut s = Score::new();
+        for u in [0.0, 1.0, 0.0, -1.0, -2.0, 3.0, -0.0, 4.0, -4.0] {
+            s.add_control(u);
+        }
+        // 1→0→−1 is not a crossing; −2→3, 4→−4 are.
+        assert_eq!(s.zero_crossings(), 2);
+    }
+
+    #[test]
+    fn penalty_threshold() {
+        let params = FitnessParams::default();
+        let mut s = Score::new();
+        s.add_error(1.0, 0.5);
+        let mut u = 1.0;
+        for _ in 0..=20 {
+            s.add_control(u);
+            u = -u;
+        }
+        assert_eq!(s.zero_crossings(), 20);
+        let o = s.finish(2, &params);
+        assert!(!o.penalized);
+        assert_eq!(o.j, 0.125);
+        s.add_control(u);
+        let o = s.finish(2, &params);
+        assert!(o.penalized);
+        assert_eq!(o.j, 0.125 + 1e6);
+        assert_eq!(o.mse, 0.125);
+    }
+
+    #[test]
+    fn outcome_json_writes_infinity_as_null() {
+        let o = Outcome::invalid(3);
+        let text = serde_json::to_string(&o).unwrap();
+        assert_eq!(
+            text,
+            r#"{"j":null,"mse":null,"zero_crossings":3,"penalized":false,"valid":false}"#
+        );
+        let back: Outcome = serde_json::from_str(&text).unwrap();
+        assert_eq!(back, o);
+        let ok = Outcome {
+            j: 1.5e-5,
+            mse: 1.5e-5,
+            zero_crossings: 0,
+            penalized: false,
+            valid: true,
+        };
+        let back: Outcome = serde_json::from_str(&serde_json::to_string(&ok).unwrap()).unwrap();
+        assert_eq!(back, ok);
+    }
+}

@@ -1,0 +1,573 @@
+//! Every parameter of the closed loop in one documented struct tree.
+//!
+//! [`ServoParams`] gathers the clocks (SPEC §1), the plant (§2), the sensors
+//! (§4), the fitness (§6) and the trajectory (§5), each field with its unit and
+//! default. It is read from TOML (every struct is `deny_unknown_fields` and
+//! `default`, so a config file names only what it changes and a typo is an
+//! error) and checked by [`ServoParams::validate`], whose messages name the
+//! field by its path under `servo.` (the table the config presets embed it in).
+//!
+//! Choices SPEC leaves open:
+//! - `coulomb_friction > static_friction` is accepted: the Stribeck curve then
+//!   rises out of zero velocity instead of dipping, which is physically odd but
+//!   well defined, and the sensitivity study scales F_c alone by up to 10×.
+//! - `windows` are validated here against the duration of the built-in
+//!   trajectories (learning 10 s, composite a 16 s, composite b 10 s); for a CSV
+//!   trajectory the duration is known only after loading, so
+//!   [`crate::sim::Scenario`] checks them again against the loaded trajectory.
+//! - The learning trajectory's duration is fixed at 10 s whatever the slope.
+
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+
+/// The whole parameter set of one simulated servo loop.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ServoParams {
+    /// Control period and plant sub-steps.
+    pub clock: ClockParams,
+    /// The servo-effector: gain, inertia, friction, control range.
+    pub plant: PlantParams,
+    /// How the controller sees position, velocity and acceleration.
+    pub sensor: SensorParams,
+    /// Fitness: the zero-crossing penalty.
+    pub fitness: FitnessParams,
+    /// The reference trajectory and its fitness windows.
+    pub trajectory: TrajectoryParams,
+}
+
+/// Clocks (SPEC §1).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ClockParams {
+    /// Δ*, the control period in seconds: the controller runs once per period
+    /// and its output is held by a zero-order hold. Default 1e-3 s.
+    pub control_period: f64,
+    /// N, plant integration sub-steps per control period (Δ = Δ*/N). Default 10.
+    pub substeps: u32,
+}
+
+impl Default for ClockParams {
+    fn default() -> Self {
+        ClockParams {
+            control_period: 1e-3,
+            substeps: 10,
+        }
+    }
+}
+
+/// The servo-effector with Stribeck friction and a Karnopp stick band (SPEC §2).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlantParams {
+    /// K, force per unit of control (force units per control unit). Default 1.
+    pub gain: f64,
+    /// I, inertia (force units per unit/s² of acceleration). Default 1.
+    pub inertia: f64,
+    /// F_s, static (breakaway) friction force. Default 3.
+    pub static_friction: f64,
+    /// F_c, Coulomb (kinetic) friction force. Default 0.5.
+    pub coulomb_friction: f64,
+    /// F_v, viscous friction coefficient (force per unit/s). Default 1.
+    pub viscous_friction: f64,
+    /// v_s, Stribeck velocity (unit/s). Default 0.1.
+    pub stribeck_velocity: f64,
+    /// α, half-width of the Karnopp stick band (unit/s): |v| < α counts as zero velocity. Default 0.01.
+    pub stick_band: f64,
+    /// Lower end of the applied control range. Default −10.
+    pub control_min: f64,
+    /// Upper end of the applied control range. Default 10.
+    pub control_max: f64,
+}
+
+impl Default for PlantParams {
+    fn default() -> Self {
+        PlantParams {
+            gain: 1.0,
+            inertia: 1.0,
+            static_friction: 3.0,
+            coulomb_friction: 0.5,
+            viscous_friction: 1.0,
+            stribeck_velocity: 0.1,
+            stick_band: 0.01,
+            control_min: -10.0,
+            control_max: 10.0,
+        }
+    }
+}
+
+/// Which sensor model conditions the plant's samples (SPEC §4).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum SensorKind {
+    /// Exact position, velocity and acceleration (paper §3.2).
+    #[default]
+    #[serde(rename = "ideal")]
+    Ideal,
+    /// Quantized position; velocity and acceleration by differences (paper §3.3, scenario a).
+    #[serde(rename = "real-a")]
+    RealA,
+    /// Quantized position; velocity and acceleration by a filtered derivative (scenario b).
+    #[serde(rename = "real-b")]
+    RealB,
+}
+
+/// Sensor parameters (SPEC §4).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SensorParams {
+    /// The sensor model. Default ideal.
+    pub kind: SensorKind,
+    /// n, encoder counts per unit of position (real sensors only). Default 10 000 (0.1 mm).
+    pub counts_per_unit: f64,
+    /// T_f, time constant of the filtered derivative in seconds (real-b only). Default 0.002 s.
+    pub filter_time_constant: f64,
+}
+
+impl Default for SensorParams {
+    fn default() -> Self {
+        SensorParams {
+            kind: SensorKind::Ideal,
+            counts_per_unit: 10_000.0,
+            filter_time_constant: 0.002,
+        }
+    }
+}
+
+/// Fitness parameters (SPEC §6).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FitnessParams {
+    /// Whether the zero-crossing penalty applies (off reproduces the bang-bang results of §3.1). Default true.
+    pub penalty_enabled: bool,
+    /// The largest number of sign changes of the applied control that is not penalized. Default 20.
+    pub zero_crossing_limit: u32,
+    /// Added to J when the limit is exceeded. Default 1e6.
+    pub penalty: f64,
+}
+
+impl Default for FitnessParams {
+    fn default() -> Self {
+        FitnessParams {
+            penalty_enabled: true,
+            zero_crossing_limit: 20,
+            penalty: 1e6,
+        }
+    }
+}
+
+/// The shape of the reference trajectory (SPEC §5).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum TrajectoryKind {
+    /// The triangle of eq. 3, 10 s: up at `slope` for 5 s, back down for 5 s.
+    #[default]
+    #[serde(rename = "learning")]
+    Learning,
+    /// Composite (a), 16 s: steps and a sine.
+    #[serde(rename = "composite-a")]
+    CompositeA,
+    /// Composite (b), 10 s: piecewise parabolic.
+    #[serde(rename = "composite-b")]
+    CompositeB,
+    /// User points (t, p) from a CSV file, linearly interpolated.
+    #[serde(rename = "csv")]
+    Csv,
+}
+
+/// The reference trajectory and the fitness windows (SPEC §5, §6).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrajectoryParams {
+    /// Which trajectory. Default learning.
+    pub kind: TrajectoryKind,
+    /// v, the slope of the learning trajectory in unit/s (ignored by the others). Default 0.1.
+    pub slope: f64,
+    /// The CSV file of (t, p) rows, required when `kind = "csv"`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub csv: Option<PathBuf>,
+    /// Fitness windows (a, b] in seconds; `None` uses the trajectory's own
+    /// (learning: (2, 5] and (7, 10]; the others: the whole run (0, T]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub windows: Option<Vec<[f64; 2]>>,
+}
+
+impl Default for TrajectoryParams {
+    fn default() -> Self {
+        TrajectoryParams {
+            kind: TrajectoryKind::Learning,
+            slope: 0.1,
+            csv: None,
+            windows: None,
+        }
+    }
+}
+
+impl TrajectoryKind {
+    /// Duration in seconds of a built-in trajectory; `None` for CSV (known only after loading).
+    pub fn builtin_duration(self) -> Option<f64> {
+        match self {
+            TrajectoryKind::Learning => Some(10.0),
+            TrajectoryKind::CompositeA => Some(16.0),
+            TrajectoryKind::CompositeB => Some(10.0),
+            TrajectoryKind::Csv => None,
+        }
+    }
+}
+
+/// A parameter set that cannot be simulated.
+#[derive(Debug, thiserror::Error)]
+pub enum ParamError {
+    /// A field holds a value outside its domain; `field` is its path, e.g. `servo.clock.substeps`.
+    #[error("{field} {requirement}, got {got}")]
+    Invalid {
+        field: String,
+        requirement: String,
+        got: String,
+    },
+    /// The TOML text could not be read as a `ServoParams` (syntax, type or unknown key).
+    #[error("invalid servo parameters: {0}")]
+    Toml(#[from] toml::de::Error),
+}
+
+fn invalid(field: &str, requirement: &str, got: impl std::fmt::Display) -> ParamError {
+    ParamError::Invalid {
+        field: field.to_string(),
+        requirement: requirement.to_string(),
+        got: got.to_string(),
+    }
+}
+
+fn require_positive_finite(field: &str, x: f64) -> Result<(), ParamError> {
+    if x.is_finite() && x > 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(field, "must be finite and greater than 0", x))
+    }
+}
+
+fn require_non_negative_finite(field: &str, x: f64) -> Result<(), ParamError> {
+    if x.is_finite() && x >= 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(field, "must be finite and at least 0", x))
+    }
+}
+
+impl ServoParams {
+    /// Parses TOML text (the fields of `ServoParams` at top level) and validates it.
+    pub fn from_toml_str(text: &str) -> Result<ServoParams, ParamError> {
+        let params: ServoParams = toml::from_str(text)?;
+        params.validate()?;
+        Ok(params)
+    }
+
+    /// Checks every field; the error names the first offending field by its path.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        self.validate_loop()?;
+        let t = &self.trajectory;
+        if !t.slope.is_finite() {
+            return Err(invalid("servo.trajectory.slope", "must be finite", t.slope));
+        }
+        if t.kind == TrajectoryKind::Csv && t.csv.is_none() {
+            return Err(invalid(
+                "servo.trajectory.csv",
+                "must name a file when servo.trajectory.kind = \"csv\"",
+                "none",
+            ));
+        }
+        if let (Some(duration), Some(windows)) = (t.kind.builtin_duration(), &t.windows) {
+            validate_windows_within(windows, duration)?;
+        }
+        Ok(())
+    }
+
+    /// Checks everything except where the trajectory comes from (used when the
+    /// caller supplies the trajectory itself): clocks, plant, sensor, fitness
+    /// and the shape of the windows.
+    pub(crate) fn validate_loop(&self) -> Result<(), ParamError> {
+        let c = &self.clock;
+        if c.substeps < 1 {
+            return Err(invalid(
+                "servo.clock.substeps",
+                "must be at least 1",
+                c.substeps,
+            ));
+        }
+        require_positive_finite("servo.clock.control_period", c.control_period)?;
+        let substep = c.control_period / f64::from(c.substeps);
+        if !(substep.is_normal() && substep > 0.0) {
+            return Err(invalid(
+                "servo.clock.control_period / servo.clock.substeps",
+                "must be a positive normal number",
+                substep,
+            ));
+        }
+
+        let p = &self.plant;
+        require_positive_finite("servo.plant.gain", p.gain)?;
+        require_positive_finite("servo.plant.inertia", p.inertia)?;
+        require_non_negative_finite("servo.plant.static_friction", p.static_friction)?;
+        require_non_negative_finite("servo.plant.coulomb_friction", p.coulomb_friction)?;
+        require_non_negative_finite("servo.plant.viscous_friction", p.viscous_friction)?;
+        require_positive_finite("servo.plant.stribeck_velocity", p.stribeck_velocity)?;
+        require_positive_finite("servo.plant.stick_band", p.stick_band)?;
+        if !p.control_min.is_finite() {
+            return Err(invalid(
+                "servo.plant.control_min",
+                "must be finite",
+                p.control_min,
+            ));
+        }
+        if !p.control_max.is_finite() {
+            return Err(invalid(
+                "servo.plant.control_max",
+                "must be finite",
+                p.control_max,
+            ));
+        }
+        if p.control_min >= p.control_max {
+            return Err(invalid(
+                "servo.plant.control_min",
+                &format!(
+                    "must be less than servo.plant.control_max ({})",
+                    p.control_max
+                ),
+                p.control_min,
+            ));
+        }
+
+        let s = &self.sensor;
+        require_positive_finite("servo.sensor.counts_per_unit", s.counts_per_unit)?;
+        require_positive_finite("servo.sensor.filter_time_constant", s.filter_time_constant)?;
+
+        require_non_negative_finite("servo.fitness.penalty", self.fitness.penalty)?;
+
+        if let Some(windows) = &self.trajectory.windows {
+            validate_window_shapes(windows)?;
+        }
+        Ok(())
+    }
+}
+
+/// Every window must be finite with 0 ≤ a < b, and there must be at least one.
+fn validate_window_shapes(windows: &[[f64; 2]]) -> Result<(), ParamError> {
+    if windows.is_empty() {
+        return Err(invalid(
+            "servo.trajectory.windows",
+            "must hold at least one window (omit the key for the trajectory's default)",
+            "[]",
+        ));
+    }
+    for (i, &[a, b]) in windows.iter().enumerate() {
+        let field = format!("servo.trajectory.windows[{i}]");
+        if !(a.is_finite() && b.is_finite()) {
+            return Err(invalid(&field, "must be finite", format!("({a}, {b}]")));
+        }
+        if a < 0.0 {
+            return Err(invalid(
+                &field,
+                "must start at or after 0 s",
+                format!("({a}, {b}]"),
+            ));
+        }
+        if a >= b {
+            return Err(invalid(
+                &field,
+                "must have its start before its end",
+                format!("({a}, {b}]"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Every window must end within the trajectory (a tolerance of 1e-9 relative
+/// absorbs decimal input such as 16.000000000000004).
+pub(crate) fn validate_windows_within(
+    windows: &[[f64; 2]],
+    duration: f64,
+) -> Result<(), ParamError> {
+    validate_window_shapes(windows)?;
+    for (i, &[a, b]) in windows.iter().enumerate() {
+        if b > duration * (1.0 + 1e-9) {
+            return Err(invalid(
+                &format!("servo.trajectory.windows[{i}]"),
+                &format!("must end within the trajectory (0, {duration}] s"),
+                format!("({a}, {b}]"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_papers() {
+        let p = ServoParams::default();
+        assert_eq!(p.clock.control_period, 1e-3);
+        assert_eq!(p.clock.substeps, 10);
+        assert_eq!(p.plant.static_friction, 3.0);
+        assert_eq!(p.plant.coulomb_friction, 0.5);
+        assert_eq!(p.plant.stribeck_velocity, 0.1);
+        assert_eq!(p.plant.stick_band, 0.01);
+        assert_eq!(p.sensor.counts_per_unit, 10_000.0);
+        assert_eq!(p.fitness.zero_crossing_limit, 20);
+        assert_eq!(p.fitness.penalty, 1e6);
+        assert_eq!(p.trajectory.slope, 0.1);
+        p.validate().unwrap();
+    }
+
+    #[test]
+    fn toml_round_trip_default_and_modified() {
+        let default = ServoParams::default();
+        let text = toml::to_string(&default).unwrap();
+        assert_eq!(toml::from_str::<ServoParams>(&text).unwrap(), default);
+
+        let mut p = ServoParams::default();
+        p.clock.substeps = 7;
+        p.plant.coulomb_friction = 0.123456789;
+        p.sensor.kind = SensorKind::RealB;
+        p.fitness.penalty_enabled = false;
+        p.trajectory.kind = TrajectoryKind::Csv;
+        p.trajectory.csv = Some(PathBuf::from("traj/x.csv"));
+        p.trajectory.windows = Some(vec![[0.5, 1.25], [3.0, 4.0]]);
+        let text = toml::to_string(&p).unwrap();
+        assert!(text.contains("kind = \"real-b\""), "{text}");
+        assert!(text.contains("kind = \"csv\""), "{text}");
+        let back = ServoParams::from_toml_str(&text).unwrap();
+        assert_eq!(back, p);
+    }
+
+    #[test]
+    fn partial_toml_keeps_defaults() {
+        let p = ServoParams::from_toml_str(
+            "[sensor]\nkind = \"real-a\"\n[trajectory]\nkind = \"composite-b\"\n",
+        )
+        .unwrap();
+        assert_eq!(p.sensor.kind, SensorKind::RealA);
+        assert_eq!(p.sensor.counts_per_unit, 10_000.0);
+        assert_eq!(p.trajectory.kind, TrajectoryKind::CompositeB);
+        assert_eq!(p.plant, PlantParams::default());
+    }
+
+    #[test]
+    fn unknown_keys_are_rejected_at_every_level() {
+        for text in [
+            "bogus = 1\n",
+            "[clock]\ncontrol_periodd = 0.001\n",
+            "[plant]\nfriction = 3.0\n",
+            "[sensor]\nkind = \"ideal\"\nnoise = 1\n",
+            "[fitness]\npenalty_on = true\n",
+            "[trajectory]\nslop = 0.2\n",
+            "[sensor]\nkind = \"real-c\"\n",
+        ] {
+            let err = ServoParams::from_toml_str(text).unwrap_err();
+            assert!(matches!(err, ParamError::Toml(_)), "{text}: {err}");
+        }
+    }
+
+    fn rejected(edit: impl FnOnce(&mut ServoParams)) -> String {
+        let mut p = ServoParams::default();
+        edit(&mut p);
+        p.validate().unwrap_err().to_string()
+    }
+
+    #[test]
+    fn invalid_values_are_rejected_with_their_path() {
+        assert_eq!(
+            rejected(|p| p.clock.substeps = 0),
+            "servo.clock.substeps must be at least 1, got 0"
+        );
+        assert!(
+            rejected(|p| p.clock.control_period = 0.0).starts_with("servo.clock.control_period")
+        );
+        assert!(
+            rejected(|p| p.clock.control_period = f64::NAN)
+                .starts_with("servo.clock.control_period")
+        );
+        assert!(
+            rejected(|p| p.clock.control_period = -1e-3).starts_with("servo.clock.control_period")
+        );
+        assert!(
+            rejected(|p| {
+                p.clock.control_period = 1e-300;
+                p.clock.substeps = u32::MAX;
+            })
+            .contains("positive normal")
+        );
+        assert!(rejected(|p| p.plant.gain = 0.0).starts_with("servo.plant.gain"));
+        assert!(rejected(|p| p.plant.inertia = f64::INFINITY).starts_with("servo.plant.inertia"));
+        assert!(
+            rejected(|p| p.plant.static_friction = -0.1).starts_with("servo.plant.static_friction")
+        );
+        assert!(
+            rejected(|p| p.plant.coulomb_friction = f64::NAN)
+                .starts_with("servo.plant.coulomb_friction")
+        );
+        assert!(
+            rejected(|p| p.plant.viscous_friction = -1.0)
+                .starts_with("servo.plant.viscous_friction")
+        );
+        assert!(
+            rejected(|p| p.plant.stribeck_velocity = 0.0)
+                .starts_with("servo.plant.stribeck_velocity")
+        );
+        assert!(rejected(|p| p.plant.stick_band = 0.0).starts_with("servo.plant.stick_band"));
+        assert!(rejected(|p| p.plant.control_min = 10.0).starts_with("servo.plant.control_min"));
+        assert!(
+            rejected(|p| p.sensor.counts_per_unit = 0.0)
+                .starts_with("servo.sensor.counts_per_unit")
+        );
+        assert!(
+            rejected(|p| p.sensor.filter_time_constant = -0.002)
+                .starts_with("servo.sensor.filter_time_constant")
+        );
+        assert!(rejected(|p| p.fitness.penalty = -1.0).starts_with("servo.fitness.penalty"));
+        assert!(rejected(|p| p.fitness.penalty = f64::NAN).starts_with("servo.fitness.penalty"));
+        assert!(rejected(|p| p.trajectory.slope = f64::NAN).starts_with("servo.trajectory.slope"));
+        assert!(
+            rejected(|p| p.trajectory.kind = TrajectoryKind::Csv)
+                .starts_with("servo.trajectory.csv")
+        );
+        assert!(
+            rejected(|p| p.trajectory.windows = Some(vec![[2.0, 5.0], [5.0, 5.0]]))
+                .starts_with("servo.trajectory.windows[1]")
+        );
+        assert!(
+            rejected(|p| p.trajectory.windows = Some(vec![[-1.0, 5.0]]))
+                .starts_with("servo.trajectory.windows[0]")
+        );
+        assert!(
+            rejected(|p| p.trajectory.windows = Some(vec![[9.0, 10.5]]))
+                .contains("within the trajectory")
+        );
+        assert!(
+            rejected(|p| p.trajectory.windows = Some(vec![]))
+                .starts_with("servo.trajectory.windows")
+        );
+        // Composite a lasts 16 s, so (9, 16] is fine there.
+        let mut p = ServoParams::default();
+        p.trajectory.kind = TrajectoryKind::CompositeA;
+        p.trajectory.windows = Some(vec![[9.0, 16.0]]);
+        p.validate().unwrap();
+    }
+
+    #[test]
+    fn coulomb_above_static_friction_is_allowed() {
+        let mut p = ServoParams::default();
+        p.plant.coulomb_friction = 5.0;
+        p.validate().unwrap();
+    }
+
+    #[test]
+    fn invalid_values_in_toml_are_rejected() {
+        let err = ServoParams::from_toml_str("[clock]\nsubsteps = 0\n").unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "servo.clock.substeps must be at least 1, got 0"
+        );
+    }
+}

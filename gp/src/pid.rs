@@ -1,0 +1,240 @@
+//! The PID baseline (SPEC §7): gains from a settling time (eq. 5) and a sweep
+//! of the settling time that gives the reference line GP results are judged by.
+//!
+//! The PID sees the sensor reading: `e_k = R_k − P_k`, `I_k = I_{k−1} + e_k·Δ*`,
+//! `D_k = (e_k − e_{k−1})/Δ*` with `I_{−1} = e_{−1} = 0`, and
+//! `u_k = k_p·e_k + k_i·I_k + k_d·D_k` summed left to right; the simulator
+//! clamps it like any control, and there is no anti-windup.
+//!
+//! Choices SPEC leaves open:
+//! - `settling_time_grid(from, to, step)` gives `from + i·step` for
+//!   i = 0, 1, … while the value is at most `to + 1e-9` (no accumulated drift;
+//!   values can differ from the decimal ones by an ulp, e.g. 0.05 + 52·0.01).
+//!   A non-finite or non-positive step, or `to < from`, gives an empty grid.
+//! - [`best`] ignores nothing: invalid runs have J = +∞ and lose to every valid one.
+
+use rayon::prelude::*;
+
+use codegen::{Controller, Signals};
+
+use crate::params::PlantParams;
+use crate::sim::{Outcome, Scenario, simulate};
+
+/// PID gains.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PidGains {
+    /// Proportional gain k_p.
+    pub kp: f64,
+    /// Integral gain k_i (per second).
+    pub ki: f64,
+    /// Derivative gain k_d (seconds).
+    pub kd: f64,
+}
+
+impl PidGains {
+    /// Eq. 5 with k = K/I: `k_p = 216/(k·t_s²)`, `k_i = 432/(k·t_s³)`, `k_d = 27/(k·t_s)`.
+    pub fn from_settling_time(ts: f64, plant: &PlantParams) -> PidGains {
+        let k = plant.gain / plant.inertia;
+        PidGains {
+            kp: 216.0 / (k * (ts * ts)),
+            ki: 432.0 / (k * (ts * ts * ts)),
+            kd: 27.0 / (k * ts),
+        }
+    }
+}
+
+/// A discrete PID controller with its integral and previous error.
+#[derive(Clone, Debug)]
+pub struct Pid {
+    gains: PidGains,
+    control_period: f64,
+    integral: f64,
+    previous_error: f64,
+}
+
+impl Pid {
+    /// A PID for control period `control_period` (Δ*, seconds), state zeroed.
+    pub fn new(gains: PidGains, control_period: f64) -> Pid {
+        Pid {
+            gains,
+            control_period,
+            integral: 0.0,
+            previous_error: 0.0,
+        }
+    }
+
+    /// The gains.
+    pub fn gains(&self) -> PidGains {
+        self.gains
+    }
+}
+
+impl Controller for Pid {
+    fn reset(&mut self) {
+        self.integral = 0.0;
+        self.previous_error = 0.0;
+    }
+
+    #[inline]
+    fn step(&mut self, inputs: &Signals) -> f64 {
+        let e = inputs.r - inputs.p;
+        self.integral += e * self.control_period;
+        let derivative = (e - self.previous_error) / self.control_period;
+        self.previous_error = e;
+        self.gains.kp * e + self.gains.ki * self.integral + self.gains.kd * derivative
+    }
+}
+
+/// One point of a settling-time sweep.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct SweepPoint {
+    /// The settling time t_s in seconds.
+    pub ts: f64,
+    /// The PID's outcome with the gains of `ts`.
+    pub outcome: Outcome,
+}
+
+/// Settling times `from + i·step` up to `to` (inclusive within 1e-9).
+pub fn settling_time_grid(from: f64, to: f64, step: f64) -> Vec<f64> {
+    if !(from.is_finite() && to.is_finite() && step.is_finite() && step > 0.0 && to >= from) {
+        return Vec::new();
+    }
+    let count = ((to - from) / step + 1e-9).floor() as usize + 1;
+    (0..count)
+        .map(|i| from + i as f64 * step)
+        .filter(|&ts| ts <= to + 1e-9)
+        .collect()
+}
+
+/// Simulates the PID of every settling time in `ts` (in parallel); results in input order.
+pub fn sweep(scn: &Scenario, ts: &[f64]) -> Vec<SweepPoint> {
+    let plant = &scn.params().plant;
+    let control_period = scn.params().clock.control_period;
+    ts.par_iter()
+        .map(|&ts| {
+            let mut pid = Pid::new(PidGains::from_settling_time(ts, plant), control_period);
+            SweepPoint {
+                ts,
+                outcome: simulate(scn, &mut pid),
+            }
+        })
+        .collect()
+}
+
+/// The point with the smallest J; the earliest wins ties. `None` for an empty sweep.
+pub fn best(points: &[SweepPoint]) -> Option<&SweepPoint> {
+    let mut best: Option<&SweepPoint> = None;
+    for p in points {
+        if best.is_none_or(|b| p.outcome.j < b.outcome.j) {
+            best = Some(p);
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gains_follow_eq_5() {
+        let plant = PlantParams {
+            gain: 2.0,
+            inertia: 1.0,
+            ..PlantParams::default()
+        };
+        // k = 2, t_s = 0.5: k_p = 216/(2·0.25), k_i = 432/(2·0.125), k_d = 27/(2·0.5).
+        let g = PidGains::from_settling_time(0.5, &plant);
+        assert_eq!(
+            g,
+            PidGains {
+                kp: 432.0,
+                ki: 1728.0,
+                kd: 27.0
+            }
+        );
+        let g = PidGains::from_settling_time(1.0, &PlantParams::default());
+        assert_eq!((g.kp, g.ki, g.kd), (216.0, 432.0, 27.0));
+        // Inertia divides k: doubling I doubles every gain.
+        let heavy = PlantParams {
+            inertia: 2.0,
+            ..PlantParams::default()
+        };
+        let g = PidGains::from_settling_time(1.0, &heavy);
+        assert_eq!((g.kp, g.ki, g.kd), (432.0, 864.0, 54.0));
+        let g = PidGains::from_settling_time(0.57, &PlantParams::default());
+        assert!((g.kp - 216.0 / 0.3249).abs() < 1e-9);
+        assert!((g.ki - 432.0 / 0.185193).abs() < 1e-9);
+        assert!((g.kd - 27.0 / 0.57).abs() < 1e-12);
+    }
+
+    #[test]
+    fn pid_steps_by_hand() {
+        let mut pid = Pid::new(
+            PidGains {
+                kp: 2.0,
+                ki: 10.0,
+                kd: 0.5,
+            },
+            0.1,
+        );
+        let sig = |r: f64, p: f64| Signals {
+            r,
+            p,
+            c: 99.0,
+            v: 99.0,
+            a: 99.0,
+        };
+        // e0 = 1: I = 0.1, D = 10 → 2 + 1 + 5 = 8
+        assert!((pid.step(&sig(1.0, 0.0)) - 8.0).abs() < 1e-12);
+        // e1 = 0.5: I = 0.15, D = −5 → 1 + 1.5 − 2.5 = 0
+        assert!(pid.step(&sig(1.0, 0.5)).abs() < 1e-12);
+        // e2 = −1: I = 0.05, D = −15 → −2 + 0.5 − 7.5 = −9
+        assert!((pid.step(&sig(0.0, 1.0)) + 9.0).abs() < 1e-12);
+        pid.reset();
+        assert!((pid.step(&sig(1.0, 0.0)) - 8.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn grid_is_inclusive_and_drift_free() {
+        let g = settling_time_grid(0.05, 3.0, 0.01);
+        assert_eq!(g.len(), 296);
+        assert_eq!(g[0], 0.05);
+        assert!((g[295] - 3.0).abs() < 1e-12);
+        for (i, &ts) in g.iter().enumerate() {
+            assert_eq!(ts, 0.05 + i as f64 * 0.01);
+        }
+        assert_eq!(settling_time_grid(1.0, 1.0, 0.1), vec![1.0]);
+        assert_eq!(settling_time_grid(0.0, 0.3, 0.1).len(), 4);
+        assert!(settling_time_grid(1.0, 0.5, 0.1).is_empty());
+        assert!(settling_time_grid(0.0, 1.0, 0.0).is_empty());
+        assert!(settling_time_grid(0.0, 1.0, f64::NAN).is_empty());
+    }
+
+    fn point(ts: f64, j: f64) -> SweepPoint {
+        SweepPoint {
+            ts,
+            outcome: Outcome {
+                j,
+                mse: j,
+                zero_crossings: 0,
+                penalized: false,
+                valid: j.is_finite(),
+            },
+        }
+    }
+
+    #[test]
+    fn best_takes_minimum_earliest_on_ties() {
+        let pts = [
+            point(0.1, f64::INFINITY),
+            point(0.2, 3.0),
+            point(0.3, 1.0),
+            point(0.4, 1.0),
+            point(0.5, 2.0),
+        ];
+        assert_eq!(best(&pts).unwrap().ts, 0.3);
+        assert!(best(&[]).is_none());
+        assert_eq!(best(&pts[..1]).unwrap().ts, 0.1);
+    }
+}
