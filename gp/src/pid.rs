@@ -7,10 +7,13 @@
 //! clamps it like any control, and there is no anti-windup.
 //!
 //! Choices SPEC leaves open:
-//! - `settling_time_grid(from, to, step)` gives `from + i·step` for
-//!   i = 0, 1, … while the value is at most `to + 1e-9` (no accumulated drift;
-//!   values can differ from the decimal ones by an ulp, e.g. 0.05 + 52·0.01).
-//!   A non-finite or non-positive step, or `to < from`, gives an empty grid.
+//! - `settling_time_grid(from, to, step)` computes every value from its own
+//!   integer index, never by accumulation: when `from` is a whole number of
+//!   steps (within 1e-9), the values are `i·step` for i = from/step, … (so the
+//!   default grid is 5·0.01, 6·0.01, …, 300·0.01, most of them the nearest
+//!   double to the decimal; 57·0.01 is 0.5700000000000001); otherwise they are
+//!   `from + i·step`, i = 0, 1, …. Values up to `to + 1e-9` are included. A
+//!   non-finite or non-positive step, or `to < from`, gives an empty grid.
 //! - [`best`] ignores nothing: invalid runs have J = +∞ and lose to every valid one.
 
 use rayon::prelude::*;
@@ -100,8 +103,16 @@ pub fn settling_time_grid(from: f64, to: f64, step: f64) -> Vec<f64> {
         return Vec::new();
     }
     let count = ((to - from) / step + 1e-9).floor() as usize + 1;
+    let first_index = (from / step).round();
+    let on_grid = (from / step - first_index).abs() <= 1e-9 * first_index.abs().max(1.0);
     (0..count)
-        .map(|i| from + i as f64 * step)
+        .map(|i| {
+            if on_grid {
+                (first_index + i as f64) * step
+            } else {
+                from + i as f64 * step
+            }
+        })
         .filter(|&ts| ts <= to + 1e-9)
         .collect()
 }
@@ -200,12 +211,19 @@ mod tests {
         let g = settling_time_grid(0.05, 3.0, 0.01);
         assert_eq!(g.len(), 296);
         assert_eq!(g[0], 0.05);
-        assert!((g[295] - 3.0).abs() < 1e-12);
+        assert_eq!(g[1], 0.06);
+        assert_eq!(g[295], 3.0);
         for (i, &ts) in g.iter().enumerate() {
-            assert_eq!(ts, 0.05 + i as f64 * 0.01);
+            assert_eq!(ts, (5 + i) as f64 * 0.01);
         }
         assert_eq!(settling_time_grid(1.0, 1.0, 0.1), vec![1.0]);
         assert_eq!(settling_time_grid(0.0, 0.3, 0.1).len(), 4);
+        // Off the step grid: counted from `from`.
+        let g = settling_time_grid(0.055, 0.1, 0.01);
+        assert_eq!(g.len(), 5);
+        for (i, &ts) in g.iter().enumerate() {
+            assert_eq!(ts, 0.055 + i as f64 * 0.01);
+        }
         assert!(settling_time_grid(1.0, 0.5, 0.1).is_empty());
         assert!(settling_time_grid(0.0, 1.0, 0.0).is_empty());
         assert!(settling_time_grid(0.0, 1.0, f64::NAN).is_empty());

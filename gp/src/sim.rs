@@ -12,7 +12,8 @@
 //!
 //! Choices SPEC leaves open:
 //! - K = T/Δ* must be within 1e-9 (relative) of an integer, else the scenario
-//!   is rejected; the times are `t_k = k as f64 · Δ*` (no accumulation).
+//!   is rejected; the times are `t_k = k as f64 · Δ*` (no accumulation). K is
+//!   at most [`MAX_CYCLES`], so a mistyped period is an error, not an out-of-memory abort.
 //! - A non-finite raw control stops the run at once (`valid = false`,
 //!   `j = mse = +∞`, the zero crossings counted so far).
 //! - The trace has K + 1 rows, k = 0..=K. The row of k = K shows p_K and its
@@ -34,6 +35,10 @@ use crate::plant::Plant;
 use crate::sensor::Sensor;
 use crate::trajectory::{Trajectory, TrajectoryError};
 
+/// The longest run a scenario accepts, in control cycles (10⁸: 28 hours at 1 ms,
+/// about 1 GB of precomputed samples).
+pub const MAX_CYCLES: usize = 100_000_000;
+
 /// Why a scenario could not be built.
 #[derive(Debug, thiserror::Error)]
 pub enum SimError {
@@ -52,6 +57,16 @@ pub enum SimError {
         duration: f64,
         control_period: f64,
         ratio: f64,
+    },
+    /// The run would be longer than [`MAX_CYCLES`] control cycles (its samples would not fit in memory).
+    #[error(
+        "the trajectory lasts {duration} s = {cycles} control periods of {control_period} s, \
+         more than the limit of {MAX_CYCLES}"
+    )]
+    TooManyCycles {
+        duration: f64,
+        control_period: f64,
+        cycles: f64,
     },
     /// The fitness windows do not fit the run.
     #[error("servo.trajectory.windows: {0}")]
@@ -90,11 +105,18 @@ impl Scenario {
         let duration = traj.duration();
         let ratio = duration / control_period;
         let cycles = ratio.round();
-        if !(cycles >= 1.0 && (ratio - cycles).abs() <= 1e-9 * cycles && cycles < 1e15) {
+        if !(cycles >= 1.0 && (ratio - cycles).abs() <= 1e-9 * cycles) {
             return Err(SimError::Duration {
                 duration,
                 control_period,
                 ratio,
+            });
+        }
+        if cycles > MAX_CYCLES as f64 {
+            return Err(SimError::TooManyCycles {
+                duration,
+                control_period,
+                cycles,
             });
         }
         let cycles = cycles as usize;

@@ -127,6 +127,12 @@ fn duration_must_be_whole_periods() {
     }
     params.clock.control_period = 0.002;
     assert_eq!(Scenario::new(&params).unwrap().cycles(), 5000);
+    params.clock.control_period = 1e-9;
+    params.clock.substeps = 1;
+    assert!(matches!(
+        Scenario::new(&params),
+        Err(SimError::TooManyCycles { .. })
+    ));
 }
 
 /// `n + 1` outputs alternating in sign give exactly `n` zero crossings.
@@ -238,11 +244,10 @@ fn real_sensors_feed_quantized_position() {
     let scn = Scenario::new(&params).unwrap();
     let mut script = Script::new(vec![10.0, 10.0, -10.0, 0.0]);
     let (_, trace) = simulate_traced(&scn, &mut script);
-    for k in 0..50 {
-        let p = trace[k].position;
-        let quantized = (10_000.0 * p).floor() / 10_000.0;
-        assert_eq!(script.seen[k].p, quantized, "k = {k}");
-        assert_eq!(trace[k].measured, quantized);
+    for (k, (row, seen)) in trace.iter().zip(&script.seen).take(50).enumerate() {
+        let quantized = (10_000.0 * row.position).floor() / 10_000.0;
+        assert_eq!(seen.p, quantized, "k = {k}");
+        assert_eq!(row.measured, quantized);
     }
     assert!(script.seen[3].p != trace[3].position);
 }
