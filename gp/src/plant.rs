@@ -168,6 +168,23 @@ mod tests {
     }
 
     #[test]
+    fn force_exactly_at_static_friction_sticks_a_creeping_servo() {
+        // From rest, sticking and breaking away agree at |F| = F_s (a = 0 either
+        // way); inside the band with v ≠ 0 only sticking resets the velocity.
+        for force in [3.0, -3.0] {
+            let mut pl = plant();
+            pl.state.v = 0.005;
+            pl.substep(force);
+            assert_eq!(pl.state.v, 0.0, "force {force}");
+            assert_eq!(pl.state.a, 0.0, "force {force}");
+        }
+        let mut pl = plant();
+        pl.state.v = 0.005;
+        pl.substep(3.0 + 1e-12);
+        assert!(pl.state.v > 0.004);
+    }
+
+    #[test]
     fn stuck_servo_breaks_away_above_static_friction() {
         for (force, sign) in [
             (3.000001, 1.0),
