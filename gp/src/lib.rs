@@ -1,1 +1,3 @@
 //! Servo simulation, PID baseline, GP engine and experiments.
+
+pub mod engine;

@@ -1,0 +1,346 @@
+//! The GP run parameters (SPEC §9) in one struct, with their defaults and
+//! their validation.
+//!
+//! Every number of the GP process is a field here, so that a config file
+//! (`[gp]` table in TOML) can set it. The defaults are ECJ's Koza defaults as
+//! the paper used them, with the NA terminal family and mutation 0.2.
+//! [`GpParams::validate`] turns every inconsistent setting into an error that
+//! names the field, before the engine draws a single random number.
+
+use codegen::Signal;
+use serde::{Deserialize, Serialize};
+
+/// Integers beyond ±2^53 are not all representable as `f64`, so constant
+/// bounds are kept inside this range.
+const MAX_EXACT_INTEGER: i64 = 1 << 53;
+
+/// The parameters of one GP run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GpParams {
+    /// Individuals per generation. Default 1000.
+    pub population: usize,
+    /// Generations evaluated at most, counting generation 0. Default 500
+    /// (generations 0 … 499).
+    pub generations: usize,
+    /// Smallest depth drawn for an initial tree, in levels (a lone terminal
+    /// has depth 1). Default 2.
+    pub init_min_depth: usize,
+    /// Largest depth drawn for an initial tree. Default 6.
+    pub init_max_depth: usize,
+    /// How many times a duplicate tree of generation 0 is redrawn before it
+    /// is accepted. Default 100.
+    pub duplicate_retries: usize,
+    /// Deepest tree crossover and mutation may produce. Default 17.
+    pub max_depth: usize,
+    /// Depth limit of the GROW tree that subtree mutation inserts. Default 5.
+    pub mutation_max_depth: usize,
+    /// Tournament size (contenders drawn with replacement). Default 7.
+    pub tournament_size: usize,
+    /// Weight of reproduction among the breeding operators. Default 0.1.
+    pub reproduction_prob: f64,
+    /// Weight of crossover. Default 0.9.
+    pub crossover_prob: f64,
+    /// Weight of subtree mutation: 0.1, 0.2 or 0.3 in the paper's
+    /// configurations. Default 0.2.
+    pub mutation_prob: f64,
+    /// Probability that node selection picks a function node rather than a
+    /// leaf. Default 0.9.
+    pub function_node_prob: f64,
+    /// The input signals available as terminals (Table 3), besides the
+    /// ephemeral random constant. Default `["R", "C", "P", "V"]` (NA family).
+    pub terminals: Vec<Signal>,
+    /// Smallest ephemeral random constant (an integer). Default 1.
+    pub const_min: i64,
+    /// Largest ephemeral random constant. Default 100.
+    pub const_max: i64,
+    /// Stop after a generation in which some individual reaches J = 0.
+    /// Default true.
+    pub stop_on_ideal: bool,
+}
+
+impl Default for GpParams {
+    fn default() -> Self {
+        GpParams {
+            population: 1000,
+            generations: 500,
+            init_min_depth: 2,
+            init_max_depth: 6,
+            duplicate_retries: 100,
+            max_depth: 17,
+            mutation_max_depth: 5,
+            tournament_size: 7,
+            reproduction_prob: 0.1,
+            crossover_prob: 0.9,
+            mutation_prob: 0.2,
+            function_node_prob: 0.9,
+            terminals: vec![Signal::R, Signal::C, Signal::P, Signal::V],
+            const_min: 1,
+            const_max: 100,
+            stop_on_ideal: true,
+        }
+    }
+}
+
+/// An inconsistent GP parameter; the message names the field as it appears
+/// in the `[gp]` table of a config file.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum GpParamError {
+    /// A count or depth is below its smallest meaningful value (population
+    /// below 2, no generation, a zero depth or tournament size).
+    #[error("gp.{field} must be at least {min}, got {got}")]
+    TooSmall {
+        field: &'static str,
+        min: usize,
+        got: usize,
+    },
+    /// The tournament draws more contenders than the population holds.
+    #[error("gp.tournament_size must not exceed gp.population ({population}), got {got}")]
+    TournamentTooLarge { got: usize, population: usize },
+    /// An operator probability is negative, NaN or infinite.
+    #[error("gp.{field} must be finite and non-negative, got {got}")]
+    BadProbability { field: &'static str, got: f64 },
+    /// Reproduction, crossover and mutation all have probability 0, so no
+    /// individual could ever be bred.
+    #[error(
+        "gp.reproduction_prob, gp.crossover_prob and gp.mutation_prob are all zero: \
+         at least one breeding operator must have a positive probability"
+    )]
+    NoBreedingOperator,
+    /// The node-selection probability is not a probability.
+    #[error("gp.function_node_prob must lie in [0, 1], got {got}")]
+    FunctionNodeProbOutOfRange { got: f64 },
+    /// Two depth limits are in the wrong order (the chain is
+    /// `init_min_depth ≤ init_max_depth ≤ max_depth`).
+    #[error("gp.{lower} ({lower_value}) must not exceed gp.{upper} ({upper_value})")]
+    DepthOrder {
+        lower: &'static str,
+        lower_value: usize,
+        upper: &'static str,
+        upper_value: usize,
+    },
+    /// The constant range is empty.
+    #[error("gp.const_min ({min}) must not exceed gp.const_max ({max})")]
+    ConstRange { min: i64, max: i64 },
+    /// A constant bound is so large that integers near it are not exact as
+    /// `f64`.
+    #[error("gp.{field} must lie within ±2^53 so that constants are exact integers, got {got}")]
+    ConstTooLarge { field: &'static str, got: i64 },
+    /// A signal appears twice in the terminal set, which would double its
+    /// weight in tree building.
+    #[error("gp.terminals lists {signal} more than once")]
+    DuplicateTerminal { signal: Signal },
+}
+
+impl GpParams {
+    /// Checks every field and their consistency; the first problem found is
+    /// returned.
+    pub fn validate(&self) -> Result<(), GpParamError> {
+        at_least("population", 2, self.population)?;
+        at_least("generations", 1, self.generations)?;
+        at_least("tournament_size", 1, self.tournament_size)?;
+        if self.tournament_size > self.population {
+            return Err(GpParamError::TournamentTooLarge {
+                got: self.tournament_size,
+                population: self.population,
+            });
+        }
+        for (field, got) in [
+            ("reproduction_prob", self.reproduction_prob),
+            ("crossover_prob", self.crossover_prob),
+            ("mutation_prob", self.mutation_prob),
+        ] {
+            if !got.is_finite() || got < 0.0 {
+                return Err(GpParamError::BadProbability { field, got });
+            }
+        }
+        if self.reproduction_prob + self.crossover_prob + self.mutation_prob <= 0.0 {
+            return Err(GpParamError::NoBreedingOperator);
+        }
+        // `contains` is false for NaN, so NaN is rejected too.
+        if !(0.0..=1.0).contains(&self.function_node_prob) {
+            return Err(GpParamError::FunctionNodeProbOutOfRange {
+                got: self.function_node_prob,
+            });
+        }
+        at_least("init_min_depth", 1, self.init_min_depth)?;
+        at_least("mutation_max_depth", 1, self.mutation_max_depth)?;
+        depth_order(
+            ("init_min_depth", self.init_min_depth),
+            ("init_max_depth", self.init_max_depth),
+        )?;
+        depth_order(
+            ("init_max_depth", self.init_max_depth),
+            ("max_depth", self.max_depth),
+        )?;
+        for (field, got) in [("const_min", self.const_min), ("const_max", self.const_max)] {
+            if !(-MAX_EXACT_INTEGER..=MAX_EXACT_INTEGER).contains(&got) {
+                return Err(GpParamError::ConstTooLarge { field, got });
+            }
+        }
+        if self.const_min > self.const_max {
+            return Err(GpParamError::ConstRange {
+                min: self.const_min,
+                max: self.const_max,
+            });
+        }
+        for (i, signal) in self.terminals.iter().enumerate() {
+            if self.terminals[..i].contains(signal) {
+                return Err(GpParamError::DuplicateTerminal { signal: *signal });
+            }
+        }
+        Ok(())
+    }
+}
+
+fn at_least(field: &'static str, min: usize, got: usize) -> Result<(), GpParamError> {
+    if got < min {
+        Err(GpParamError::TooSmall { field, min, got })
+    } else {
+        Ok(())
+    }
+}
+
+fn depth_order(
+    (lower, lower_value): (&'static str, usize),
+    (upper, upper_value): (&'static str, usize),
+) -> Result<(), GpParamError> {
+    if lower_value > upper_value {
+        Err(GpParamError::DepthOrder {
+            lower,
+            lower_value,
+            upper,
+            upper_value,
+        })
+    } else {
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn error_of(change: impl FnOnce(&mut GpParams)) -> String {
+        let mut params = GpParams::default();
+        change(&mut params);
+        match params.validate() {
+            Err(e) => e.to_string(),
+            Ok(()) => panic!("expected a validation error for {params:?}"),
+        }
+    }
+
+    #[test]
+    fn defaults_are_valid_and_koza() {
+        let p = GpParams::default();
+        assert_eq!(p.validate(), Ok(()));
+        assert_eq!(
+            (p.population, p.generations, p.tournament_size),
+            (1000, 500, 7)
+        );
+        assert_eq!(
+            (p.init_min_depth, p.init_max_depth, p.max_depth),
+            (2, 6, 17)
+        );
+    }
+
+    #[test]
+    fn each_bad_field_is_named() {
+        let cases: Vec<(String, &str)> = vec![
+            (
+                error_of(|p| p.population = 1),
+                "gp.population must be at least 2, got 1",
+            ),
+            (
+                error_of(|p| p.generations = 0),
+                "gp.generations must be at least 1, got 0",
+            ),
+            (
+                error_of(|p| p.tournament_size = 0),
+                "gp.tournament_size must be at least 1, got 0",
+            ),
+            (
+                error_of(|p| {
+                    p.population = 5;
+                    p.tournament_size = 6
+                }),
+                "gp.tournament_size must not exceed gp.population (5), got 6",
+            ),
+            (
+                error_of(|p| p.mutation_prob = -0.1),
+                "gp.mutation_prob must be finite and non-negative, got -0.1",
+            ),
+            (
+                error_of(|p| p.crossover_prob = f64::NAN),
+                "gp.crossover_prob must be finite and non-negative, got NaN",
+            ),
+            (
+                error_of(|p| p.reproduction_prob = f64::INFINITY),
+                "gp.reproduction_prob must be finite and non-negative, got inf",
+            ),
+            (
+                error_of(|p| {
+                    p.reproduction_prob = 0.0;
+                    p.crossover_prob = 0.0;
+                    p.mutation_prob = 0.0
+                }),
+                "all zero",
+            ),
+            (
+                error_of(|p| p.function_node_prob = 1.5),
+                "gp.function_node_prob must lie in [0, 1], got 1.5",
+            ),
+            (
+                error_of(|p| p.function_node_prob = f64::NAN),
+                "gp.function_node_prob",
+            ),
+            (
+                error_of(|p| p.init_min_depth = 0),
+                "gp.init_min_depth must be at least 1, got 0",
+            ),
+            (
+                error_of(|p| p.mutation_max_depth = 0),
+                "gp.mutation_max_depth must be at least 1, got 0",
+            ),
+            (
+                error_of(|p| p.init_min_depth = 7),
+                "gp.init_min_depth (7) must not exceed gp.init_max_depth (6)",
+            ),
+            (
+                error_of(|p| p.max_depth = 5),
+                "gp.init_max_depth (6) must not exceed gp.max_depth (5)",
+            ),
+            (
+                error_of(|p| p.const_min = 101),
+                "gp.const_min (101) must not exceed gp.const_max (100)",
+            ),
+            (
+                error_of(|p| p.const_max = i64::MAX),
+                "gp.const_max must lie within",
+            ),
+            (
+                error_of(|p| p.terminals = vec![Signal::R, Signal::P, Signal::R]),
+                "gp.terminals lists R more than once",
+            ),
+        ];
+        for (got, want) in cases {
+            assert!(got.contains(want), "message {got:?} lacks {want:?}");
+        }
+    }
+
+    #[test]
+    fn toml_sets_fields_and_rejects_unknown_ones() {
+        let p: GpParams =
+            toml::from_str("population = 50\nmutation_prob = 0.3\nterminals = [\"R\", \"P\"]")
+                .unwrap();
+        assert_eq!(p.population, 50);
+        assert_eq!(p.mutation_prob, 0.3);
+        assert_eq!(p.terminals, vec![Signal::R, Signal::P]);
+        assert_eq!(p.generations, 500, "unset fields keep their defaults");
+        let err = toml::from_str::<GpParams>("populaton = 50").unwrap_err();
+        assert!(err.to_string().contains("populaton"), "{err}");
+        let round: GpParams =
+            toml::from_str(&toml::to_string(&GpParams::default()).unwrap()).unwrap();
+        assert_eq!(round, GpParams::default());
+    }
+}

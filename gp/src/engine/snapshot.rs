@@ -1,0 +1,199 @@
+//! The serialized form of an [`Engine`], for checkpoints.
+//!
+//! Everything that determines the rest of a run is stored: the parameters,
+//! the RNG state, the population with its fitnesses, the best of run, the
+//! statistics and the counters. Floats are stored as bit patterns, because
+//! a JSON decimal is not guaranteed to parse back to the same bits and a
+//! resumed run must continue bit-identically. Loading checks that the parts
+//! fit together, so a damaged checkpoint is an error, not a later panic.
+
+use codegen::Tree;
+use serde::{Deserialize, Serialize};
+
+use super::float_serde::{from_bits, to_bits};
+use super::{Engine, EngineRng, GenerationStats, GpParamError, GpParams, Individual, sanitize};
+
+/// The snapshot format written by this version.
+const FORMAT: u32 = 1;
+
+/// Why a snapshot cannot become an engine.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SnapshotError {
+    /// The snapshot was written by an incompatible version.
+    #[error("engine snapshot format {found} is not supported (expected {FORMAT})")]
+    Format { found: u32 },
+    /// The stored parameters do not validate.
+    #[error("engine snapshot parameters: {0}")]
+    Params(#[from] GpParamError),
+    /// The population size disagrees with the parameters.
+    #[error(
+        "engine snapshot after {generation} generations holds {found} individuals, expected {expected}"
+    )]
+    Population {
+        generation: usize,
+        found: usize,
+        expected: usize,
+    },
+    /// There is not one statistics record per evaluated generation.
+    #[error("engine snapshot after {generation} generations holds {found} statistics records")]
+    Stats { generation: usize, found: usize },
+    /// The best of run is missing after a generation, present before any,
+    /// or dated to a generation not yet evaluated.
+    #[error("engine snapshot after {generation} generations has an inconsistent best of run")]
+    Best { generation: usize },
+    /// More generations were evaluated than the parameters allow.
+    #[error(
+        "engine snapshot has evaluated {generation} generations, more than gp.generations = {limit}"
+    )]
+    Generations { generation: usize, limit: usize },
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StoredIndividual {
+    tree: Tree,
+    fitness_bits: u64,
+}
+
+impl StoredIndividual {
+    fn store(ind: Individual) -> StoredIndividual {
+        StoredIndividual {
+            tree: ind.tree,
+            fitness_bits: to_bits(ind.fitness),
+        }
+    }
+
+    fn load(self) -> Individual {
+        Individual {
+            tree: self.tree,
+            fitness: sanitize(from_bits(self.fitness_bits)),
+        }
+    }
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StoredStats {
+    generation: usize,
+    best_j_bits: u64,
+    mean_j_bits: u64,
+    median_j_bits: u64,
+    mean_size_bits: u64,
+    evaluations: u64,
+    invalid: usize,
+}
+
+impl StoredStats {
+    fn store(s: GenerationStats) -> StoredStats {
+        StoredStats {
+            generation: s.generation,
+            best_j_bits: to_bits(s.best_j),
+            mean_j_bits: to_bits(s.mean_j),
+            median_j_bits: to_bits(s.median_j),
+            mean_size_bits: to_bits(s.mean_size),
+            evaluations: s.evaluations,
+            invalid: s.invalid,
+        }
+    }
+
+    fn load(self) -> GenerationStats {
+        GenerationStats {
+            generation: self.generation,
+            best_j: from_bits(self.best_j_bits),
+            mean_j: from_bits(self.mean_j_bits),
+            median_j: from_bits(self.median_j_bits),
+            mean_size: from_bits(self.mean_size_bits),
+            evaluations: self.evaluations,
+            invalid: self.invalid,
+        }
+    }
+}
+
+/// The serialized engine.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct EngineSnapshot {
+    format: u32,
+    params: GpParams,
+    rng: EngineRng,
+    generation: usize,
+    finished: bool,
+    evaluations: u64,
+    population: Vec<StoredIndividual>,
+    best: Option<(StoredIndividual, usize)>,
+    stats: Vec<StoredStats>,
+}
+
+impl From<Engine> for EngineSnapshot {
+    fn from(engine: Engine) -> EngineSnapshot {
+        EngineSnapshot {
+            format: FORMAT,
+            params: engine.params,
+            rng: engine.rng,
+            generation: engine.generation,
+            finished: engine.finished,
+            evaluations: engine.evaluations,
+            population: engine
+                .population
+                .into_iter()
+                .map(StoredIndividual::store)
+                .collect(),
+            best: engine
+                .best
+                .map(|(ind, generation)| (StoredIndividual::store(ind), generation)),
+            stats: engine.stats.into_iter().map(StoredStats::store).collect(),
+        }
+    }
+}
+
+impl TryFrom<EngineSnapshot> for Engine {
+    type Error = SnapshotError;
+
+    fn try_from(s: EngineSnapshot) -> Result<Engine, SnapshotError> {
+        if s.format != FORMAT {
+            return Err(SnapshotError::Format { found: s.format });
+        }
+        let generation = s.generation;
+        let mut engine = Engine::from_parts(s.params, s.rng)?;
+        if generation > engine.params.generations {
+            return Err(SnapshotError::Generations {
+                generation,
+                limit: engine.params.generations,
+            });
+        }
+        let expected = if generation == 0 {
+            0
+        } else {
+            engine.params.population
+        };
+        if s.population.len() != expected {
+            return Err(SnapshotError::Population {
+                generation,
+                found: s.population.len(),
+                expected,
+            });
+        }
+        if s.stats.len() != generation {
+            return Err(SnapshotError::Stats {
+                generation,
+                found: s.stats.len(),
+            });
+        }
+        match &s.best {
+            Some((_, found_in)) if generation > 0 && *found_in < generation => {}
+            None if generation == 0 => {}
+            _ => return Err(SnapshotError::Best { generation }),
+        }
+        engine.generation = generation;
+        engine.finished = s.finished || generation >= engine.params.generations;
+        engine.evaluations = s.evaluations;
+        engine.population = s
+            .population
+            .into_iter()
+            .map(StoredIndividual::load)
+            .collect();
+        engine.best = s.best.map(|(ind, found_in)| (ind.load(), found_in));
+        engine.stats = s.stats.into_iter().map(StoredStats::load).collect();
+        Ok(engine)
+    }
+}
