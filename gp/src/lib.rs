@@ -1,9 +1,20 @@
 //! Servo simulation, PID baseline, GP engine and experiments.
+//!
+//! The closed loop of SPEC §1–6 ([`sim`] over [`plant`], [`sensor`],
+//! [`trajectory`] and [`fitness`]), the [`pid`] baseline, the GP [`engine`]
+//! (which sees fitness only through its `Evaluator` trait), and the layer that
+//! joins them: [`config`] presets, the [`evaluate`] bridge and single [`run`]s.
+//! The `servogp` binary is a thin command line over this library.
 
+pub mod atomic_file;
+pub mod config;
+pub mod engine;
+pub mod evaluate;
 pub mod fitness;
 pub mod params;
 pub mod pid;
 pub mod plant;
+pub mod run;
 pub mod sensor;
 pub mod sim;
 pub mod trajectory;
