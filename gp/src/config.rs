@@ -44,7 +44,10 @@ pub enum ConfigError {
     UnknownPreset { name: String },
     /// The TOML file could not be read.
     #[error("cannot read config file {path}: {source}")]
-    Read { path: String, source: std::io::Error },
+    Read {
+        path: String,
+        source: std::io::Error,
+    },
     /// The TOML file is not valid TOML or does not fit the configuration schema.
     #[error("config file {path}: {message}")]
     File { path: String, message: String },
@@ -64,11 +67,26 @@ struct Family {
 }
 
 const FAMILIES: [Family; 5] = [
-    Family { prefix: "F", terminals: &[Signal::R, Signal::C, Signal::P, Signal::V, Signal::A] },
-    Family { prefix: "NA", terminals: &[Signal::R, Signal::C, Signal::P, Signal::V] },
-    Family { prefix: "NV", terminals: &[Signal::R, Signal::C, Signal::P, Signal::A] },
-    Family { prefix: "NAV", terminals: &[Signal::R, Signal::C, Signal::P] },
-    Family { prefix: "NAVC", terminals: &[Signal::R, Signal::P] },
+    Family {
+        prefix: "F",
+        terminals: &[Signal::R, Signal::C, Signal::P, Signal::V, Signal::A],
+    },
+    Family {
+        prefix: "NA",
+        terminals: &[Signal::R, Signal::C, Signal::P, Signal::V],
+    },
+    Family {
+        prefix: "NV",
+        terminals: &[Signal::R, Signal::C, Signal::P, Signal::A],
+    },
+    Family {
+        prefix: "NAV",
+        terminals: &[Signal::R, Signal::C, Signal::P],
+    },
+    Family {
+        prefix: "NAVC",
+        terminals: &[Signal::R, Signal::P],
+    },
 ];
 
 /// Families run with real sensors in Table 5.
@@ -94,7 +112,9 @@ pub fn preset_names() -> Vec<String> {
 
 /// The built-in configuration `name` (case-sensitive, e.g. `NA02`, `F01a`).
 pub fn preset(name: &str) -> Result<RunConfig, ConfigError> {
-    let unknown = || ConfigError::UnknownPreset { name: name.to_string() };
+    let unknown = || ConfigError::UnknownPreset {
+        name: name.to_string(),
+    };
     if !preset_names().iter().any(|n| n == name) {
         return Err(unknown());
     }
@@ -106,34 +126,58 @@ pub fn preset(name: &str) -> Result<RunConfig, ConfigError> {
         },
     };
     let (prefix, digits) = stem.split_at(stem.len() - 2);
-    let family = FAMILIES.iter().find(|f| f.prefix == prefix).ok_or_else(unknown)?;
+    let family = FAMILIES
+        .iter()
+        .find(|f| f.prefix == prefix)
+        .ok_or_else(unknown)?;
     let mutation = match digits {
         "01" => 0.1,
         "02" => 0.2,
         "03" => 0.3,
         _ => return Err(unknown()),
     };
-    let gp = GpParams { terminals: family.terminals.to_vec(), mutation_prob: mutation, ..GpParams::default() };
+    let gp = GpParams {
+        terminals: family.terminals.to_vec(),
+        mutation_prob: mutation,
+        ..GpParams::default()
+    };
     let mut servo = ServoParams::default();
     servo.sensor.kind = sensor;
-    Ok(RunConfig { name: name.to_string(), gp, servo })
+    Ok(RunConfig {
+        name: name.to_string(),
+        gp,
+        servo,
+    })
 }
 
 impl RunConfig {
     /// Builds a configuration: the preset, then the TOML file, then the
     /// `key=value` overrides (TOML values, dotted keys such as
     /// `gp.population=100`; a bare word is taken as a string), then validation.
-    pub fn load(preset_name: &str, file: Option<&Path>, overrides: &[String]) -> Result<RunConfig, ConfigError> {
+    pub fn load(
+        preset_name: &str,
+        file: Option<&Path>,
+        overrides: &[String],
+    ) -> Result<RunConfig, ConfigError> {
         let base = preset(preset_name)?;
         let mut merged = toml::Table::try_from(&base).expect("configurations serialize to TOML");
         if let Some(path) = file {
             let shown = path.display().to_string();
-            let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read { path: shown.clone(), source })?;
-            let table = parse_layer(&text).map_err(|message| ConfigError::File { path: shown, message })?;
+            let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+                path: shown.clone(),
+                source,
+            })?;
+            let table = parse_layer(&text).map_err(|message| ConfigError::File {
+                path: shown,
+                message,
+            })?;
             merge(&mut merged, table);
         }
         for text in overrides {
-            let table = parse_override(text).map_err(|message| ConfigError::Override { text: text.clone(), message })?;
+            let table = parse_override(text).map_err(|message| ConfigError::Override {
+                text: text.clone(),
+                message,
+            })?;
             merge(&mut merged, table);
         }
         let config: RunConfig = toml::Value::Table(merged)
@@ -145,14 +189,23 @@ impl RunConfig {
 
     /// Checks every value of the GP and servo settings.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        if self.name.is_empty() || !self.name.chars().all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c)) {
+        if self.name.is_empty()
+            || !self
+                .name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c))
+        {
             return Err(ConfigError::Invalid(format!(
                 "name must be non-empty and use only letters, digits, `-`, `_` and `.`, got {:?}",
                 self.name
             )));
         }
-        self.gp.validate().map_err(|e| ConfigError::Invalid(e.to_string()))?;
-        self.servo.validate().map_err(|e| ConfigError::Invalid(e.to_string()))?;
+        self.gp
+            .validate()
+            .map_err(|e| ConfigError::Invalid(e.to_string()))?;
+        self.servo
+            .validate()
+            .map_err(|e| ConfigError::Invalid(e.to_string()))?;
         Ok(())
     }
 
@@ -172,7 +225,9 @@ fn parse_layer(text: &str) -> Result<toml::Table, String> {
 /// Parses `key=value` as a one-line TOML document; a value that is not TOML
 /// (such as `real-a`) is taken as a string.
 fn parse_override(text: &str) -> Result<toml::Table, String> {
-    let (key, value) = text.split_once('=').ok_or("expected KEY=VALUE, e.g. gp.population=100")?;
+    let (key, value) = text
+        .split_once('=')
+        .ok_or("expected KEY=VALUE, e.g. gp.population=100")?;
     let (key, value) = (key.trim(), value.trim());
     if key.is_empty() {
         return Err("empty key".into());
@@ -180,8 +235,10 @@ fn parse_override(text: &str) -> Result<toml::Table, String> {
     let doc = format!("{key} = {value}");
     let table = match toml::from_str::<toml::Table>(&doc) {
         Ok(t) => t,
-        Err(_) => toml::from_str::<toml::Table>(&format!("{key} = {}", toml::Value::String(value.into())))
-            .map_err(|e| e.message().to_string())?,
+        Err(_) => {
+            toml::from_str::<toml::Table>(&format!("{key} = {}", toml::Value::String(value.into())))
+                .map_err(|e| e.message().to_string())?
+        }
     };
     toml::from_str::<RunConfig>(&toml::to_string(&table).map_err(|e| e.to_string())?)
         .map_err(|e| e.message().to_string())?;
@@ -248,18 +305,35 @@ mod tests {
         assert_eq!(c.gp.terminals.len(), 5);
         assert_eq!(c.gp.mutation_prob, 0.1);
         assert_eq!(c.servo.sensor.kind, SensorKind::RealB);
-        assert_eq!(preset("NA02a").unwrap().servo.sensor.kind, SensorKind::RealA);
-        assert!(matches!(preset("NV01a"), Err(ConfigError::UnknownPreset { .. })));
-        assert!(matches!(preset("NA04"), Err(ConfigError::UnknownPreset { .. })));
+        assert_eq!(
+            preset("NA02a").unwrap().servo.sensor.kind,
+            SensorKind::RealA
+        );
+        assert!(matches!(
+            preset("NV01a"),
+            Err(ConfigError::UnknownPreset { .. })
+        ));
+        assert!(matches!(
+            preset("NA04"),
+            Err(ConfigError::UnknownPreset { .. })
+        ));
     }
 
     #[test]
     fn layers_override_in_order() {
         let dir = tempfile::tempdir().unwrap();
         let file = dir.path().join("c.toml");
-        std::fs::write(&file, "[gp]\npopulation = 50\ngenerations = 7\n[servo.plant]\nstatic_friction = 2.5\n").unwrap();
-        let c = RunConfig::load("NA01", Some(&file), &["gp.generations=3".into(), "servo.sensor.kind=real-b".into()])
-            .unwrap();
+        std::fs::write(
+            &file,
+            "[gp]\npopulation = 50\ngenerations = 7\n[servo.plant]\nstatic_friction = 2.5\n",
+        )
+        .unwrap();
+        let c = RunConfig::load(
+            "NA01",
+            Some(&file),
+            &["gp.generations=3".into(), "servo.sensor.kind=real-b".into()],
+        )
+        .unwrap();
         assert_eq!(c.gp.population, 50);
         assert_eq!(c.gp.generations, 3);
         assert_eq!(c.gp.mutation_prob, 0.1);
@@ -272,18 +346,31 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let file = dir.path().join("bad.toml");
         std::fs::write(&file, "[gp]\npopulaton = 50\n").unwrap();
-        let e = RunConfig::load("NA02", Some(&file), &[]).unwrap_err().to_string();
-        assert!(e.contains("bad.toml") && e.contains("populaton") && e.contains("line 2"), "{e}");
+        let e = RunConfig::load("NA02", Some(&file), &[])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("bad.toml") && e.contains("populaton") && e.contains("line 2"),
+            "{e}"
+        );
 
         std::fs::write(&file, "[gp]\npopulation = \"many\"\n").unwrap();
-        let e = RunConfig::load("NA02", Some(&file), &[]).unwrap_err().to_string();
+        let e = RunConfig::load("NA02", Some(&file), &[])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("population") && e.contains("line 2"), "{e}");
 
-        let e = RunConfig::load("NA02", None, &["gp.population=1".into()]).unwrap_err().to_string();
+        let e = RunConfig::load("NA02", None, &["gp.population=1".into()])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("population"), "{e}");
-        let e = RunConfig::load("NA02", None, &["gp.nope=1".into()]).unwrap_err().to_string();
+        let e = RunConfig::load("NA02", None, &["gp.nope=1".into()])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("nope"), "{e}");
-        let e = RunConfig::load("NA02", None, &["population".into()]).unwrap_err().to_string();
+        let e = RunConfig::load("NA02", None, &["population".into()])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("KEY=VALUE"), "{e}");
     }
 

@@ -12,7 +12,17 @@ use crate::engine::Evaluator;
 use crate::sim::{Outcome, Scenario, simulate};
 
 /// Which controller back end runs the trees.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize, clap::ValueEnum)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    Default,
+    serde::Serialize,
+    serde::Deserialize,
+    clap::ValueEnum,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum EvalEngine {
     /// The reference tree interpreter.
@@ -59,6 +69,10 @@ impl Evaluator for SimEvaluator {
     fn evaluate(&self, trees: &[&Tree]) -> Vec<f64> {
         // One tree per task: simulations cost about the same, and rayon's
         // work stealing evens out the rest.
-        trees.par_iter().with_max_len(1).map(|t| self.outcome(t).j).collect()
+        trees
+            .par_iter()
+            .with_max_len(1)
+            .map(|t| self.outcome(t).j)
+            .collect()
     }
 }

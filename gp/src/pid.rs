@@ -8,11 +8,9 @@
 //!
 //! Choices SPEC leaves open:
 //! - `settling_time_grid(from, to, step)` computes every value from its own
-//!   integer index, never by accumulation: when `from` is a whole number of
-//!   steps (within 1e-9), the values are `i·step` for i = from/step, … (so the
-//!   default grid is 5·0.01, 6·0.01, …, 300·0.01, most of them the nearest
-//!   double to the decimal; 57·0.01 is 0.5700000000000001); otherwise they are
-//!   `from + i·step`, i = 0, 1, …. Values up to `to + 1e-9` are included. A
+//!   integer index, never by accumulation: `(n₀ + i)/100` for the default
+//!   step 0.01 (the correctly rounded decimals, 0.57 itself), `(n₀ + i)·step`
+//!   for other on-grid starts, else `from + i·step`. Values up to `to + 1e-9` are included. A
 //!   non-finite or non-positive step, or `to < from`, gives an empty grid.
 //! - [`best`] ignores nothing: invalid runs have J = +∞ and lose to every valid one.
 
@@ -98,20 +96,25 @@ pub struct SweepPoint {
 }
 
 /// Settling times `from + i·step` up to `to` (inclusive within 1e-9).
+///
+/// When the step is the reciprocal of a whole number (0.01 = 1/100) and
+/// `from` lies on the grid, point i is computed as `(n₀ + i) / 100`, the
+/// correctly rounded decimal, so the grid holds 0.57 itself and not
+/// 57 · 0.01 = 0.5700000000000001.
 pub fn settling_time_grid(from: f64, to: f64, step: f64) -> Vec<f64> {
     if !(from.is_finite() && to.is_finite() && step.is_finite() && step > 0.0 && to >= from) {
         return Vec::new();
     }
     let count = ((to - from) / step + 1e-9).floor() as usize + 1;
+    let per_unit = (1.0 / step).round();
+    let reciprocal = per_unit >= 1.0 && ((1.0 / step) - per_unit).abs() <= 1e-9 * per_unit;
     let first_index = (from / step).round();
     let on_grid = (from / step - first_index).abs() <= 1e-9 * first_index.abs().max(1.0);
     (0..count)
-        .map(|i| {
-            if on_grid {
-                (first_index + i as f64) * step
-            } else {
-                from + i as f64 * step
-            }
+        .map(|i| match (on_grid, reciprocal) {
+            (true, true) => (first_index + i as f64) / per_unit,
+            (true, false) => (first_index + i as f64) * step,
+            _ => from + i as f64 * step,
         })
         .filter(|&ts| ts <= to + 1e-9)
         .collect()
@@ -214,8 +217,9 @@ mod tests {
         assert_eq!(g[1], 0.06);
         assert_eq!(g[295], 3.0);
         for (i, &ts) in g.iter().enumerate() {
-            assert_eq!(ts, (5 + i) as f64 * 0.01);
+            assert_eq!(ts, (5 + i) as f64 / 100.0);
         }
+        assert!(g.contains(&0.57), "the grid holds the decimal 0.57");
         assert_eq!(settling_time_grid(1.0, 1.0, 0.1), vec![1.0]);
         assert_eq!(settling_time_grid(0.0, 0.3, 0.1).len(), 4);
         // Off the step grid: counted from `from`.

@@ -121,11 +121,16 @@ pub fn execute(
     if run_file.exists() && !options.force {
         return Err(RunError::Exists(options.out_dir.clone()));
     }
-    std::fs::create_dir_all(&options.out_dir)
-        .map_err(|e| std::io::Error::new(e.kind(), format!("cannot create {}: {e}", options.out_dir.display())))?;
+    std::fs::create_dir_all(&options.out_dir).map_err(|e| {
+        std::io::Error::new(
+            e.kind(),
+            format!("cannot create {}: {e}", options.out_dir.display()),
+        )
+    })?;
     let scenario = Scenario::new(&config.servo)?;
     let evaluator = SimEvaluator::new(scenario, options.engine);
-    let mut engine = Engine::new(config.gp.clone(), seed).map_err(|e| crate::config::ConfigError::Invalid(e.to_string()))?;
+    let mut engine = Engine::new(config.gp.clone(), seed)
+        .map_err(|e| crate::config::ConfigError::Invalid(e.to_string()))?;
 
     let start = Instant::now();
     let summary = engine.run(&evaluator, observer);
@@ -168,13 +173,17 @@ fn best_record(evaluator: &SimEvaluator, best: &Individual, generation: usize) -
 pub fn write_run_dir(dir: &Path, record: &RunRecord) -> std::io::Result<()> {
     let mut json = serde_json::to_string_pretty(record).map_err(std::io::Error::other)?;
     json.push('\n');
-    write_atomic(&dir.join(CHAMPION_FILE), format!("{}\n", record.best.expr).as_bytes())?;
+    write_atomic(
+        &dir.join(CHAMPION_FILE),
+        format!("{}\n", record.best.expr).as_bytes(),
+    )?;
     write_atomic(&dir.join(RUN_FILE), json.as_bytes())
 }
 
 /// Reads a run directory's record.
 pub fn read_run(dir: &Path) -> Result<RunRecord, String> {
     let path = dir.join(RUN_FILE);
-    let text = std::fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
 }

@@ -51,7 +51,15 @@ pub fn run(a: EvalArgs) -> anyhow::Result<ExitCode> {
     } else {
         println!("controller     {tree}");
         println!("nodes, depth   {}, {}", tree.len(), tree.depth());
-        println!("J              {:.6e}{}", outcome.j, if outcome.penalized { "  (penalized)" } else { "" });
+        println!(
+            "J              {:.6e}{}",
+            outcome.j,
+            if outcome.penalized {
+                "  (penalized)"
+            } else {
+                ""
+            }
+        );
         println!("MSE            {:.6e}", outcome.mse);
         println!("zero crossings {}", outcome.zero_crossings);
         if !outcome.valid {

@@ -108,10 +108,19 @@ pub fn run(a: EvolveArgs) -> anyhow::Result<ExitCode> {
 
     if let Some(t) = a.threads {
         anyhow::ensure!(t >= 1, "--threads must be at least 1");
-        rayon::ThreadPoolBuilder::new().num_threads(t).build_global()?;
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(t)
+            .build_global()?;
     }
-    let out_dir = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(format!("{}-seed{}", config.name, a.seed)));
-    let options = RunOptions { out_dir: out_dir.clone(), engine: a.engine, force: a.force };
+    let out_dir = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("runs").join(format!("{}-seed{}", config.name, a.seed)));
+    let options = RunOptions {
+        out_dir: out_dir.clone(),
+        engine: a.engine,
+        force: a.force,
+    };
 
     let bar = ProgressBar::new(config.gp.generations as u64);
     bar.set_style(
@@ -119,7 +128,11 @@ pub fn run(a: EvolveArgs) -> anyhow::Result<ExitCode> {
             .expect("valid template")
             .progress_chars("=> "),
     );
-    let mut progress = Progress { bar, start: Instant::now(), evaluations: 0 };
+    let mut progress = Progress {
+        bar,
+        start: Instant::now(),
+        evaluations: 0,
+    };
     let record = execute(&config, a.seed, &options, &mut progress)?;
     progress.bar.finish_and_clear();
 
@@ -137,15 +150,35 @@ pub fn run(a: EvolveArgs) -> anyhow::Result<ExitCode> {
             "run_dir": out_dir.display().to_string(),
         }));
     } else {
-        println!("configuration  {} (seed {})", record.config.name, record.seed);
-        println!("best J         {:.6e} (generation {})", record.best.j, record.best.generation);
+        println!(
+            "configuration  {} (seed {})",
+            record.config.name, record.seed
+        );
+        println!(
+            "best J         {:.6e} (generation {})",
+            record.best.j, record.best.generation
+        );
         println!("zero crossings {}", record.best.zero_crossings);
-        println!("best tree      {} nodes, depth {}", record.best.size, record.best.depth);
+        println!(
+            "best tree      {} nodes, depth {}",
+            record.best.size, record.best.depth
+        );
         println!("best           {}", record.best.expr);
-        println!("generations    {}{}", record.generations, if record.ideal_found { " (ideal found)" } else { "" });
+        println!(
+            "generations    {}{}",
+            record.generations,
+            if record.ideal_found {
+                " (ideal found)"
+            } else {
+                ""
+            }
+        );
         println!(
             "evaluations    {} in {:.1} s ({:.0}/s, {} threads)",
-            record.evaluations, record.timing.wall_s, record.timing.evals_per_s, record.timing.threads
+            record.evaluations,
+            record.timing.wall_s,
+            record.timing.evals_per_s,
+            record.timing.threads
         );
         println!("run directory  {}", out_dir.display());
     }

@@ -31,7 +31,10 @@ enum Command {
 
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
-    match cli.command.unwrap_or(Command::Evolve(evolve::EvolveArgs::default())) {
+    match cli
+        .command
+        .unwrap_or(Command::Evolve(evolve::EvolveArgs::default()))
+    {
         Command::Evolve(a) => evolve::run(a),
         Command::Eval(a) => eval::run(a),
         Command::Pid(a) => pid::run(a),
@@ -46,5 +49,7 @@ fn print_json(value: &serde_json::Value) {
 
 /// A finite number as JSON, and `null` for ±∞ or NaN.
 fn num(x: f64) -> serde_json::Value {
-    serde_json::Number::from_f64(x).map(serde_json::Value::Number).unwrap_or(serde_json::Value::Null)
+    serde_json::Number::from_f64(x)
+        .map(serde_json::Value::Number)
+        .unwrap_or(serde_json::Value::Null)
 }

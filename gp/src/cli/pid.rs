@@ -18,7 +18,12 @@ const PAPER_PID_TS: f64 = 0.57;
 #[derive(Debug, Args)]
 pub struct PidArgs {
     /// Settling time t_s in seconds (gains from eq. 5).
-    #[arg(long, default_value_t = 0.57, conflicts_with = "sweep")]
+    #[arg(
+        long,
+        default_value_t = 0.57,
+        conflicts_with = "sweep",
+        allow_negative_numbers = true
+    )]
     ts: f64,
     /// Sweep t_s over a grid and report J(t_s) and its minimum.
     #[arg(long)]
@@ -44,14 +49,22 @@ pub fn run(a: PidArgs) -> anyhow::Result<ExitCode> {
     let plant = &scenario.params().plant;
     if a.sweep {
         anyhow::ensure!(
-            a.from > 0.0 && a.to >= a.from && a.step > 0.0 && a.from.is_finite() && a.to.is_finite(),
+            a.from > 0.0
+                && a.to >= a.from
+                && a.step > 0.0
+                && a.from.is_finite()
+                && a.to.is_finite(),
             "--from, --to, --step: need 0 < from <= to and step > 0, got {} {} {}",
             a.from,
             a.to,
             a.step
         );
         let grid = settling_time_grid(a.from, a.to, a.step);
-        anyhow::ensure!(grid.len() <= 1_000_000, "--step: the sweep would have {} points", grid.len());
+        anyhow::ensure!(
+            grid.len() <= 1_000_000,
+            "--step: the sweep would have {} points",
+            grid.len()
+        );
         let points = sweep(&scenario, &grid);
         let best = best(&points).expect("the grid is not empty");
         if a.json {
@@ -67,16 +80,33 @@ pub fn run(a: PidArgs) -> anyhow::Result<ExitCode> {
         } else {
             println!("{:>6}  {:>13}  {:>5}", "t_s", "J", "Z");
             for p in &points {
-                let mark = if std::ptr::eq(p, best) { "  <- minimum" } else { "" };
-                println!("{:>6.2}  {:>13.6e}  {:>5}{mark}", p.ts, p.outcome.j, p.outcome.zero_crossings);
+                let mark = if std::ptr::eq(p, best) {
+                    "  <- minimum"
+                } else {
+                    ""
+                };
+                println!(
+                    "{:>6.2}  {:>13.6e}  {:>5}{mark}",
+                    p.ts, p.outcome.j, p.outcome.zero_crossings
+                );
             }
-            println!("minimum: J = {:.6e} at t_s = {:.2} s", best.outcome.j, best.ts);
+            println!(
+                "minimum: J = {:.6e} at t_s = {:.2} s",
+                best.outcome.j, best.ts
+            );
             println!("paper (reference only): J = {PAPER_PID_J:e} at t_s = {PAPER_PID_TS} s");
         }
     } else {
-        anyhow::ensure!(a.ts > 0.0 && a.ts.is_finite(), "--ts must be a positive number of seconds, got {}", a.ts);
+        anyhow::ensure!(
+            a.ts > 0.0 && a.ts.is_finite(),
+            "--ts must be a positive number of seconds, got {}",
+            a.ts
+        );
         let gains = PidGains::from_settling_time(a.ts, plant);
-        let outcome = simulate(&scenario, &mut Pid::new(gains, scenario.params().clock.control_period));
+        let outcome = simulate(
+            &scenario,
+            &mut Pid::new(gains, scenario.params().clock.control_period),
+        );
         if a.json {
             print_json(&json!({
                 "ts": a.ts,
@@ -88,8 +118,19 @@ pub fn run(a: PidArgs) -> anyhow::Result<ExitCode> {
             }));
         } else {
             println!("t_s            {} s", a.ts);
-            println!("gains          kp = {:.6}, ki = {:.6}, kd = {:.6}", gains.kp, gains.ki, gains.kd);
-            println!("J              {:.6e}{}", outcome.j, if outcome.penalized { "  (penalized)" } else { "" });
+            println!(
+                "gains          kp = {:.6}, ki = {:.6}, kd = {:.6}",
+                gains.kp, gains.ki, gains.kd
+            );
+            println!(
+                "J              {:.6e}{}",
+                outcome.j,
+                if outcome.penalized {
+                    "  (penalized)"
+                } else {
+                    ""
+                }
+            );
             println!("zero crossings {}", outcome.zero_crossings);
         }
     }

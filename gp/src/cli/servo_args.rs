@@ -42,7 +42,8 @@ pub struct ServoArgs {
 impl ServoArgs {
     /// The configuration with the sensor and trajectory options applied.
     pub fn run_config(&self) -> anyhow::Result<RunConfig> {
-        let mut config = RunConfig::load(&self.config, self.config_file.as_deref(), &self.overrides)?;
+        let mut config =
+            RunConfig::load(&self.config, self.config_file.as_deref(), &self.overrides)?;
         apply(&mut config.servo, self.sensor, self.trajectory.as_deref())?;
         config.validate()?;
         Ok(config)
@@ -56,7 +57,11 @@ impl ServoArgs {
 }
 
 /// Applies `--sensor` and `--trajectory` to servo parameters.
-pub fn apply(servo: &mut ServoParams, sensor: Option<SensorArg>, trajectory: Option<&str>) -> anyhow::Result<()> {
+pub fn apply(
+    servo: &mut ServoParams,
+    sensor: Option<SensorArg>,
+    trajectory: Option<&str>,
+) -> anyhow::Result<()> {
     if let Some(s) = sensor {
         servo.sensor.kind = match s {
             SensorArg::Ideal => SensorKind::Ideal,

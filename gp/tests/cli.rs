@@ -6,25 +6,43 @@ use std::process::{Command, Output};
 use serde_json::Value;
 
 fn servogp(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_servogp")).args(args).current_dir(cwd).output().expect("servogp runs")
+    Command::new(env!("CARGO_BIN_EXE_servogp"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("servogp runs")
 }
 
 fn json_of(out: &Output) -> Value {
-    assert!(out.status.success(), "servogp failed: {}", String::from_utf8_lossy(&out.stderr));
-    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("not JSON ({e}): {}", String::from_utf8_lossy(&out.stdout)))
+    assert!(
+        out.status.success(),
+        "servogp failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout)
+        .unwrap_or_else(|e| panic!("not JSON ({e}): {}", String::from_utf8_lossy(&out.stdout)))
 }
 
 /// The parts of run.json that must not depend on threads, engine or machine.
 fn deterministic_part(run_dir: &Path) -> Value {
-    let mut v: Value = serde_json::from_str(&std::fs::read_to_string(run_dir.join("run.json")).unwrap()).unwrap();
-    v.as_object_mut().unwrap().remove("timing").expect("run.json has a timing section");
+    let mut v: Value =
+        serde_json::from_str(&std::fs::read_to_string(run_dir.join("run.json")).unwrap()).unwrap();
+    v.as_object_mut()
+        .unwrap()
+        .remove("timing")
+        .expect("run.json has a timing section");
     v
 }
 
 #[test]
 fn short_evolve_writes_a_complete_run_directory() {
     let dir = tempfile::tempdir().unwrap();
-    let out = servogp(&["evolve", "--pop", "30", "--gens", "3", "--seed", "5", "--out", "r", "--json"], dir.path());
+    let out = servogp(
+        &[
+            "evolve", "--pop", "30", "--gens", "3", "--seed", "5", "--out", "r", "--json",
+        ],
+        dir.path(),
+    );
     let v = json_of(&out);
     assert!(v["best_j"].as_f64().unwrap() >= 0.0);
     assert_eq!(v["generations"], 3);
@@ -46,7 +64,12 @@ fn short_evolve_writes_a_complete_run_directory() {
     assert_eq!(e["j"], v["best_j"]);
 
     // A finished run is not overwritten by accident.
-    let again = servogp(&["evolve", "--pop", "30", "--gens", "3", "--seed", "5", "--out", "r"], dir.path());
+    let again = servogp(
+        &[
+            "evolve", "--pop", "30", "--gens", "3", "--seed", "5", "--out", "r",
+        ],
+        dir.path(),
+    );
     assert_eq!(again.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
 }
@@ -56,15 +79,42 @@ fn same_seed_same_run_with_one_and_two_threads() {
     let dir = tempfile::tempdir().unwrap();
     for t in ["1", "2"] {
         let out = servogp(
-            &["evolve", "--config", "F02", "--pop", "40", "--gens", "4", "--seed", "11", "--threads", t, "--out", t, "--json"],
+            &[
+                "evolve",
+                "--config",
+                "F02",
+                "--pop",
+                "40",
+                "--gens",
+                "4",
+                "--seed",
+                "11",
+                "--threads",
+                t,
+                "--out",
+                t,
+                "--json",
+            ],
             dir.path(),
         );
         json_of(&out);
     }
-    assert_eq!(deterministic_part(&dir.path().join("1")), deterministic_part(&dir.path().join("2")));
-    let other = servogp(&["evolve", "--config", "F02", "--pop", "40", "--gens", "4", "--seed", "12", "--out", "3", "--json"], dir.path());
+    assert_eq!(
+        deterministic_part(&dir.path().join("1")),
+        deterministic_part(&dir.path().join("2"))
+    );
+    let other = servogp(
+        &[
+            "evolve", "--config", "F02", "--pop", "40", "--gens", "4", "--seed", "12", "--out",
+            "3", "--json",
+        ],
+        dir.path(),
+    );
     json_of(&other);
-    assert_ne!(deterministic_part(&dir.path().join("1")), deterministic_part(&dir.path().join("3")));
+    assert_ne!(
+        deterministic_part(&dir.path().join("1")),
+        deterministic_part(&dir.path().join("3"))
+    );
 }
 
 #[test]
@@ -77,10 +127,16 @@ fn pid_reports_json() {
     assert_eq!(v["ts"], 2.0);
     assert!(v["j"].as_f64().unwrap() > 0.0);
 
-    let s = json_of(&servogp(&["pid", "--sweep", "--from", "0.5", "--to", "0.6", "--json"], dir.path()));
+    let s = json_of(&servogp(
+        &["pid", "--sweep", "--from", "0.5", "--to", "0.6", "--json"],
+        dir.path(),
+    ));
     let points = s["points"].as_array().unwrap();
     assert_eq!(points.len(), 11);
-    let min = points.iter().map(|p| p["j"].as_f64().unwrap()).fold(f64::INFINITY, f64::min);
+    let min = points
+        .iter()
+        .map(|p| p["j"].as_f64().unwrap())
+        .fold(f64::INFINITY, f64::min);
     assert_eq!(s["best"]["j"].as_f64().unwrap(), min);
 }
 
@@ -88,22 +144,34 @@ fn pid_reports_json() {
 fn eval_writes_a_trace_and_takes_sensors_and_trajectories() {
     let dir = tempfile::tempdir().unwrap();
     let expr = "(- (* 600 (- R P)) (* 40 V))";
-    let v = json_of(&servogp(&["eval", "--expr", expr, "--trace", "t.csv", "--json"], dir.path()));
+    let v = json_of(&servogp(
+        &["eval", "--expr", expr, "--trace", "t.csv", "--json"],
+        dir.path(),
+    ));
     assert!(v["j"].as_f64().unwrap() > 0.0);
     let trace = std::fs::read_to_string(dir.path().join("t.csv")).unwrap();
     let mut lines = trace.lines();
     assert!(lines.next().unwrap().starts_with("t,reference,position"));
-    assert_eq!(lines.count(), 10_000);
+    assert_eq!(lines.count(), 10_001, "K + 1 rows: the last holds p_K");
 
     let ideal = json_of(&servogp(&["eval", "--expr", expr, "--json"], dir.path()));
-    let real = json_of(&servogp(&["eval", "--expr", expr, "--sensor", "real-a", "--json"], dir.path()));
+    let real = json_of(&servogp(
+        &["eval", "--expr", expr, "--sensor", "real-a", "--json"],
+        dir.path(),
+    ));
     assert_ne!(ideal["j"], real["j"]);
 
     std::fs::write(dir.path().join("ramp.csv"), "t,p\n0,0\n2,0.2\n").unwrap();
-    let csv = json_of(&servogp(&["eval", "--expr", expr, "--trajectory", "ramp.csv", "--json"], dir.path()));
+    let csv = json_of(&servogp(
+        &["eval", "--expr", expr, "--trajectory", "ramp.csv", "--json"],
+        dir.path(),
+    ));
     assert!(csv["j"].as_f64().unwrap() > 0.0);
     for t in ["composite-a", "composite-b"] {
-        json_of(&servogp(&["eval", "--expr", expr, "--trajectory", t, "--json"], dir.path()));
+        json_of(&servogp(
+            &["eval", "--expr", expr, "--trajectory", t, "--json"],
+            dir.path(),
+        ));
     }
 }
 
@@ -113,17 +181,27 @@ fn bad_input_fails_cleanly_with_exit_code_2() {
     for (args, needle) in [
         (vec!["eval", "--expr", "(+ R X)"], "unknown symbol `X`"),
         (vec!["eval", "--expr", "(- R)"], "column 1"),
-        (vec!["eval", "--expr", "R", "--trajectory", "nowhere"], "unknown trajectory"),
-        (vec!["eval", "--expr", "R", "--trajectory", "missing.csv"], "missing.csv"),
+        (
+            vec!["eval", "--expr", "R", "--trajectory", "nowhere"],
+            "unknown trajectory",
+        ),
+        (
+            vec!["eval", "--expr", "R", "--trajectory", "missing.csv"],
+            "missing.csv",
+        ),
         (vec!["evolve", "--config", "XX01"], "unknown configuration"),
         (vec!["evolve", "--pop", "1"], "population"),
         (vec!["evolve", "--set", "gp.bogus=1"], "bogus"),
-        (vec!["pid", "--ts", "-1"], "--ts"),
+        (vec!["pid", "--ts=-1"], "--ts"),
+        (vec!["pid", "--sweep", "--step=0"], "--step"),
     ] {
         let out = servogp(&args, dir.path());
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
-        assert!(err.contains(needle), "{args:?}: expected `{needle}` in: {err}");
+        assert!(
+            err.contains(needle),
+            "{args:?}: expected `{needle}` in: {err}"
+        );
         assert!(!err.contains("panicked"), "{args:?}: {err}");
     }
 }
