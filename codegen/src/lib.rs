@@ -16,4 +16,5 @@ pub mod tree;
 pub use controller::Controller;
 pub use interp::Interpreter;
 pub use sexpr::{ParseError, parse, print};
+pub use simplify::{Canonical, LinearTerm, simplify};
 pub use tree::{Node, Signal, Signals, Tree};

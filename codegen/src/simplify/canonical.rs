@@ -5,6 +5,12 @@
 //! This type is the contract between the simplifier, the emitter, the reader
 //! and the diff: all of them speak in `Canonical`.
 
+use std::fmt;
+use std::fmt::Write as _;
+
+use super::form_of;
+use super::rules::Simplifier;
+use crate::sexpr::{format_constant, print};
 use crate::tree::{Signal, Tree};
 
 /// One linear term `coef · z^-delay signal`.
@@ -32,4 +38,116 @@ pub struct Canonical {
     pub linear: Vec<LinearTerm>,
     /// The nonlinear remainder `N`, if any.
     pub nonlinear: Option<Tree>,
+}
+
+impl Canonical {
+    /// An evaluable tree with the same behaviour: `c₀ + Σ coef·U^d(s) + N`,
+    /// with the constant first, the linear terms in `(signal, delay)` order,
+    /// and delays nested Horner-style (`L₀ + U(L₁ + U(…))`) so that each
+    /// level of delay costs one `U` node in all.
+    pub fn to_tree(&self) -> Tree {
+        let mut s = Simplifier::new();
+        let form = form_of(&mut s, self);
+        let id = s.expr(&form);
+        s.dag.to_tree(id)
+    }
+
+    /// Number of nodes of [`Canonical::to_tree`].
+    pub fn node_count(&self) -> usize {
+        self.to_tree().len()
+    }
+
+    /// True when there is no nonlinear remainder.
+    pub fn is_affine(&self) -> bool {
+        self.nonlinear.is_none()
+    }
+
+    /// The controller as a difference equation, e.g.
+    /// `u[k] = 3 + 600·R[k] - 600·P[k] - 40·V[k-1] + N[k]`, followed by a
+    /// second line `N[k] = <s-expression>` when there is a nonlinear part.
+    pub fn difference_equation(&self) -> String {
+        let mut out = String::from("u[k] =");
+        let mut first = true;
+        let mut push = |out: &mut String, negative: bool, text: &str| {
+            match (first, negative) {
+                (true, false) => out.push(' '),
+                (true, true) => out.push_str(" -"),
+                (false, false) => out.push_str(" + "),
+                (false, true) => out.push_str(" - "),
+            }
+            out.push_str(text);
+            first = false;
+        };
+        let has_terms = !self.linear.is_empty() || self.nonlinear.is_some();
+        if self.constant != 0.0 || !has_terms {
+            if has_terms {
+                let negative = self.constant < 0.0;
+                push(&mut out, negative, &format_constant(self.constant.abs()));
+            } else {
+                push(&mut out, false, &format_constant(self.constant));
+            }
+        }
+        for t in &self.linear {
+            let at = if t.delay == 0 {
+                format!("{}[k]", t.signal)
+            } else {
+                format!("{}[k-{}]", t.signal, t.delay)
+            };
+            let m = t.coef.abs();
+            let text = if m == 1.0 {
+                at
+            } else {
+                format!("{}·{at}", format_constant(m))
+            };
+            push(&mut out, t.coef < 0.0, &text);
+        }
+        if let Some(n) = &self.nonlinear {
+            push(&mut out, false, "N[k]");
+            let _ = write!(out, "\nN[k] = {}", print(n));
+        }
+        out
+    }
+
+    /// The linear part as an aligned table with the columns signal, delay
+    /// and coefficient; the constant is the row `1` with delay `-`.
+    pub fn linear_table(&self) -> String {
+        let mut rows: Vec<[String; 3]> =
+            vec![["signal".into(), "delay".into(), "coefficient".into()]];
+        if self.constant != 0.0 {
+            rows.push(["1".into(), "-".into(), format_constant(self.constant)]);
+        }
+        for t in &self.linear {
+            rows.push([
+                t.signal.name().into(),
+                t.delay.to_string(),
+                format_constant(t.coef),
+            ]);
+        }
+        let widths: Vec<usize> = (0..3)
+            .map(|c| rows.iter().map(|r| r[c].chars().count()).max().unwrap_or(0))
+            .collect();
+        let mut out = String::new();
+        for r in &rows {
+            // Text columns left-aligned, the coefficient right-aligned.
+            let line = format!(
+                "{:<w0$}  {:>w1$}  {:>w2$}",
+                r[0],
+                r[1],
+                r[2],
+                w0 = widths[0],
+                w1 = widths[1],
+                w2 = widths[2]
+            );
+            out.push_str(line.trim_end());
+            out.push('\n');
+        }
+        out
+    }
+}
+
+impl fmt::Display for Canonical {
+    /// One line: the s-expression of [`Canonical::to_tree`].
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&print(&self.to_tree()))
+    }
 }
