@@ -80,8 +80,10 @@ pub(crate) fn build(dag: &mut Dag, form: &Form, step: Id) -> Id {
         })
     });
 
-    // Horner in z⁻¹, from the deepest level outwards.
-    let mut inner: Option<(u64, Id)> = None;
+    // Horner in z⁻¹, from the deepest level outwards. Each level's sum
+    // may come back negated (all its summands negative), so that the level
+    // above subtracts it: `(- P (U V))` rather than `(+ P (U (* -1 V)))`.
+    let mut inner: Option<(u64, Signed)> = None;
     let mut end = items.len();
     while end > 0 {
         let level = items[end - 1].0;
@@ -90,12 +92,27 @@ pub(crate) fn build(dag: &mut Dag, form: &Form, step: Id) -> Id {
             start -= 1;
         }
         let pieces: Vec<Piece> = items[start..end].iter().map(|(_, p, _)| *p).collect();
-        let tail = inner.map(|(l, id)| dag.delayed(id, l - level));
+        let tail = inner.map(|(l, sum)| Signed {
+            id: dag.delayed(sum.id, l - level),
+            negative: sum.negative,
+        });
         inner = Some((level, sum_level(dag, &pieces, tail)));
         end = start;
     }
-    let (level, id) = inner.expect("a non-constant form has terms");
-    dag.delayed(id, level)
+    let (level, sum) = inner.expect("a non-constant form has terms");
+    let id = dag.delayed(sum.id, level);
+    if sum.negative {
+        negate_first(dag, id)
+    } else {
+        id
+    }
+}
+
+/// A node entering a sum with a sign.
+#[derive(Clone, Copy, Debug)]
+struct Signed {
+    id: Id,
+    negative: bool,
 }
 
 /// The rank of a signal leaf, for ordering linear terms.
@@ -117,20 +134,22 @@ fn magnitude(dag: &mut Dag, leaf: Id, coef: f64) -> Id {
     }
 }
 
-/// Sums one level's pieces (already in canonical order) and the delayed tail.
-fn sum_level(dag: &mut Dag, pieces: &[Piece], tail: Option<Id>) -> Id {
+/// Sums one level's pieces (already in canonical order) and the delayed
+/// tail. The result is negated when every summand is negative.
+fn sum_level(dag: &mut Dag, pieces: &[Piece], tail: Option<Signed>) -> Signed {
     // Group the scaled pieces by coefficient magnitude, keeping the
     // position of each group's first member; a group of two or more with a
     // magnitude other than 1 becomes `(* m (± a b …))`.
     let mut groups: Vec<(f64, Vec<(Id, bool)>)> = Vec::new();
     let mut group_of: HashMap<u64, usize> = HashMap::new();
-    let mut summands: Vec<Summand> = Vec::with_capacity(pieces.len() + 1);
+    let mut order: Vec<Slot> = Vec::with_capacity(pieces.len() + 1);
     for p in pieces {
         match *p {
-            Piece::Const(c) => summands.push(Summand::Node {
+            // A constant keeps its sign: `(- -3 R)` beats `(* -1 (+ 3 R))`.
+            Piece::Const(c) => order.push(Slot::Node(Signed {
                 id: dag.leaf(Node::Const(c)),
                 negative: false,
-            }),
+            })),
             Piece::Scaled { leaf, coef } => {
                 let m = coef.abs();
                 let negative = coef < 0.0;
@@ -139,85 +158,71 @@ fn sum_level(dag: &mut Dag, pieces: &[Piece], tail: Option<Id>) -> Id {
                     groups[g].1.push((leaf, negative));
                 } else {
                     group_of.insert(m.to_bits(), groups.len());
-                    summands.push(Summand::Group(groups.len()));
+                    order.push(Slot::Group(groups.len()));
                     groups.push((m, vec![(leaf, negative)]));
                 }
             }
         }
     }
+    let mut summands: Vec<Signed> = order
+        .into_iter()
+        .map(|slot| match slot {
+            Slot::Node(s) => s,
+            Slot::Group(g) => {
+                let (m, members) = &groups[g];
+                if let [(leaf, negative)] = members[..] {
+                    return Signed {
+                        id: magnitude(dag, leaf, *m),
+                        negative,
+                    };
+                }
+                // Factor out the magnitude; the inner sum starts with the
+                // first member, and the group takes that member's sign.
+                let flip = members[0].1;
+                let mut inner = members[0].0;
+                for &(leaf, neg) in &members[1..] {
+                    let op = if neg != flip { Node::Sub } else { Node::Add };
+                    inner = dag.node(op, &[inner, leaf]);
+                }
+                let k = dag.leaf(Node::Const(*m));
+                Signed {
+                    id: dag.node(Node::Mul, &[k, inner]),
+                    negative: flip,
+                }
+            }
+        })
+        .collect();
+    summands.extend(tail);
     // Lead with a positive summand when there is one, so that `C − R` reads
-    // `(- C R)` rather than `(+ (* -1 R) C)`; a positive tail leads if
-    // nothing else is positive.
-    let mut tail = tail;
-    let leading_negative = summands
-        .first()
-        .is_some_and(|s| summand_negative(s, &groups));
-    if leading_negative {
-        if let Some(i) = summands.iter().position(|s| !summand_negative(s, &groups)) {
-            let s = summands.remove(i);
-            summands.insert(0, s);
-        } else if let Some(t) = tail.take() {
-            summands.insert(
-                0,
-                Summand::Node {
-                    id: t,
-                    negative: false,
-                },
-            );
-        }
+    // `(- C R)` rather than `(+ (* -1 R) C)`; if none is positive, sum the
+    // negations and hand the sign to the caller.
+    let negated = summands.iter().all(|s| s.negative);
+    if negated {
+        summands.iter_mut().for_each(|s| s.negative = false);
+    } else if let Some(i) = summands.iter().position(|s| !s.negative) {
+        let s = summands.remove(i);
+        summands.insert(0, s);
     }
     let mut acc: Option<Id> = None;
     for s in summands {
-        let (id, negative) = match s {
-            Summand::Node { id, negative } => (id, negative),
-            Summand::Group(g) => {
-                let (m, members) = &groups[g];
-                if members.len() == 1 {
-                    let (leaf, negative) = members[0];
-                    (magnitude(dag, leaf, *m), negative)
-                } else {
-                    // Factor out the magnitude; the inner sum starts positive
-                    // if its first member is, otherwise the group is negated.
-                    let flip = members[0].1;
-                    let mut inner = members[0].0;
-                    for &(leaf, neg) in &members[1..] {
-                        let op = if neg != flip { Node::Sub } else { Node::Add };
-                        inner = dag.node(op, &[inner, leaf]);
-                    }
-                    let k = dag.leaf(Node::Const(*m));
-                    (dag.node(Node::Mul, &[k, inner]), flip)
-                }
-            }
-        };
         acc = Some(match acc {
-            None if negative => negate_first(dag, id),
-            None => id,
+            None => s.id,
             Some(a) => {
-                let op = if negative { Node::Sub } else { Node::Add };
-                dag.node(op, &[a, id])
+                let op = if s.negative { Node::Sub } else { Node::Add };
+                dag.node(op, &[a, s.id])
             }
         });
     }
-    match (acc, tail) {
-        (Some(a), Some(t)) => dag.node(Node::Add, &[a, t]),
-        (Some(a), None) => a,
-        (None, Some(t)) => t,
-        (None, None) => dag.leaf(Node::Const(0.0)),
+    Signed {
+        id: acc.unwrap_or_else(|| dag.leaf(Node::Const(0.0))),
+        negative: negated,
     }
 }
 
-/// Whether a summand enters the sum with a minus sign.
-fn summand_negative(s: &Summand, groups: &[(f64, Vec<(Id, bool)>)]) -> bool {
-    match *s {
-        Summand::Node { negative, .. } => negative,
-        Summand::Group(g) => groups[g].1[0].1,
-    }
-}
-
-/// A summand of a level: a plain node or a coefficient group.
+/// A summand of a level before factoring: a signed node or a coefficient group.
 #[derive(Clone, Copy, Debug)]
-enum Summand {
-    Node { id: Id, negative: bool },
+enum Slot {
+    Node(Signed),
     Group(usize),
 }
 

@@ -1,0 +1,358 @@
+//! Corpus property test of the simplifier: on thousands of random GP-style
+//! trees, the simplified controller must behave like the original (SPEC §11),
+//! simplification must be idempotent, and it should rarely grow a tree.
+//!
+//! Trees come from a seeded ramped half-and-half generator (FULL to depth 8,
+//! GROW to depth 17, terminals R C P V A and integer constants 1..=100, all
+//! seven functions). Each tree runs on its own random finite trace and the
+//! outputs are compared cycle by cycle from k = 0. A difference is explained
+//! only if it falls in one of two categories, checked independently:
+//!
+//! - *non-finite*: an intermediate value of either tree was ±∞ or NaN up to
+//!   the first differing cycle (then `x − x → 0` and friends legitimately
+//!   differ);
+//! - *ill-conditioned*: the original or the simplified tree itself changes its
+//!   output when the inputs are perturbed by a relative 1e-12, i.e. rounding
+//!   noise is amplified (an `I` condition that is rounding noise, `sin` of a
+//!   huge argument, cancellation of huge terms).
+//!
+//! Anything else is *unexplained* and fails the test. The same classifier is
+//! shown to catch deliberately wrong rewrites.
+
+use std::fmt::Write as _;
+
+use codegen::{Canonical, Interpreter, Node, Signal, Signals, Tree, parse, simplify};
+use rand::{RngExt, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+/// Trees in the corpus.
+const TREES: usize = 12_000;
+/// Trees larger than this are drawn again (keeps the test fast).
+const MAX_NODES: usize = 4_000;
+
+/// Draws one tree: FULL fills every level up to `depth`, GROW picks
+/// uniformly among functions and terminals until the depth forces a leaf.
+fn random_tree(rng: &mut Xoshiro256PlusPlus, depth: usize, full: bool) -> Tree {
+    let mut nodes = Vec::new();
+    // Depth levels still available for each subtree to be drawn.
+    let mut todo = vec![depth];
+    while let Some(levels) = todo.pop() {
+        let choices = Node::FUNCTIONS.len() + Signal::ALL.len() + 1;
+        let pick = if levels <= 1 {
+            Node::FUNCTIONS.len() + rng.random_range(0..choices - Node::FUNCTIONS.len())
+        } else if full {
+            rng.random_range(0..Node::FUNCTIONS.len())
+        } else {
+            rng.random_range(0..choices)
+        };
+        let node = if pick < Node::FUNCTIONS.len() {
+            Node::FUNCTIONS[pick]
+        } else if pick < Node::FUNCTIONS.len() + Signal::ALL.len() {
+            Node::Input(Signal::ALL[pick - Node::FUNCTIONS.len()])
+        } else {
+            Node::Const(f64::from(rng.random_range(1..=100u32)))
+        };
+        nodes.push(node);
+        todo.extend(std::iter::repeat_n(levels - 1, node.arity()));
+    }
+    Tree::from_prefix(nodes).expect("the generator builds complete trees")
+}
+
+/// A corpus tree: mostly the paper's initial depths 2..=6, a fifth deeper.
+fn corpus_tree(rng: &mut Xoshiro256PlusPlus) -> Tree {
+    loop {
+        let full = rng.random_bool(0.5);
+        let depth = match (rng.random_bool(0.2), full) {
+            (false, _) => rng.random_range(2..=6),
+            (true, true) => rng.random_range(7..=8),
+            (true, false) => rng.random_range(7..=17),
+        };
+        let tree = random_tree(rng, depth, full);
+        if tree.len() <= MAX_NODES {
+            return tree;
+        }
+    }
+}
+
+/// A random finite trace in ±2 with exact zeros and small integers mixed in.
+fn random_trace(rng: &mut Xoshiro256PlusPlus) -> Vec<Signals> {
+    let len = rng.random_range(50..=200);
+    let mut sample = || match rng.random_range(0..20) {
+        0 => 0.0,
+        1 => f64::from(rng.random_range(-2..=2i32)),
+        _ => rng.random_range(-2.0..2.0),
+    };
+    (0..len)
+        .map(|_| Signals {
+            r: sample(),
+            c: sample(),
+            p: sample(),
+            v: sample(),
+            a: sample(),
+        })
+        .collect()
+}
+
+/// Same value up to rounding: NaN matches NaN, infinities must agree.
+fn close(a: f64, b: f64) -> bool {
+    if a.is_nan() || b.is_nan() {
+        return a.is_nan() && b.is_nan();
+    }
+    if a.is_infinite() || b.is_infinite() {
+        return a == b;
+    }
+    (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1.0)
+}
+
+fn outputs(tree: &Tree, trace: &[Signals]) -> Vec<f64> {
+    let mut it = Interpreter::new(tree);
+    trace.iter().map(|s| it.eval(s)).collect()
+}
+
+/// For each cycle, whether any intermediate value of `tree` has been
+/// non-finite so far (a second evaluator with the same strict semantics that
+/// looks at every node's value).
+fn non_finite_so_far(tree: &Tree, trace: &[Signals]) -> Vec<bool> {
+    let nodes = tree.nodes();
+    let mut state = vec![0.0f64; tree.delay_count()];
+    let mut stack: Vec<f64> = Vec::new();
+    let mut seen = false;
+    let mut flags = Vec::with_capacity(trace.len());
+    for s in trace {
+        stack.clear();
+        let mut slot = state.len();
+        for n in nodes.iter().rev() {
+            let v = match *n {
+                Node::Const(c) => c,
+                Node::Input(sig) => s.get(sig),
+                Node::Sin => {
+                    let a = stack.pop().expect("operand");
+                    codegen::ops::sin(a)
+                }
+                Node::Delay => {
+                    slot -= 1;
+                    let a = stack.pop().expect("operand");
+                    std::mem::replace(&mut state[slot], a)
+                }
+                Node::If => {
+                    let a = stack.pop().expect("operand");
+                    let b = stack.pop().expect("operand");
+                    let c = stack.pop().expect("operand");
+                    codegen::ops::if_positive(a, b, c)
+                }
+                op => {
+                    let a = stack.pop().expect("operand");
+                    let b = stack.pop().expect("operand");
+                    match op {
+                        Node::Add => a + b,
+                        Node::Sub => a - b,
+                        Node::Mul => a * b,
+                        _ => codegen::ops::div(a, b),
+                    }
+                }
+            };
+            seen |= !v.is_finite();
+            stack.push(v);
+        }
+        flags.push(seen);
+    }
+    flags
+}
+
+/// Why a simplified tree's outputs differ from the original's.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Verdict {
+    Same,
+    NonFinite,
+    IllConditioned,
+    Unexplained,
+}
+
+/// The same trace with every nonzero input scaled by 1 ± 1e-12.
+fn perturbed(trace: &[Signals], rng: &mut Xoshiro256PlusPlus) -> Vec<Signals> {
+    let mut jiggle = |x: f64| x * (1.0 + 1e-12 * rng.random_range(-1.0..1.0));
+    trace
+        .iter()
+        .map(|s| Signals {
+            r: jiggle(s.r),
+            c: jiggle(s.c),
+            p: jiggle(s.p),
+            v: jiggle(s.v),
+            a: jiggle(s.a),
+        })
+        .collect()
+}
+
+/// The first cycle at which two output sequences differ.
+fn first_difference(a: &[f64], b: &[f64]) -> Option<usize> {
+    a.iter().zip(b).position(|(x, y)| !close(*x, *y))
+}
+
+fn verdict(
+    original: &Tree,
+    simple: &Tree,
+    trace: &[Signals],
+    rng: &mut Xoshiro256PlusPlus,
+) -> Verdict {
+    let want = outputs(original, trace);
+    let got = outputs(simple, trace);
+    let Some(k) = first_difference(&want, &got) else {
+        return Verdict::Same;
+    };
+    if non_finite_so_far(original, trace)[k] || non_finite_so_far(simple, trace)[k] {
+        return Verdict::NonFinite;
+    }
+    let shaken = perturbed(trace, rng);
+    let sensitive = |tree: &Tree, base: &[f64]| {
+        first_difference(base, &outputs(tree, &shaken)).is_some_and(|j| j <= k)
+    };
+    if sensitive(original, &want) || sensitive(simple, &got) {
+        return Verdict::IllConditioned;
+    }
+    Verdict::Unexplained
+}
+
+#[test]
+fn simplified_corpus_behaves_like_the_original() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(0x5eed_c0de);
+    let (mut same, mut non_finite, mut ill, mut unexplained) = (0usize, 0usize, 0usize, 0usize);
+    let mut not_idempotent = 0usize;
+    let (mut nodes_before, mut nodes_after, mut shrunk_or_kept) = (0usize, 0usize, 0usize);
+    let mut examples = String::new();
+    // Mutants of the simplified form that must be caught.
+    let (mut mutants, mut mutants_caught) = (0usize, 0usize);
+    for i in 0..TREES {
+        let tree = corpus_tree(&mut rng);
+        let trace = random_trace(&mut rng);
+        let canon = simplify(&tree);
+        let simple = canon.to_tree();
+
+        let again = simplify(&simple);
+        if again != canon || again.to_string() != canon.to_string() {
+            not_idempotent += 1;
+            if not_idempotent <= 5 {
+                let _ = writeln!(examples, "not idempotent: {tree}\n  {canon}\n  {again}");
+            }
+        }
+        nodes_before += tree.len();
+        nodes_after += simple.len();
+        shrunk_or_kept += usize::from(simple.len() <= tree.len());
+
+        match verdict(&tree, &simple, &trace, &mut rng) {
+            Verdict::Same => same += 1,
+            Verdict::NonFinite => non_finite += 1,
+            Verdict::IllConditioned => ill += 1,
+            Verdict::Unexplained => {
+                unexplained += 1;
+                if unexplained <= 5 {
+                    let _ = writeln!(examples, "unexplained difference: {tree}\n  → {canon}");
+                }
+            }
+        }
+
+        // Every 10th tree with a linear term: delaying that term once more
+        // must be caught as an unexplained difference.
+        if i % 10 == 0 && !canon.linear.is_empty() {
+            let mut wrong: Canonical = canon.clone();
+            wrong.linear[0].delay += 1;
+            mutants += 1;
+            if verdict(&tree, &wrong.to_tree(), &trace, &mut rng) == Verdict::Unexplained {
+                mutants_caught += 1;
+            }
+        }
+    }
+    let pct = |n: usize| 100.0 * n as f64 / TREES as f64;
+    println!(
+        "simplifier corpus: {TREES} trees\n  \
+         same output: {same} ({:.2} %)\n  \
+         differ, non-finite intermediates: {non_finite} ({:.3} %)\n  \
+         differ, ill-conditioned (rounding amplified): {ill} ({:.3} %)\n  \
+         differ, unexplained: {unexplained} ({:.3} %)\n  \
+         not idempotent: {not_idempotent}\n  \
+         mean nodes before {:.2}, after {:.2}; after <= before for {:.2} %\n  \
+         wrong-delay mutants caught: {mutants_caught}/{mutants}",
+        pct(same),
+        pct(non_finite),
+        pct(ill),
+        pct(unexplained),
+        nodes_before as f64 / TREES as f64,
+        nodes_after as f64 / TREES as f64,
+        pct(shrunk_or_kept),
+    );
+    print!("{examples}");
+    assert_eq!(
+        unexplained, 0,
+        "differences no category explains:\n{examples}"
+    );
+    assert_eq!(
+        not_idempotent, 0,
+        "simplification is not idempotent:\n{examples}"
+    );
+    assert!(
+        pct(non_finite + ill) < 2.0,
+        "too many trees differ ({non_finite} non-finite, {ill} ill-conditioned)"
+    );
+    assert!(
+        pct(shrunk_or_kept) > 90.0,
+        "simplification grew too many trees"
+    );
+    assert!(
+        mutants > 100 && mutants_caught * 100 >= mutants * 95,
+        "the comparison misses wrong rewrites: {mutants_caught}/{mutants}"
+    );
+}
+
+#[test]
+fn deliberately_wrong_rewrites_are_caught() {
+    // (original, a wrong "simplification" of it)
+    let wrong = [
+        ("(U (+ 5 R))", "(+ 5 (U R))"),     // U(c) taken as c
+        ("(/ R R)", "1"),                   // x/x taken as 1 (wrong at R = 0)
+        ("(I P R C)", "R"),                 // a live branch dropped
+        ("(- (U R) (U (U R)))", "0"),       // nested delays not counted
+        ("(* 3 (- R P))", "(- (* 3 R) P)"), // a product not distributed
+        ("(/ R 3)", "(* 0.3 R)"),           // a wrong reciprocal
+        ("(U (S V))", "(S V)"),             // a delay lost in N
+        ("(U (U 5))", "(U 5)"),             // a delayed constant delayed once
+    ];
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+    let mut trace = random_trace(&mut rng);
+    // One all-zero cycle, so that protected division is exercised for sure.
+    trace[3] = Signals::default();
+    for (original, bad) in wrong {
+        let (o, b) = (parse(original).unwrap(), parse(bad).unwrap());
+        assert_eq!(
+            verdict(&o, &b, &trace, &mut rng),
+            Verdict::Unexplained,
+            "{original} → {bad} went unnoticed"
+        );
+        // And the real simplifier gets each of them right.
+        assert_eq!(
+            verdict(&o, &simplify(&o).to_tree(), &trace, &mut rng),
+            Verdict::Same,
+            "{original}"
+        );
+    }
+}
+
+#[test]
+fn known_legitimate_differences_land_in_their_categories() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+    let trace = random_trace(&mut rng);
+    // x − x → 0, where x overflows to ∞ on finite inputs (∞ − ∞ is NaN).
+    let overflow = parse("(- (/ (* 1e300 R) (* 1e-300 P)) (/ (* 1e300 R) (* 1e-300 P)))").unwrap();
+    let simple = simplify(&overflow);
+    assert_eq!(simple.to_string(), "0");
+    assert_eq!(
+        verdict(&overflow, &simple.to_tree(), &trace, &mut rng),
+        Verdict::NonFinite
+    );
+    // sin of a huge argument amplifies a last-place change from reassociation.
+    let chaotic = parse("(S (* 1e17 (* 3 (- R P))))").unwrap();
+    let simple = simplify(&chaotic);
+    assert_eq!(
+        verdict(&chaotic, &simple.to_tree(), &trace, &mut rng),
+        Verdict::IllConditioned,
+        "{simple}"
+    );
+}
