@@ -214,7 +214,9 @@ fn verdict(
 
 #[test]
 fn simplified_corpus_behaves_like_the_original() {
+    // Separate streams: the corpus must not depend on how many checks ran.
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(0x5eed_c0de);
+    let mut check_rng = Xoshiro256PlusPlus::seed_from_u64(0xc4ec_c0de);
     let (mut same, mut non_finite, mut ill, mut unexplained) = (0usize, 0usize, 0usize, 0usize);
     let mut not_idempotent = 0usize;
     let (mut nodes_before, mut nodes_after, mut shrunk_or_kept) = (0usize, 0usize, 0usize);
@@ -238,7 +240,7 @@ fn simplified_corpus_behaves_like_the_original() {
         nodes_after += simple.len();
         shrunk_or_kept += usize::from(simple.len() <= tree.len());
 
-        match verdict(&tree, &simple, &trace, &mut rng) {
+        match verdict(&tree, &simple, &trace, &mut check_rng) {
             Verdict::Same => same += 1,
             Verdict::NonFinite => non_finite += 1,
             Verdict::IllConditioned => ill += 1,
@@ -256,7 +258,7 @@ fn simplified_corpus_behaves_like_the_original() {
             let mut wrong: Canonical = canon.clone();
             wrong.linear[0].delay += 1;
             mutants += 1;
-            if verdict(&tree, &wrong.to_tree(), &trace, &mut rng) == Verdict::Unexplained {
+            if verdict(&tree, &wrong.to_tree(), &trace, &mut check_rng) == Verdict::Unexplained {
                 mutants_caught += 1;
             }
         }

@@ -31,6 +31,24 @@ pub(crate) fn build(dag: &mut Dag, form: &Form, step: Id) -> Id {
     if let Some(c) = form.as_constant() {
         return dag.leaf(Node::Const(c));
     }
+    // Fast path for a lone term with coefficient 1 (what the general path
+    // below gives too): chains of nonlinear operators hit it at every level.
+    match form.single_term() {
+        Some(Term::Linear {
+            signal,
+            delay,
+            coef: 1.0,
+        }) => {
+            let leaf = dag.leaf(Node::Input(signal));
+            return dag.delayed(leaf, delay);
+        }
+        Some(Term::Atom {
+            atom,
+            delay,
+            weight: 1.0,
+        }) if atom != step => return dag.delayed(atom, delay),
+        _ => {}
+    }
     // (delay, class, order) sort: the class keeps constants first and
     // linear terms (whose leaves are signals) before atoms.
     let mut items: Vec<(u64, Piece, u8)> = Vec::with_capacity(form.term_count() + 1);
@@ -100,12 +118,14 @@ pub(crate) fn build(dag: &mut Dag, form: &Form, step: Id) -> Id {
         end = start;
     }
     let (level, sum) = inner.expect("a non-constant form has terms");
-    let id = dag.delayed(sum.id, level);
-    if sum.negative {
-        negate_first(dag, id)
+    // The sign goes inside the outer delays, where it can fold into a
+    // coefficient: `(U (* -2 R))` rather than `(* -1 (U (* 2 R)))`.
+    let id = if sum.negative {
+        negate_first(dag, sum.id)
     } else {
-        id
-    }
+        sum.id
+    };
+    dag.delayed(id, level)
 }
 
 /// A node entering a sum with a sign.

@@ -11,6 +11,7 @@
 
 use std::cmp::Ordering;
 use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
 
 use crate::tree::{Node, Tree};
 
@@ -35,7 +36,35 @@ type InternKey = (u8, u64, [Id; 3]);
 #[derive(Debug, Default)]
 pub(crate) struct Dag {
     entries: Vec<Entry>,
-    index: HashMap<InternKey, Id>,
+    index: HashMap<InternKey, Id, BuildHasherDefault<KeyHasher>>,
+}
+
+/// A fast hasher for intern keys (small integers), built on [`mix`];
+/// interning needs no protection against adversarial collisions.
+#[derive(Debug, Default)]
+struct KeyHasher(u64);
+
+impl Hasher for KeyHasher {
+    fn finish(&self) -> u64 {
+        mix(self.0)
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(u64::from(b));
+        }
+    }
+    fn write_u8(&mut self, n: u8) {
+        self.write_u64(u64::from(n));
+    }
+    fn write_u32(&mut self, n: u32) {
+        self.write_u64(u64::from(n));
+    }
+    fn write_u64(&mut self, n: u64) {
+        self.0 = (self.0.rotate_left(23) ^ n).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    }
+    fn write_usize(&mut self, n: usize) {
+        self.write_u64(n as u64);
+    }
 }
 
 /// The tag and payload that identify a node apart from its children.

@@ -103,3 +103,34 @@ fn simplified_form_tracks_the_original_from_the_first_cycle() {
         );
     }
 }
+
+#[test]
+fn delayed_constants_live_in_the_nonlinear_part() {
+    let c = canon("(U (+ 5 (* 2 R)))");
+    assert_eq!(c.constant, 0.0);
+    assert_eq!(
+        c.linear,
+        vec![super::LinearTerm {
+            signal: Signal::R,
+            delay: 1,
+            coef: 2.0
+        }]
+    );
+    assert_eq!(c.nonlinear, Some(parse("(U 5)").expect("parses")));
+    expect![[r#"
+        u[k] = 2·R[k-1] + N[k]
+        N[k] = (U 5)"#]]
+    .assert_eq(&c.difference_equation());
+    // The tree shares the delay between the linear and the nonlinear part.
+    expect!["(U (+ 5 (* 2 R)))"].assert_eq(&c.to_string());
+    assert_eq!(c.node_count(), 6);
+}
+
+#[test]
+fn canonical_fields_follow_the_invariants() {
+    let c = canon("(+ (* 3 (- (U C) P)) (+ (S V) (* 2 (- (U R) (U C)))))");
+    let keys: Vec<(Signal, u32)> = c.linear.iter().map(|t| (t.signal, t.delay)).collect();
+    assert_eq!(keys, vec![(Signal::R, 1), (Signal::C, 1), (Signal::P, 0)]);
+    assert!(c.linear.iter().all(|t| t.coef != 0.0));
+    assert_eq!(c.nonlinear, Some(parse("(S V)").expect("parses")));
+}
