@@ -4,6 +4,7 @@ mod eval;
 mod evolve;
 mod pid;
 mod servo_args;
+mod simplify;
 
 use std::process::ExitCode;
 
@@ -25,6 +26,8 @@ enum Command {
     Eval(eval::EvalArgs),
     /// Simulate the PID baseline for one settling time or sweep the settling time.
     Pid(pid::PidArgs),
+    /// Simplify a controller into its linear part and nonlinear remainder.
+    Simplify(simplify::SimplifyArgs),
     /// List the built-in configurations or print one as TOML.
     Config(evolve::ConfigArgs),
 }
@@ -38,6 +41,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Evolve(a) => evolve::run(a),
         Command::Eval(a) => eval::run(a),
         Command::Pid(a) => pid::run(a),
+        Command::Simplify(a) => simplify::run(a),
         Command::Config(a) => evolve::config(a),
     }
 }

@@ -1,0 +1,54 @@
+//! `servogp simplify`: a controller's canonical form, linear part plus nonlinear remainder.
+
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::Args;
+use serde_json::json;
+
+use super::{num, print_json};
+
+#[derive(Debug, Args)]
+pub struct SimplifyArgs {
+    /// The controller as an s-expression.
+    #[arg(long, value_name = "SEXP")]
+    expr: String,
+    /// Print one JSON object instead of a report.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(a: SimplifyArgs) -> anyhow::Result<ExitCode> {
+    let tree = codegen::parse(&a.expr).context("--expr")?;
+    let canon = codegen::simplify(&tree);
+    if a.json {
+        let linear: Vec<_> = canon
+            .linear
+            .iter()
+            .map(|t| json!({"signal": t.signal.name(), "delay": t.delay, "coef": num(t.coef)}))
+            .collect();
+        print_json(&json!({
+            "constant": num(canon.constant),
+            "linear": linear,
+            "nonlinear": canon.nonlinear.as_ref().map(|n| n.to_string()),
+            "simplified": canon.to_string(),
+            "nodes_before": tree.len(),
+            "nodes_after": canon.node_count(),
+        }));
+    } else {
+        println!("linear part");
+        println!("{}", canon.linear_table().trim_end());
+        println!();
+        println!("difference equation");
+        println!("{}", canon.difference_equation().trim_end());
+        println!();
+        match &canon.nonlinear {
+            Some(n) => println!("nonlinear part\n{n}"),
+            None => println!("nonlinear part\nnone (the controller is affine)"),
+        }
+        println!();
+        println!("simplified     {canon}");
+        println!("nodes          {} before, {} after", tree.len(), canon.node_count());
+    }
+    Ok(ExitCode::SUCCESS)
+}
