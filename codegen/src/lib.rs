@@ -7,8 +7,12 @@
 //! the interpreter.
 
 pub mod controller;
+pub mod diff;
+pub mod emit;
 pub mod interp;
 pub mod ops;
+pub mod pretty;
+pub mod read;
 pub mod sexpr;
 pub mod simplify;
 pub mod tree;
