@@ -109,6 +109,7 @@ pub fn emit(tree: &Tree, opts: &EmitOptions) -> Result<String, EmitError> {
     let controller_struct = controller_struct(slots);
     let new_fn = new_fn(slots);
     let reset_fn = reset_fn();
+    let accessors = accessors();
     let default_impl = default_impl();
     let sin_hooks = if uses_sin { sin_hooks() } else { quote!() };
     let step_fn = step_fn(tree, body);
@@ -129,6 +130,7 @@ pub fn emit(tree: &Tree, opts: &EmitOptions) -> Result<String, EmitError> {
         impl Controller {
             #new_fn
             #reset_fn
+            #accessors
             #step_fn
         }
 
@@ -437,6 +439,22 @@ pub(crate) fn reset_fn() -> TokenStream {
         /// Returns to the state before the first cycle.
         pub fn reset(&mut self) {
             *self = Self::new();
+        }
+    }
+}
+
+/// Read access to the state, for tests and debugging.
+pub(crate) fn accessors() -> TokenStream {
+    quote! {
+        /// The delay state: slot `j` holds the last input of the `j`-th `U`
+        /// node in prefix order (the interpreter's numbering).
+        pub const fn delay_state(&self) -> &[f64] {
+            &self.z
+        }
+
+        /// The control returned by the last `step`: the next cycle's `C`.
+        pub const fn previous_control(&self) -> f64 {
+            self.c
         }
     }
 }

@@ -74,7 +74,9 @@ pub enum ReadError {
         name: String,
     },
     /// A value used as an operand twice: the code is a DAG, not a tree.
-    #[error("line {line}: `{name}` is used a second time (first at line {first_line}); each value feeds exactly one node")]
+    #[error(
+        "line {line}: `{name}` is used a second time (first at line {first_line}); each value feeds exactly one node"
+    )]
     ReusedValue {
         line: usize,
         first_line: usize,
@@ -146,9 +148,27 @@ pub fn read_module(src: &str) -> Result<ReadModule, ReadError> {
             ),
         });
     }
+    // The two accessors are compared as one token sequence, in emitted order.
+    let accessors = match (&items.delay_state, &items.previous_control) {
+        (Some(first), Some(second)) => Some(ItemTokens {
+            line: first.line,
+            tokens: first
+                .tokens
+                .clone()
+                .into_iter()
+                .chain(second.tokens.clone())
+                .collect(),
+        }),
+        _ => None,
+    };
     for (what, found, expected) in [
         ("`pub const fn new`", &items.new, emit::new_fn(slots.value)),
         ("`pub fn reset`", &items.reset, emit::reset_fn()),
+        (
+            "`pub const fn delay_state` and `pub const fn previous_control`",
+            &accessors,
+            emit::accessors(),
+        ),
         (
             "`impl Default for Controller`",
             &items.default_impl,
@@ -259,6 +279,8 @@ struct ItemsSeen<'f> {
     inherent_impl_line: Option<usize>,
     new: Option<ItemTokens>,
     reset: Option<ItemTokens>,
+    delay_state: Option<ItemTokens>,
+    previous_control: Option<ItemTokens>,
     step: Option<&'f syn::ImplItemFn>,
     step_line: Option<usize>,
     default_impl: Option<ItemTokens>,
@@ -418,7 +440,7 @@ impl<'f> ItemsSeen<'f> {
             return Err(unsupported(
                 line,
                 "an associated item that is not a method".to_string(),
-                "`impl Controller` holds `new`, `reset` and `step`",
+                "`impl Controller` holds `new`, `reset`, `delay_state`, `previous_control` and `step`",
             ));
         };
         let name = method.sig.ident.to_string();
@@ -435,6 +457,22 @@ impl<'f> ItemsSeen<'f> {
                 once(self.reset.as_ref().map(|m| m.line), line, "`fn reset`")?;
                 self.reset = Some(tokens);
             }
+            "delay_state" => {
+                once(
+                    self.delay_state.as_ref().map(|m| m.line),
+                    line,
+                    "`fn delay_state`",
+                )?;
+                self.delay_state = Some(tokens);
+            }
+            "previous_control" => {
+                once(
+                    self.previous_control.as_ref().map(|m| m.line),
+                    line,
+                    "`fn previous_control`",
+                )?;
+                self.previous_control = Some(tokens);
+            }
             "step" => {
                 once(self.step_line, line, "`fn step`")?;
                 self.step_line = Some(line);
@@ -444,7 +482,7 @@ impl<'f> ItemsSeen<'f> {
                 return Err(unsupported(
                     line,
                     format!("method `{name}`"),
-                    "`impl Controller` holds `new`, `reset` and `step`",
+                    "`impl Controller` holds `new`, `reset`, `delay_state`, `previous_control` and `step`",
                 ));
             }
         }
@@ -513,7 +551,10 @@ fn check_same(found: &ItemTokens, expected: TokenStream, what: &str) -> Result<(
 /// The token text of `tokens` with every `#[doc = ..]` attribute removed,
 /// walked with an explicit stack so nesting depth does not matter.
 fn token_text_without_docs(tokens: TokenStream) -> String {
-    type Level = (std::iter::Peekable<proc_macro2::token_stream::IntoIter>, &'static str);
+    type Level = (
+        std::iter::Peekable<proc_macro2::token_stream::IntoIter>,
+        &'static str,
+    );
     let mut out = String::new();
     let mut stack: Vec<Level> = vec![(tokens.into_iter().peekable(), "")];
     while let Some((iter, _)) = stack.last_mut() {
@@ -604,15 +645,13 @@ fn constant_value(expr: &Expr) -> Result<f64, ReadError> {
 
 fn literal_value(lit: &Lit, line: usize) -> Result<f64, ReadError> {
     match lit {
-        Lit::Float(f) if matches!(f.suffix(), "" | "f64") => {
-            f.base10_parse::<f64>().map_err(|e| {
-                unsupported(
-                    line,
-                    format!("float literal `{f}`"),
-                    &format!("it does not parse: {e}"),
-                )
-            })
-        }
+        Lit::Float(f) if matches!(f.suffix(), "" | "f64") => f.base10_parse::<f64>().map_err(|e| {
+            unsupported(
+                line,
+                format!("float literal `{f}`"),
+                &format!("it does not parse: {e}"),
+            )
+        }),
         Lit::Float(f) => Err(unsupported(
             line,
             format!("float literal `{}`", f.token()),
@@ -730,10 +769,18 @@ struct StepReader {
 enum Phase {
     Computing,
     /// After `let u = f64::clamp(..);`: expects `self.c = u;`.
-    Clamped { root: Operand, output: String },
+    Clamped {
+        root: Operand,
+        output: String,
+    },
     /// After `self.c = u;`: expects the tail expression `u`.
-    Stored { root: Operand, output: String },
-    Done { root: Operand },
+    Stored {
+        root: Operand,
+        output: String,
+    },
+    Done {
+        root: Operand,
+    },
 }
 
 fn read_step(step: &syn::ImplItemFn) -> Result<Tree, ReadError> {
@@ -894,7 +941,8 @@ impl StepReader {
         }
         let expected_shape = names.len() == 4 && {
             let [r, p, v, a] = [&names[0], &names[1], &names[2], &names[3]];
-            let expected = quote!(pub fn step(&mut self, #r: f64, #p: f64, #v: f64, #a: f64) -> f64);
+            let expected =
+                quote!(pub fn step(&mut self, #r: f64, #p: f64, #v: f64, #a: f64) -> f64);
             let vis = &step.vis;
             quote!(#vis #sig).to_string() == expected.to_string()
         };
@@ -905,7 +953,10 @@ impl StepReader {
                 "`step` is `pub fn step(&mut self, r: f64, p: f64, v: f64, a: f64) -> f64`, without attributes",
             ));
         }
-        for (ident, signal) in names.iter().zip([Signal::R, Signal::P, Signal::V, Signal::A]) {
+        for (ident, signal) in names
+            .iter()
+            .zip([Signal::R, Signal::P, Signal::V, Signal::A])
+        {
             self.bind(&ident.to_string(), Binding::Signal(signal), line)?;
         }
         Ok(())
@@ -1052,11 +1103,13 @@ impl StepReader {
                     BinOp::Add(_) => Node::Add,
                     BinOp::Sub(_) => Node::Sub,
                     BinOp::Mul(_) => Node::Mul,
-                    _ => return Err(unsupported(
-                        line,
-                        describe_expr(expr),
-                        "the binary operators are `+`, `-`, `*` and `/` inside the protected-division `if`",
-                    )),
+                    _ => {
+                        return Err(unsupported(
+                            line,
+                            describe_expr(expr),
+                            "the binary operators are `+`, `-`, `*` and `/` inside the protected-division `if`",
+                        ));
+                    }
                 };
                 let children = self.operands(&[&binary.left, &binary.right], line)?;
                 self.define(&name, node, children, line)?;
@@ -1077,8 +1130,7 @@ impl StepReader {
                 let children = self.operands(&[&call.args[0]], line)?;
                 self.define(&name, Node::Sin, children, line)?;
             }
-            Expr::Call(call)
-                if matches!(&*call.func, Expr::Path(p) if path_text(&p.path) == "f64::clamp") =>
+            Expr::Call(call) if matches!(&*call.func, Expr::Path(p) if path_text(&p.path) == "f64::clamp") =>
             {
                 let args: Vec<&Expr> = call.args.iter().collect();
                 let [value, min, max] = args.as_slice() else {
@@ -1092,7 +1144,11 @@ impl StepReader {
                 if !is_name(min, "CONTROL_MIN") || !is_name(max, "CONTROL_MAX") {
                     return Err(unsupported(
                         line,
-                        format!("`f64::clamp` to [{}, {}]", min.to_token_stream(), max.to_token_stream()),
+                        format!(
+                            "`f64::clamp` to [{}, {}]",
+                            min.to_token_stream(),
+                            max.to_token_stream()
+                        ),
                         "the clamp limits are `CONTROL_MIN` and `CONTROL_MAX`",
                     ));
                 }
@@ -1101,8 +1157,10 @@ impl StepReader {
                 return Ok((Phase::Clamped { root, output: name }, 1));
             }
             Expr::Field(_) if is_self_field(expr, "c") => {
-                if let Some((_, first_line)) =
-                    self.names.values().find(|(b, _)| matches!(b, Binding::Signal(Signal::C)))
+                if let Some((_, first_line)) = self
+                    .names
+                    .values()
+                    .find(|(b, _)| matches!(b, Binding::Signal(Signal::C)))
                 {
                     return Err(ReadError::Duplicate {
                         line,
