@@ -232,8 +232,31 @@ fn unsupported(line: usize, construct: String, detail: &str) -> ReadError {
     }
 }
 
+/// The first line of a syntax node. `Spanned::span` converts the node to
+/// tokens, so big nodes use a keyword's span instead (see [`item_line`]).
 fn line_of<T: Spanned>(node: &T) -> usize {
     node.span().start().line
+}
+
+/// The line of an item's keyword, without converting the item to tokens
+/// (the `impl` holding a 10^5-statement `step` would be copied).
+fn item_line(item: &Item) -> usize {
+    match item {
+        Item::Const(c) => c.const_token.span.start().line,
+        Item::Struct(s) => s.struct_token.span.start().line,
+        Item::Impl(i) => i.impl_token.span.start().line,
+        Item::Fn(f) => f.sig.fn_token.span.start().line,
+        other => line_of(other),
+    }
+}
+
+/// The line of a statement of `step`, cheaply for the common ones.
+fn stmt_line(stmt: &Stmt) -> usize {
+    match stmt {
+        Stmt::Local(local) => local.let_token.span.start().line,
+        Stmt::Expr(Expr::Assign(assign), _) => assign.eq_token.spans[0].start().line,
+        other => line_of(other),
+    }
 }
 
 /// The text of a `//!` or `///` line, without its leading space.
@@ -301,7 +324,7 @@ fn once(first_line: Option<usize>, line: usize, what: &str) -> Result<(), ReadEr
 
 impl<'f> ItemsSeen<'f> {
     fn visit(&mut self, item: &'f Item) -> Result<(), ReadError> {
-        let line = line_of(item);
+        let line = item_line(item);
         match item {
             Item::Const(c) => {
                 let name = c.ident.to_string();
@@ -332,7 +355,7 @@ impl<'f> ItemsSeen<'f> {
                             &mut self.control_max
                         };
                         once(slot.map(|s| s.line), line, &format!("`{name}`"))?;
-                        let value = constant_value(&c.expr)?;
+                        let value = constant_value(&c.expr, line)?;
                         if !value.is_finite() {
                             return Err(unsupported(
                                 line,
@@ -435,27 +458,28 @@ impl<'f> ItemsSeen<'f> {
     }
 
     fn visit_method(&mut self, member: &'f ImplItem) -> Result<(), ReadError> {
-        let line = line_of(member);
         let ImplItem::Fn(method) = member else {
             return Err(unsupported(
-                line,
+                line_of(member),
                 "an associated item that is not a method".to_string(),
                 "`impl Controller` holds `new`, `reset`, `delay_state`, `previous_control` and `step`",
             ));
         };
+        let line = method.sig.fn_token.span.start().line;
         let name = method.sig.ident.to_string();
-        let tokens = ItemTokens {
+        // Not for `step`: it may hold 10^5 statements.
+        let tokens = || ItemTokens {
             line,
             tokens: member.to_token_stream(),
         };
         match name.as_str() {
             "new" => {
                 once(self.new.as_ref().map(|m| m.line), line, "`fn new`")?;
-                self.new = Some(tokens);
+                self.new = Some(tokens());
             }
             "reset" => {
                 once(self.reset.as_ref().map(|m| m.line), line, "`fn reset`")?;
-                self.reset = Some(tokens);
+                self.reset = Some(tokens());
             }
             "delay_state" => {
                 once(
@@ -463,7 +487,7 @@ impl<'f> ItemsSeen<'f> {
                     line,
                     "`fn delay_state`",
                 )?;
-                self.delay_state = Some(tokens);
+                self.delay_state = Some(tokens());
             }
             "previous_control" => {
                 once(
@@ -471,7 +495,7 @@ impl<'f> ItemsSeen<'f> {
                     line,
                     "`fn previous_control`",
                 )?;
-                self.previous_control = Some(tokens);
+                self.previous_control = Some(tokens());
             }
             "step" => {
                 once(self.step_line, line, "`fn step`")?;
@@ -548,8 +572,8 @@ fn check_same(found: &ItemTokens, expected: TokenStream, what: &str) -> Result<(
     }
 }
 
-/// The token text of `tokens` with every `#[doc = ..]` attribute removed,
-/// walked with an explicit stack so nesting depth does not matter.
+/// The token text of `tokens` with every `#[doc = ..]` attribute and every
+/// trailing comma removed, walked with an explicit stack so nesting depth does not matter.
 fn token_text_without_docs(tokens: TokenStream) -> String {
     type Level = (
         std::iter::Peekable<proc_macro2::token_stream::IntoIter>,
@@ -572,6 +596,8 @@ fn token_text_without_docs(tokens: TokenStream) -> String {
             {
                 iter.next();
             }
+            // prettyplease adds a trailing comma when it breaks a list.
+            TokenTree::Punct(p) if p.as_char() == ',' && iter.peek().is_none() => {}
             TokenTree::Group(g) => {
                 let (open, close) = match g.delimiter() {
                     Delimiter::Parenthesis => ("(", ")"),
@@ -599,8 +625,7 @@ fn is_doc_group(g: &proc_macro2::Group) -> bool {
 
 /// The value of a constant expression the emitter writes: a float literal,
 /// its negation, `f64::INFINITY`, `f64::NEG_INFINITY` or `f64::from_bits(..)` of a NaN.
-fn constant_value(expr: &Expr) -> Result<f64, ReadError> {
-    let line = line_of(expr);
+fn constant_value(expr: &Expr, line: usize) -> Result<f64, ReadError> {
     match expr {
         Expr::Lit(lit) => literal_value(&lit.lit, line),
         Expr::Unary(syn::ExprUnary {
@@ -784,7 +809,7 @@ enum Phase {
 }
 
 fn read_step(step: &syn::ImplItemFn) -> Result<Tree, ReadError> {
-    let line = line_of(step);
+    let line = step.sig.fn_token.span.start().line;
     let mut reader = StepReader {
         names: HashMap::new(),
         values: Vec::new(),
@@ -796,7 +821,7 @@ fn read_step(step: &syn::ImplItemFn) -> Result<Tree, ReadError> {
     let mut i = 0;
     while i < stmts.len() {
         let stmt = &stmts[i];
-        let line = line_of(stmt);
+        let line = stmt_line(stmt);
         phase = match phase {
             Phase::Computing => match stmt {
                 Stmt::Local(local) => {
@@ -839,7 +864,7 @@ fn read_step(step: &syn::ImplItemFn) -> Result<Tree, ReadError> {
     }
     let Phase::Done { root } = phase else {
         return Err(ReadError::Missing {
-            line: step.block.span().end().line,
+            line: step.block.brace_token.span.close().end().line,
             what: "the tail of `step`: `let u = f64::clamp(.., CONTROL_MIN, CONTROL_MAX); self.c = u; u`".to_string(),
         });
     };
@@ -981,9 +1006,8 @@ impl StepReader {
         Ok(())
     }
 
-    /// Resolves an operand without marking a value used.
-    fn operand(&self, expr: &Expr) -> Result<Operand, ReadError> {
-        let line = line_of(expr);
+    /// Resolves an operand of the statement at `line` without marking a value used.
+    fn operand(&self, expr: &Expr, line: usize) -> Result<Operand, ReadError> {
         if let Expr::Path(p) = expr
             && p.qself.is_none()
             && let Some(ident) = p.path.get_ident()
@@ -1000,7 +1024,7 @@ impl StepReader {
                 None => Err(ReadError::UnknownIdentifier { line, name }),
             };
         }
-        constant_value(expr).map(|c| Operand::Leaf(Node::Const(c)))
+        constant_value(expr, line).map(|c| Operand::Leaf(Node::Const(c)))
     }
 
     /// Marks an operand's value as used at `line`.
@@ -1022,7 +1046,7 @@ impl StepReader {
     fn operands(&mut self, exprs: &[&Expr], line: usize) -> Result<Vec<Operand>, ReadError> {
         let mut out = Vec::with_capacity(exprs.len());
         for expr in exprs {
-            let operand = self.operand(expr)?;
+            let operand = self.operand(expr, line)?;
             out.push(self.take(operand, line)?);
         }
         Ok(out)
@@ -1055,7 +1079,7 @@ impl StepReader {
         local: &syn::Local,
         next: Option<&Stmt>,
     ) -> Result<(Phase, usize), ReadError> {
-        let line = line_of(local);
+        let line = local.let_token.span.start().line;
         if !local.attrs.is_empty() {
             return Err(unsupported(
                 line,
@@ -1174,11 +1198,11 @@ impl StepReader {
                 let slot = delay_slot(expr).unwrap_or_default();
                 let index = self.define(&name, Node::Delay, Vec::new(), line)?;
                 self.values[index].slot = Some(slot);
-                let write = match next {
+                let (write, write_line) = match next {
                     Some(Stmt::Expr(Expr::Assign(assign), Some(_)))
                         if delay_slot(&assign.left) == Some(slot) =>
                     {
-                        &assign.right
+                        (&assign.right, assign.eq_token.spans[0].start().line)
                     }
                     _ => {
                         return Err(ReadError::Delay {
@@ -1189,8 +1213,7 @@ impl StepReader {
                         });
                     }
                 };
-                let write_line = line_of(&**write);
-                let child = self.operand(write)?;
+                let child = self.operand(write, write_line)?;
                 if child.same(&Operand::Value(index)) {
                     return Err(ReadError::Delay {
                         line: write_line,
@@ -1241,8 +1264,8 @@ impl StepReader {
                 if !matches!(division.op, BinOp::Div(_)) || !is_zero_literal(then) {
                     return Err(shape_error());
                 }
-                let divisor = self.operand(&cond.left)?;
-                if !self.operand(&division.right)?.same(&divisor) {
+                let divisor = self.operand(&cond.left, line)?;
+                if !self.operand(&division.right, line)?.same(&divisor) {
                     return Err(unsupported(
                         line,
                         "protected division".to_string(),
