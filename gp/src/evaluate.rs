@@ -4,6 +4,12 @@
 //! the simulator and the controller back ends. Every tree is simulated on its
 //! own and the result is a pure function of the tree, so evaluating in
 //! parallel never changes a result.
+//!
+//! The fitness of a tree is the closed-loop J of its canonical simplified
+//! form ([`fitness_tree`]): every back end (interpreter, JIT, emitted Rust)
+//! runs that same tree, so all of them reproduce the same J bit for bit. The
+//! simplified form matches the raw tree up to floating-point rounding
+//! (SPEC §11); `servogp eval --raw` simulates the tree as written.
 
 use codegen::{Interpreter, Tree};
 use rayon::prelude::*;
@@ -39,6 +45,11 @@ impl EvalEngine {
     }
 }
 
+/// The tree whose closed-loop J is a tree's fitness: its canonical simplified form.
+pub fn fitness_tree(tree: &Tree) -> Tree {
+    codegen::simplify(tree).to_tree()
+}
+
 /// Simulates trees on one scenario and returns their fitness J.
 #[derive(Debug)]
 pub struct SimEvaluator {
@@ -57,10 +68,11 @@ impl SimEvaluator {
         &self.scenario
     }
 
-    /// The full outcome (J, MSE, zero crossings) of one tree.
+    /// The full outcome (J, MSE, zero crossings) of one tree, simulated in its canonical form.
     pub fn outcome(&self, tree: &Tree) -> Outcome {
+        let tree = fitness_tree(tree);
         match self.engine {
-            EvalEngine::Interp => simulate(&self.scenario, &mut Interpreter::new(tree)),
+            EvalEngine::Interp => simulate(&self.scenario, &mut Interpreter::new(&tree)),
         }
     }
 }

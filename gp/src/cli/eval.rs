@@ -20,6 +20,10 @@ pub struct EvalArgs {
     expr: String,
     #[command(flatten)]
     servo: ServoArgs,
+    /// Simulate the tree exactly as written instead of its simplified form (the form
+    /// whose J is the GP fitness); the two agree up to floating-point rounding.
+    #[arg(long)]
+    raw: bool,
     /// Write t, reference, position, measured position, error and control per cycle to this CSV file.
     #[arg(long, value_name = "FILE")]
     trace: Option<PathBuf>,
@@ -31,7 +35,12 @@ pub struct EvalArgs {
 pub fn run(a: EvalArgs) -> anyhow::Result<ExitCode> {
     let tree = codegen::parse(&a.expr).context("--expr")?;
     let scenario = a.servo.scenario()?;
-    let mut controller = Interpreter::new(&tree);
+    let simulated = if a.raw {
+        tree.clone()
+    } else {
+        gp::evaluate::fitness_tree(&tree)
+    };
+    let mut controller = Interpreter::new(&simulated);
     let (outcome, rows) = simulate_traced(&scenario, &mut controller);
     if let Some(path) = &a.trace {
         let mut buf = Vec::new();

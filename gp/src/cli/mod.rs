@@ -1,7 +1,10 @@
 //! Argument definitions and dispatch for the `servogp` subcommands.
 
+mod diff;
 mod eval;
 mod evolve;
+mod export;
+mod load;
 mod pid;
 mod servo_args;
 mod simplify;
@@ -28,6 +31,10 @@ enum Command {
     Pid(pid::PidArgs),
     /// Simplify a controller into its linear part and nonlinear remainder.
     Simplify(simplify::SimplifyArgs),
+    /// Write a controller as a standalone Rust module.
+    Export(export::ExportArgs),
+    /// Compare two controllers by their simplified forms (exit 0 equal, 1 different).
+    Diff(diff::DiffArgs),
     /// List the built-in configurations or print one as TOML.
     Config(evolve::ConfigArgs),
 }
@@ -42,6 +49,8 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Eval(a) => eval::run(a),
         Command::Pid(a) => pid::run(a),
         Command::Simplify(a) => simplify::run(a),
+        Command::Export(a) => export::run(a),
+        Command::Diff(a) => diff::run(a),
         Command::Config(a) => evolve::config(a),
     }
 }

@@ -48,7 +48,11 @@ pub fn run(a: SimplifyArgs) -> anyhow::Result<ExitCode> {
         }
         println!();
         println!("simplified     {canon}");
-        println!("nodes          {} before, {} after", tree.len(), canon.node_count());
+        println!(
+            "nodes          {} before, {} after",
+            tree.len(),
+            canon.node_count()
+        );
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -1,0 +1,61 @@
+//! Reading a controller from whatever the user points at: an s-expression,
+//! a `.sexp` file, a run directory, or an emitted `.rs` module.
+
+use std::path::Path;
+
+use anyhow::Context;
+
+use codegen::Tree;
+
+/// A controller and a short label saying where it came from.
+pub struct Loaded {
+    pub tree: Tree,
+    pub label: String,
+    /// The run it came from, when it came from a run directory.
+    pub run: Option<gp::run::RunRecord>,
+}
+
+/// Loads `spec`: an existing directory is a run directory, an existing
+/// `.rs` file an emitted module, another existing file an s-expression; any
+/// other text is parsed as an s-expression itself.
+pub fn load(spec: &str) -> anyhow::Result<Loaded> {
+    let path = Path::new(spec);
+    if path.is_dir() {
+        let run = gp::run::read_run(path).map_err(anyhow::Error::msg)?;
+        let tree = codegen::parse(&run.best.expr)
+            .with_context(|| format!("{}: best.expr", path.display()))?;
+        return Ok(Loaded {
+            tree,
+            label: format!("{} (run {} seed {})", spec, run.config.name, run.seed),
+            run: Some(run),
+        });
+    }
+    if path.is_file() {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        let tree = if path.extension().is_some_and(|e| e == "rs") {
+            codegen::read::read_module(&text)
+                .with_context(|| path.display().to_string())?
+                .tree
+        } else {
+            codegen::parse(&text).with_context(|| path.display().to_string())?
+        };
+        return Ok(Loaded {
+            tree,
+            label: spec.to_string(),
+            run: None,
+        });
+    }
+    let tree = codegen::parse(spec).with_context(|| {
+        if spec.ends_with(".rs") || spec.ends_with(".sexp") || spec.contains('/') {
+            format!("`{spec}` is not an existing file, nor an s-expression")
+        } else {
+            format!("`{spec}` as an s-expression")
+        }
+    })?;
+    Ok(Loaded {
+        tree,
+        label: spec.to_string(),
+        run: None,
+    })
+}
