@@ -8,6 +8,7 @@
 
 pub mod controller;
 pub mod interp;
+pub mod jit;
 pub mod ops;
 pub mod sexpr;
 pub mod simplify;

@@ -1,0 +1,396 @@
+//! Native compilation of controller trees with Cranelift.
+//!
+//! The GP engine evaluates each new individual over 10 000 control cycles;
+//! interpreting a 50-node tree costs ~5× more than running straight-line
+//! machine code (PERF.md), so trees are compiled, one [`JitBatch`] (one
+//! Cranelift JIT module) per batch of trees, e.g. one per generation, and
+//! the code memory is freed when the batch is dropped.
+//!
+//! The compiled code is bit-identical to the reference
+//! [`Interpreter`](crate::Interpreter), NaN payloads and delay state
+//! included (see `lower.rs` for how). Each function has the signature
+//!
+//! ```text
+//! extern "C" fn(inputs: *const f64 /* [r, c, p, v, a] */, state: *mut f64) -> f64
+//! ```
+//!
+//! where `state[j]` is the delay slot of the `j`-th `U` node in prefix order,
+//! the same numbering as the interpreter's. Callers never see these
+//! pointers: [`CompiledFn`] borrows its batch and is `Send + Sync`, and each
+//! [`JitController`] owns its state buffer, so a batch compiled on one thread
+//! can be simulated from many (rayon) threads at once:
+//!
+//! ```
+//! use codegen::jit::JitBatch;
+//! use codegen::{Controller, Signals, parse};
+//!
+//! let trees = [parse("(+ (* 27 (- R P)) (U (S V)))").unwrap(), parse("(U R)").unwrap()];
+//! let batch = JitBatch::compile(&trees.iter().collect::<Vec<_>>()).unwrap();
+//! let mut controller = batch.function(1).controller();
+//! let signals = Signals { r: 2.0, ..Signals::default() };
+//! assert_eq!(controller.step(&signals), 0.0);
+//! assert_eq!(controller.step(&signals), 2.0);
+//! ```
+
+mod lower;
+mod native;
+
+use std::fmt;
+
+use cranelift_codegen::ir::{AbiParam, UserFuncName, types};
+use cranelift_codegen::isa::OwnedTargetIsa;
+use cranelift_codegen::settings::{self, Configurable};
+use cranelift_frontend::FunctionBuilderContext;
+use cranelift_jit::{JITBuilder, JITModule};
+use cranelift_module::{Linkage, Module, ModuleError, default_libcall_names};
+
+use crate::controller::Controller;
+use crate::ops;
+use crate::tree::{Signals, Tree};
+
+/// The symbol under which compiled code imports [`ops::sin_extern`].
+const SIN_SYMBOL: &str = "servogp_sin_extern";
+
+/// Why a batch could not be compiled.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum JitError {
+    /// Cranelift has no back end for the machine this process runs on.
+    #[error("the host machine is not supported by Cranelift: {reason}")]
+    UnsupportedHost { reason: String },
+    /// Cranelift rejected a code-generation setting (a bug in [`JitOptions`] handling).
+    #[error("invalid Cranelift setting: {message}")]
+    Settings { message: String },
+    /// Tree `index` of the batch has more nodes than [`JitOptions::max_nodes`].
+    #[error("tree {index} of the batch has {nodes} nodes, more than the JIT limit of {limit}")]
+    TreeTooLarge {
+        index: usize,
+        nodes: usize,
+        limit: usize,
+    },
+    /// Tree `index` has more delay nodes than 32-bit state offsets can address.
+    #[error(
+        "tree {index} of the batch has {delays} delay nodes, more than the JIT limit of {limit}"
+    )]
+    TooManyDelays {
+        index: usize,
+        delays: usize,
+        limit: usize,
+    },
+    /// Cranelift failed to compile tree `index` (e.g. the code is too large).
+    #[error("Cranelift failed to compile tree {index} of the batch: {message}")]
+    Compile { index: usize, message: String },
+    /// Declaring functions or linking the finished module failed.
+    #[error("Cranelift failed to link the batch: {message}")]
+    Link { message: String },
+}
+
+/// How hard Cranelift optimizes. Neither level changes a result bit.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum JitOptLevel {
+    /// No mid-end optimization: fastest compilation.
+    #[default]
+    None,
+    /// Cranelift's e-graph mid-end (GVN, constant folding, LICM): slower
+    /// compilation, faster code.
+    Speed,
+}
+
+/// Settings for [`JitBatch::compile_with`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct JitOptions {
+    /// Optimization level; default [`JitOptLevel::None`] (see README of the
+    /// measurement in the module docs of `jit`).
+    pub opt_level: JitOptLevel,
+    /// Run Cranelift's IR verifier on every function (slower; on in debug builds).
+    pub verify: bool,
+    /// Largest tree, in nodes, that is compiled; larger trees are a
+    /// [`JitError::TreeTooLarge`] instead of minutes of compilation.
+    pub max_nodes: usize,
+}
+
+impl Default for JitOptions {
+    fn default() -> Self {
+        JitOptions {
+            opt_level: JitOptLevel::default(),
+            verify: cfg!(debug_assertions),
+            max_nodes: 4_000_000,
+        }
+    }
+}
+
+/// Native code for a batch of trees, in one Cranelift JIT module.
+///
+/// Dropping the batch frees the code; the borrow checker ensures no
+/// [`CompiledFn`] or [`JitController`] outlives it.
+pub struct JitBatch {
+    code: native::NativeCode,
+}
+
+impl fmt::Debug for JitBatch {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("JitBatch")
+            .field("functions", &self.len())
+            .finish()
+    }
+}
+
+impl JitBatch {
+    /// Compiles `trees` with the default [`JitOptions`].
+    pub fn compile(trees: &[&Tree]) -> Result<JitBatch, JitError> {
+        Self::compile_with(trees, &JitOptions::default())
+    }
+
+    /// Compiles `trees`; function `i` of the batch is `trees[i]`.
+    pub fn compile_with(trees: &[&Tree], options: &JitOptions) -> Result<JitBatch, JitError> {
+        compile_batch(trees, options, false, |_, _| {})
+    }
+
+    /// Number of compiled functions.
+    pub fn len(&self) -> usize {
+        self.code.len()
+    }
+
+    /// True for a batch of no trees.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The compiled form of tree `i`.
+    ///
+    /// # Panics
+    /// If `i >= self.len()`, like slice indexing; see [`JitBatch::get`].
+    pub fn function(&self, i: usize) -> CompiledFn<'_> {
+        self.get(i).unwrap_or_else(|| {
+            panic!(
+                "JIT function index {i} out of range for a batch of {}",
+                self.len()
+            )
+        })
+    }
+
+    /// The compiled form of tree `i`, or `None` if out of range.
+    pub fn get(&self, i: usize) -> Option<CompiledFn<'_>> {
+        self.code.entry(i).map(|entry| CompiledFn { entry })
+    }
+
+    /// All compiled functions in batch order.
+    pub fn functions(&self) -> impl ExactSizeIterator<Item = CompiledFn<'_>> + '_ {
+        (0..self.len()).map(|i| self.function(i))
+    }
+}
+
+/// Compiles one tree into a batch of its own.
+pub fn compile_one(tree: &Tree) -> Result<JitBatch, JitError> {
+    JitBatch::compile(&[tree])
+}
+
+/// Compiles `tree` alone and returns Cranelift's listing of the machine code
+/// (the lowered instructions after register allocation), e.g. to check that
+/// no fused multiply-add is ever emitted.
+pub fn disassemble(tree: &Tree, options: &JitOptions) -> Result<String, JitError> {
+    let mut listing = String::new();
+    compile_batch(&[tree], options, true, |_, ctx| {
+        if let Some(text) = ctx.compiled_code().and_then(|c| c.vcode.as_ref()) {
+            listing.push_str(text);
+        }
+    })?;
+    Ok(listing)
+}
+
+/// A compiled controller function: a code pointer borrowed from its batch
+/// and the number of delay slots it uses. Cheap to copy, `Send + Sync`.
+#[derive(Clone, Copy)]
+pub struct CompiledFn<'a> {
+    entry: native::Entry<'a>,
+}
+
+impl fmt::Debug for CompiledFn<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("CompiledFn")
+            .field("delay_slots", &self.delay_slots())
+            .finish()
+    }
+}
+
+impl<'a> CompiledFn<'a> {
+    /// Number of delay slots (`U` nodes) of the tree.
+    pub fn delay_slots(&self) -> usize {
+        self.entry.delay_slots()
+    }
+
+    /// A controller running this function with its own zeroed state.
+    pub fn controller(&self) -> JitController<'a> {
+        JitController {
+            function: *self,
+            state: vec![0.0; self.delay_slots()],
+        }
+    }
+
+    /// Runs one control cycle with a caller-owned state buffer: returns the
+    /// output and advances `state` (slot `j` = `j`-th `U` node in prefix order).
+    ///
+    /// # Panics
+    /// If `state.len() != self.delay_slots()`.
+    #[inline]
+    pub fn eval(&self, inputs: &Signals, state: &mut [f64]) -> f64 {
+        self.entry.call(&inputs.as_array(), state)
+    }
+}
+
+/// A compiled controller with its own delay state; the JIT counterpart of
+/// [`Interpreter`](crate::Interpreter).
+#[derive(Clone)]
+pub struct JitController<'a> {
+    function: CompiledFn<'a>,
+    state: Vec<f64>,
+}
+
+impl fmt::Debug for JitController<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("JitController")
+            .field("state", &self.state)
+            .finish()
+    }
+}
+
+impl JitController<'_> {
+    /// The delay state: slot `j` holds the last input of the `j`-th `U` node in prefix order.
+    pub fn state(&self) -> &[f64] {
+        &self.state
+    }
+
+    /// Number of delay slots.
+    pub fn delay_slots(&self) -> usize {
+        self.state.len()
+    }
+}
+
+impl Controller for JitController<'_> {
+    fn reset(&mut self) {
+        self.state.iter_mut().for_each(|s| *s = 0.0);
+    }
+
+    #[inline]
+    fn step(&mut self, inputs: &Signals) -> f64 {
+        self.function.eval(inputs, &mut self.state)
+    }
+}
+
+/// Compiles a batch, calling `inspect(i, ctx)` after function `i` is compiled
+/// (while `ctx` still holds its compiled code, with its listing if `listing`).
+fn compile_batch(
+    trees: &[&Tree],
+    options: &JitOptions,
+    listing: bool,
+    mut inspect: impl FnMut(usize, &cranelift_codegen::Context),
+) -> Result<JitBatch, JitError> {
+    // Reject oversized trees before any memory is mapped.
+    for (index, tree) in trees.iter().enumerate() {
+        let limit = options.max_nodes.min(u32::MAX as usize);
+        if tree.len() > limit {
+            return Err(JitError::TreeTooLarge {
+                index,
+                nodes: tree.len(),
+                limit,
+            });
+        }
+        let delays = tree.delay_count();
+        if delays > lower::MAX_DELAY_SLOTS {
+            return Err(JitError::TooManyDelays {
+                index,
+                delays,
+                limit: lower::MAX_DELAY_SLOTS,
+            });
+        }
+    }
+
+    let mut builder = JITBuilder::with_isa(host_isa(options)?, default_libcall_names());
+    builder.symbol(SIN_SYMBOL, ops::sin_extern as *const u8);
+    // From here on, an early return drops `owned`, which frees the code memory.
+    let mut owned = native::OwnedModule::new(JITModule::new(builder));
+    let module = owned.module();
+    let link_error = |e: ModuleError| JitError::Link {
+        message: e.to_string(),
+    };
+
+    let target = module.target_config();
+    let pointer = target.pointer_type();
+    let mut signature = module.make_signature();
+    signature.params.push(AbiParam::new(pointer));
+    signature.params.push(AbiParam::new(pointer));
+    signature.returns.push(AbiParam::new(types::F64));
+    let mut sin_signature = module.make_signature();
+    sin_signature.params.push(AbiParam::new(types::F64));
+    sin_signature.returns.push(AbiParam::new(types::F64));
+    let sin_id = module
+        .declare_function(SIN_SYMBOL, Linkage::Import, &sin_signature)
+        .map_err(link_error)?;
+
+    // One Cranelift context and one builder context serve the whole batch.
+    let mut ctx = module.make_context();
+    ctx.set_disasm(listing);
+    let mut builder_context = FunctionBuilderContext::new();
+    let mut functions = Vec::with_capacity(trees.len());
+    for (index, tree) in trees.iter().enumerate() {
+        let id = module
+            .declare_anonymous_function(&signature)
+            .map_err(link_error)?;
+        ctx.func.signature = signature.clone();
+        ctx.func.name = UserFuncName::user(0, id.as_u32());
+        let sin = module.declare_func_in_func(sin_id, &mut ctx.func);
+        lower::lower_tree(tree, &mut ctx.func, &mut builder_context, sin, target);
+        module
+            .define_function(id, &mut ctx)
+            .map_err(|e| JitError::Compile {
+                index,
+                message: describe(&e),
+            })?;
+        inspect(index, &ctx);
+        module.clear_context(&mut ctx);
+        functions.push((id, tree.delay_count()));
+    }
+    let code = owned.finalize(&functions).map_err(link_error)?;
+    Ok(JitBatch { code })
+}
+
+/// The Cranelift target for this machine with the settings of `options`.
+fn host_isa(options: &JitOptions) -> Result<OwnedTargetIsa, JitError> {
+    let settings_error = |e: settings::SetError| JitError::Settings {
+        message: e.to_string(),
+    };
+    let mut flags = settings::builder();
+    let opt_level = match options.opt_level {
+        JitOptLevel::None => "none",
+        JitOptLevel::Speed => "speed",
+    };
+    flags.set("opt_level", opt_level).map_err(settings_error)?;
+    let verify = if options.verify { "true" } else { "false" };
+    flags
+        .set("enable_verifier", verify)
+        .map_err(settings_error)?;
+    // What cranelift-jit requires: absolute addresses, no PIC.
+    flags
+        .set("use_colocated_libcalls", "false")
+        .map_err(settings_error)?;
+    flags.set("is_pic", "false").map_err(settings_error)?;
+    let isa_builder = cranelift_native::builder().map_err(|reason| JitError::UnsupportedHost {
+        reason: reason.to_string(),
+    })?;
+    isa_builder
+        .finish(settings::Flags::new(flags))
+        .map_err(|e| JitError::Settings {
+            message: e.to_string(),
+        })
+}
+
+/// A module error with its cause chain (Cranelift's top-level messages are terse).
+fn describe(error: &ModuleError) -> String {
+    let mut message = error.to_string();
+    let mut source = std::error::Error::source(error);
+    while let Some(cause) = source {
+        message.push_str(": ");
+        message.push_str(&cause.to_string());
+        source = cause.source();
+    }
+    message
+}

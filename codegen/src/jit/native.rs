@@ -1,0 +1,153 @@
+//! The one place where the JIT touches raw machine code.
+//!
+//! Everything `unsafe` in the JIT lives here: turning a finalized code
+//! address into a function pointer, calling it, and unmapping the code when
+//! the batch is dropped. The rest of the JIT is safe Rust on top of two
+//! guarantees this file provides: an [`Entry`] borrows the [`NativeCode`] it
+//! came from (so a function pointer cannot outlive its memory), and a call
+//! always gets a state buffer of the length the code was compiled for.
+
+use std::marker::PhantomData;
+use std::sync::Mutex;
+
+use cranelift_jit::JITModule;
+use cranelift_module::{FuncId, ModuleError};
+
+/// The ABI of a compiled controller:
+/// `extern "C" fn(inputs: *const f64 /* [r, c, p, v, a] */, state: *mut f64) -> f64`.
+type RawFn = unsafe extern "C" fn(*const f64, *mut f64) -> f64;
+
+/// A code address with the number of delay slots its function reads and writes.
+#[derive(Clone, Copy)]
+struct RawEntry {
+    code: RawFn,
+    delay_slots: usize,
+}
+
+/// A JIT module that frees its memory when dropped.
+///
+/// Code addresses are only taken out of it by [`OwnedModule::finalize`],
+/// whose result borrows it; so when it is dropped no function pointer into
+/// it can be live, and freeing is sound. (A plain `JITModule` leaks its
+/// code memory on drop.)
+pub(super) struct OwnedModule {
+    /// Always `Some` until `drop` takes it.
+    module: Option<JITModule>,
+}
+
+impl OwnedModule {
+    pub(super) fn new(module: JITModule) -> OwnedModule {
+        OwnedModule {
+            module: Some(module),
+        }
+    }
+
+    /// The module, for declaring and defining functions.
+    pub(super) fn module(&mut self) -> &mut JITModule {
+        self.module.as_mut().expect("module present until drop")
+    }
+
+    /// Finalizes the module and takes the entry points of `functions`,
+    /// given as (function id, delay slots) in batch order.
+    ///
+    /// Every function in `functions` must have been defined by
+    /// `super::lower::lower_tree`, i.e. with the [`RawFn`] signature in the
+    /// host's default calling convention, accessing exactly `delay_slots`
+    /// f64 values of its state argument. On error the memory is freed.
+    pub(super) fn finalize(
+        mut self,
+        functions: &[(FuncId, usize)],
+    ) -> Result<NativeCode, ModuleError> {
+        let module = self.module();
+        module.finalize_definitions()?;
+        let entries = functions
+            .iter()
+            .map(|&(id, delay_slots)| {
+                let address = module.get_finalized_function(id);
+                // SAFETY: `address` is the start of finalized (executable)
+                // code that the lowering built with exactly the `RawFn`
+                // signature in the default (System V / C) calling convention.
+                let code = unsafe { std::mem::transmute::<*const u8, RawFn>(address) };
+                RawEntry { code, delay_slots }
+            })
+            .collect();
+        Ok(NativeCode {
+            owner: Mutex::new(self),
+            entries,
+        })
+    }
+}
+
+impl Drop for OwnedModule {
+    fn drop(&mut self) {
+        if let Some(module) = self.module.take() {
+            // SAFETY: entry points only exist inside a `NativeCode` that owns
+            // `self`, and every `Entry` borrows that `NativeCode`; so none is
+            // left, no call is running and none can start.
+            unsafe { module.free_memory() };
+        }
+    }
+}
+
+/// The finalized machine code of one batch.
+///
+/// The module sits in a `Mutex` only so that `NativeCode` is `Sync`
+/// (`JITModule` is `Send` but not `Sync`): the lock is never taken, because
+/// nothing touches the module after finalization except its drop. Shared
+/// references only read the entry table.
+pub(super) struct NativeCode {
+    #[allow(dead_code, reason = "owned for its Drop, which frees the code memory")]
+    owner: Mutex<OwnedModule>,
+    entries: Vec<RawEntry>,
+}
+
+impl NativeCode {
+    /// Number of functions.
+    pub(super) fn len(&self) -> usize {
+        self.entries.len()
+    }
+
+    /// The entry point of function `index`, borrowing the code; `None` if out of range.
+    pub(super) fn entry(&self, index: usize) -> Option<Entry<'_>> {
+        self.entries.get(index).map(|&raw| Entry {
+            raw,
+            _code: PhantomData,
+        })
+    }
+}
+
+/// A callable compiled controller, valid while its [`NativeCode`] lives.
+///
+/// `Send + Sync`: the code is reentrant (it only touches the buffers passed
+/// in and calls the thread-safe `sin_extern`), so any number of threads may
+/// call it at once, each with its own state buffer.
+#[derive(Clone, Copy)]
+pub(super) struct Entry<'a> {
+    raw: RawEntry,
+    _code: PhantomData<&'a NativeCode>,
+}
+
+impl Entry<'_> {
+    /// Number of delay slots the function reads and writes.
+    #[inline]
+    pub(super) fn delay_slots(&self) -> usize {
+        self.raw.delay_slots
+    }
+
+    /// Runs one control cycle: returns the output and advances `state`.
+    ///
+    /// Panics if `state` does not hold exactly [`Self::delay_slots`] values
+    /// (a programming error: callers size the buffer from `delay_slots`).
+    #[inline]
+    pub(super) fn call(&self, inputs: &[f64; 5], state: &mut [f64]) -> f64 {
+        assert_eq!(
+            state.len(),
+            self.raw.delay_slots,
+            "JIT state buffer has the wrong length"
+        );
+        // SAFETY: the code is alive for `'a` (the borrow of `NativeCode`);
+        // it reads the 5 inputs and reads/writes exactly `delay_slots`
+        // values of `state`, whose lengths were just checked.
+        unsafe { (self.raw.code)(inputs.as_ptr(), state.as_mut_ptr()) }
+    }
+}

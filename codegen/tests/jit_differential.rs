@@ -1,0 +1,104 @@
+//! Differential tests: thousands of random trees, compiled by the JIT at
+//! both optimization levels, must agree bit for bit with the reference
+//! interpreter on random input traces full of NaNs, infinities, signed
+//! zeros, subnormals and huge values, outputs and delay state alike.
+
+mod jit_support;
+
+use codegen::Tree;
+use codegen::jit::{CompiledFn, JitBatch, JitOptLevel, JitOptions};
+use jit_support::{TestRng, assert_same_as_interpreter, random_trace, random_tree};
+use rand::SeedableRng;
+
+const CYCLES: usize = 24;
+
+fn options(opt_level: JitOptLevel) -> JitOptions {
+    JitOptions {
+        opt_level,
+        verify: true,
+        ..JitOptions::default()
+    }
+}
+
+/// Compiles `batches` batches of `per_batch` random trees and checks each.
+fn check_random_batches(
+    seed: u64,
+    opt_level: JitOptLevel,
+    batches: usize,
+    per_batch: usize,
+    max_nodes: usize,
+) {
+    let mut rng = TestRng::seed_from_u64(seed);
+    for _ in 0..batches {
+        let trees: Vec<Tree> = (0..per_batch)
+            .map(|_| random_tree(&mut rng, max_nodes))
+            .collect();
+        let refs: Vec<&Tree> = trees.iter().collect();
+        let batch =
+            JitBatch::compile_with(&refs, &options(opt_level)).expect("random trees compile");
+        assert_eq!(batch.len(), trees.len());
+        for (i, tree) in trees.iter().enumerate() {
+            let trace = random_trace(&mut rng, CYCLES);
+            assert_same_as_interpreter(tree, &mut batch.function(i).controller(), &trace);
+        }
+    }
+}
+
+#[test]
+fn random_trees_match_interpreter_without_optimization() {
+    check_random_batches(0x5e57_0001, JitOptLevel::None, 10, 250, 120);
+}
+
+#[test]
+fn random_trees_match_interpreter_with_optimization() {
+    check_random_batches(0x5e57_0002, JitOptLevel::Speed, 10, 250, 120);
+}
+
+#[test]
+fn small_random_trees_match_interpreter() {
+    // Tiny trees make constant-only subexpressions (and constant folding) common.
+    check_random_batches(0x5e57_0003, JitOptLevel::Speed, 4, 250, 8);
+    check_random_batches(0x5e57_0004, JitOptLevel::None, 4, 250, 8);
+}
+
+#[test]
+fn large_random_trees_match_interpreter() {
+    check_random_batches(0x5e57_0005, JitOptLevel::Speed, 1, 12, 6000);
+    check_random_batches(0x5e57_0006, JitOptLevel::None, 1, 12, 6000);
+}
+
+#[test]
+fn compiled_functions_are_send_and_sync() {
+    fn assert_send_sync<T: Send + Sync>() {}
+    assert_send_sync::<CompiledFn<'static>>();
+    assert_send_sync::<JitBatch>();
+}
+
+#[test]
+fn threads_share_one_batch() {
+    let mut rng = TestRng::seed_from_u64(0x5e57_0007);
+    let trees: Vec<Tree> = (0..64).map(|_| random_tree(&mut rng, 80)).collect();
+    let traces: Vec<_> = trees
+        .iter()
+        .map(|_| random_trace(&mut rng, CYCLES))
+        .collect();
+    let refs: Vec<&Tree> = trees.iter().collect();
+    let batch = JitBatch::compile(&refs).expect("compiles");
+    let functions: Vec<CompiledFn<'_>> = batch.functions().collect();
+    std::thread::scope(|scope| {
+        for worker in 0..4 {
+            let (functions, trees, traces) = (&functions, &trees, &traces);
+            scope.spawn(move || {
+                // Every worker runs every function with its own state.
+                for offset in 0..functions.len() {
+                    let i = (offset + worker * 16) % functions.len();
+                    assert_same_as_interpreter(
+                        &trees[i],
+                        &mut functions[i].controller(),
+                        &traces[i],
+                    );
+                }
+            });
+        }
+    });
+}
