@@ -5,16 +5,25 @@
 
 mod jit_support;
 
-use codegen::jit::{JitBatch, JitError, JitOptLevel, JitOptions, compile_one, disassemble};
+use codegen::jit::{
+    JitBatch, JitError, JitOptLevel, JitOptions, JitRegalloc, compile_one, disassemble,
+};
 use codegen::{Controller, Interpreter, Node, Signal, Signals, Tree, parse};
 use jit_support::{NANS, TestRng, assert_same_as_interpreter, random_trace};
 use rand::SeedableRng;
 
-const LEVELS: [JitOptLevel; 2] = [JitOptLevel::None, JitOptLevel::Speed];
+/// Every optimization level with every register allocator.
+const LEVELS: [(JitOptLevel, JitRegalloc); 4] = [
+    (JitOptLevel::None, JitRegalloc::SinglePass),
+    (JitOptLevel::None, JitRegalloc::Backtracking),
+    (JitOptLevel::Speed, JitRegalloc::SinglePass),
+    (JitOptLevel::Speed, JitRegalloc::Backtracking),
+];
 
-fn options(opt_level: JitOptLevel) -> JitOptions {
+fn options((opt_level, regalloc): (JitOptLevel, JitRegalloc)) -> JitOptions {
     JitOptions {
         opt_level,
+        regalloc,
         verify: true,
         ..JitOptions::default()
     }
@@ -303,17 +312,41 @@ fn deep_trees_compile_without_overflowing_the_stack() {
         sines.extend([Node::Sin, Node::Input(Signal::R)]);
     }
     trees.push(Tree::from_prefix(sines).unwrap());
+    // The allocators that must work at any size (the single-pass one is
+    // only chosen by `Auto` for small trees).
     for tree in &trees {
-        for level in LEVELS {
-            let opts = JitOptions {
-                opt_level: level,
-                verify: false,
-                ..JitOptions::default()
-            };
-            let batch = JitBatch::compile_with(&[tree], &opts).unwrap();
-            assert_same_as_interpreter(tree, &mut batch.function(0).controller(), &trace);
+        for opt_level in [JitOptLevel::None, JitOptLevel::Speed] {
+            for regalloc in [JitRegalloc::Auto, JitRegalloc::Backtracking] {
+                let opts = JitOptions {
+                    opt_level,
+                    regalloc,
+                    verify: false,
+                    ..JitOptions::default()
+                };
+                let batch = JitBatch::compile_with(&[tree], &opts).unwrap();
+                assert_same_as_interpreter(tree, &mut batch.function(0).controller(), &trace);
+            }
         }
     }
+}
+
+#[test]
+fn long_sine_chains_keep_the_stack_frame_small() {
+    // With one spill slot per value live across a call, this chain would
+    // need a 2.4 MB frame, more than a test thread's 2 MiB stack; the
+    // default options must compile it into a small frame.
+    let mut nodes = vec![Node::Sin; 150_000];
+    nodes.push(Node::Input(Signal::V));
+    let tree = Tree::from_prefix(nodes).unwrap();
+    let batch = compile_one(&tree).unwrap();
+    let trace = [sig(0.0, 0.0, 0.0, 1.0, 0.0), sig(0.0, 0.0, 0.0, -3.0, 0.0)];
+    assert_same_as_interpreter(&tree, &mut batch.function(0).controller(), &trace);
+    // Small trees get the single-pass allocator, with a modest frame.
+    let mut small = vec![Node::Sin; codegen::jit::SINGLE_PASS_MAX_NODES - 1];
+    small.push(Node::Input(Signal::V));
+    let small = Tree::from_prefix(small).unwrap();
+    let batch = compile_one(&small).unwrap();
+    assert_same_as_interpreter(&small, &mut batch.function(0).controller(), &trace);
 }
 
 #[test]

@@ -6,15 +6,25 @@
 mod jit_support;
 
 use codegen::Tree;
-use codegen::jit::{CompiledFn, JitBatch, JitOptLevel, JitOptions};
+use codegen::jit::{CompiledFn, JitBatch, JitOptLevel, JitOptions, JitRegalloc};
 use jit_support::{TestRng, assert_same_as_interpreter, random_trace, random_tree};
 use rand::SeedableRng;
 
 const CYCLES: usize = 24;
 
-fn options(opt_level: JitOptLevel) -> JitOptions {
+/// Every optimization level with every register allocator.
+const SETTINGS: [(JitOptLevel, JitRegalloc); 5] = [
+    (JitOptLevel::None, JitRegalloc::Auto),
+    (JitOptLevel::None, JitRegalloc::SinglePass),
+    (JitOptLevel::None, JitRegalloc::Backtracking),
+    (JitOptLevel::Speed, JitRegalloc::SinglePass),
+    (JitOptLevel::Speed, JitRegalloc::Backtracking),
+];
+
+fn options((opt_level, regalloc): (JitOptLevel, JitRegalloc)) -> JitOptions {
     JitOptions {
         opt_level,
+        regalloc,
         verify: true,
         ..JitOptions::default()
     }
@@ -23,7 +33,7 @@ fn options(opt_level: JitOptLevel) -> JitOptions {
 /// Compiles `batches` batches of `per_batch` random trees and checks each.
 fn check_random_batches(
     seed: u64,
-    opt_level: JitOptLevel,
+    setting: (JitOptLevel, JitRegalloc),
     batches: usize,
     per_batch: usize,
     max_nodes: usize,
@@ -34,8 +44,7 @@ fn check_random_batches(
             .map(|_| random_tree(&mut rng, max_nodes))
             .collect();
         let refs: Vec<&Tree> = trees.iter().collect();
-        let batch =
-            JitBatch::compile_with(&refs, &options(opt_level)).expect("random trees compile");
+        let batch = JitBatch::compile_with(&refs, &options(setting)).expect("random trees compile");
         assert_eq!(batch.len(), trees.len());
         for (i, tree) in trees.iter().enumerate() {
             let trace = random_trace(&mut rng, CYCLES);
@@ -45,26 +54,26 @@ fn check_random_batches(
 }
 
 #[test]
-fn random_trees_match_interpreter_without_optimization() {
-    check_random_batches(0x5e57_0001, JitOptLevel::None, 10, 250, 120);
-}
-
-#[test]
-fn random_trees_match_interpreter_with_optimization() {
-    check_random_batches(0x5e57_0002, JitOptLevel::Speed, 10, 250, 120);
+fn random_trees_match_interpreter() {
+    // 5 settings x 4 batches x 250 trees = 5000 trees of up to 120 nodes.
+    for (k, setting) in SETTINGS.into_iter().enumerate() {
+        check_random_batches(0x5e57_0010 + k as u64, setting, 4, 250, 120);
+    }
 }
 
 #[test]
 fn small_random_trees_match_interpreter() {
     // Tiny trees make constant-only subexpressions (and constant folding) common.
-    check_random_batches(0x5e57_0003, JitOptLevel::Speed, 4, 250, 8);
-    check_random_batches(0x5e57_0004, JitOptLevel::None, 4, 250, 8);
+    for (k, setting) in SETTINGS.into_iter().enumerate() {
+        check_random_batches(0x5e57_0020 + k as u64, setting, 2, 250, 8);
+    }
 }
 
 #[test]
 fn large_random_trees_match_interpreter() {
-    check_random_batches(0x5e57_0005, JitOptLevel::Speed, 1, 12, 6000);
-    check_random_batches(0x5e57_0006, JitOptLevel::None, 1, 12, 6000);
+    for (k, setting) in SETTINGS.into_iter().enumerate() {
+        check_random_batches(0x5e57_0030 + k as u64, setting, 1, 8, 6000);
+    }
 }
 
 #[test]

@@ -85,26 +85,59 @@ pub enum JitError {
 }
 
 /// How hard Cranelift optimizes. Neither level changes a result bit.
+///
+/// Measured on GP-like trees (mean 43 nodes, integer constants, 10 000
+/// cycles each): both levels run equally fast within noise (10–14 ns per
+/// evaluation without `sin`; with `sin` the libm call dominates), while
+/// `Speed` compiles 40–60 % slower. A tree is compiled once per 10 000
+/// cycles, so the default is `None`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum JitOptLevel {
     /// No mid-end optimization: fastest compilation.
     #[default]
     None,
-    /// Cranelift's e-graph mid-end (GVN, constant folding, LICM): slower
-    /// compilation, faster code.
+    /// Cranelift's e-graph mid-end (GVN, constant folding of non-NaN
+    /// results, dead-code elimination): slower compilation.
     Speed,
 }
+
+/// Cranelift's register allocator. None changes a result bit.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum JitRegalloc {
+    /// [`SinglePass`](JitRegalloc::SinglePass) when every tree of the batch
+    /// has at most [`SINGLE_PASS_MAX_NODES`] nodes, else
+    /// [`Backtracking`](JitRegalloc::Backtracking).
+    #[default]
+    Auto,
+    /// regalloc2's backtracking allocator with range splitting: slower
+    /// compilation, few spills, and spill slots are shared, so the stack
+    /// frame stays small for any tree.
+    Backtracking,
+    /// regalloc2's single-pass allocator: compiles ~30–50 % faster, but gives
+    /// every value live across a `sin` call its own 16-byte stack slot, so
+    /// the frame grows with the tree (16 MB for a chain of 10^6 sines, more
+    /// than a thread's stack).
+    SinglePass,
+}
+
+/// The largest tree [`JitRegalloc::Auto`] compiles with the single-pass
+/// allocator: its stack frame then stays below ~64 KiB.
+pub const SINGLE_PASS_MAX_NODES: usize = 4096;
 
 /// Settings for [`JitBatch::compile_with`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct JitOptions {
-    /// Optimization level; default [`JitOptLevel::None`] (see README of the
-    /// measurement in the module docs of `jit`).
+    /// Optimization level; default [`JitOptLevel::None`] (chosen by measurement).
     pub opt_level: JitOptLevel,
+    /// Register allocator; default [`JitRegalloc::Auto`].
+    pub regalloc: JitRegalloc,
     /// Run Cranelift's IR verifier on every function (slower; on in debug builds).
     pub verify: bool,
     /// Largest tree, in nodes, that is compiled; larger trees are a
-    /// [`JitError::TreeTooLarge`] instead of minutes of compilation.
+    /// [`JitError::TreeTooLarge`] instead of minutes of compilation and
+    /// gigabytes of compiler memory. Default 2^20: a tree of 10^6 nodes
+    /// compiles in 3–15 s and takes up to ~2.3 GB while compiling (a chain
+    /// of 10^6 `sin` calls is the worst shape measured).
     pub max_nodes: usize,
 }
 
@@ -112,8 +145,9 @@ impl Default for JitOptions {
     fn default() -> Self {
         JitOptions {
             opt_level: JitOptLevel::default(),
+            regalloc: JitRegalloc::default(),
             verify: cfg!(debug_assertions),
-            max_nodes: 4_000_000,
+            max_nodes: 1 << 20,
         }
     }
 }
@@ -304,13 +338,21 @@ fn compile_batch(
         }
     }
 
-    let mut builder = JITBuilder::with_isa(host_isa(options)?, default_libcall_names());
+    let regalloc = match options.regalloc {
+        JitRegalloc::Auto if trees.iter().all(|t| t.len() <= SINGLE_PASS_MAX_NODES) => {
+            JitRegalloc::SinglePass
+        }
+        JitRegalloc::Auto => JitRegalloc::Backtracking,
+        chosen => chosen,
+    };
+    let isa = host_isa(options.opt_level, regalloc, options.verify)?;
+    let mut builder = JITBuilder::with_isa(isa, default_libcall_names());
     builder.symbol(SIN_SYMBOL, ops::sin_extern as *const u8);
     // From here on, an early return drops `owned`, which frees the code memory.
     let mut owned = native::OwnedModule::new(JITModule::new(builder));
     let module = owned.module();
     let link_error = |e: ModuleError| JitError::Link {
-        message: e.to_string(),
+        message: describe(&e),
     };
 
     let target = module.target_config();
@@ -349,22 +391,26 @@ fn compile_batch(
         module.clear_context(&mut ctx);
         functions.push((id, tree.delay_count()));
     }
-    let code = owned.finalize(&functions).map_err(link_error)?;
+    let code = owned.finalize(&functions).map_err(|e| link_error(*e))?;
     Ok(JitBatch { code })
 }
 
-/// The Cranelift target for this machine with the settings of `options`.
-fn host_isa(options: &JitOptions) -> Result<OwnedTargetIsa, JitError> {
+/// The Cranelift target for this machine with these settings.
+fn host_isa(
+    opt_level: JitOptLevel,
+    regalloc: JitRegalloc,
+    verify: bool,
+) -> Result<OwnedTargetIsa, JitError> {
     let settings_error = |e: settings::SetError| JitError::Settings {
         message: e.to_string(),
     };
     let mut flags = settings::builder();
-    let opt_level = match options.opt_level {
+    let opt_level = match opt_level {
         JitOptLevel::None => "none",
         JitOptLevel::Speed => "speed",
     };
     flags.set("opt_level", opt_level).map_err(settings_error)?;
-    let verify = if options.verify { "true" } else { "false" };
+    let verify = if verify { "true" } else { "false" };
     flags
         .set("enable_verifier", verify)
         .map_err(settings_error)?;
@@ -373,6 +419,21 @@ fn host_isa(options: &JitOptions) -> Result<OwnedTargetIsa, JitError> {
         .set("use_colocated_libcalls", "false")
         .map_err(settings_error)?;
     flags.set("is_pic", "false").map_err(settings_error)?;
+    // A frame larger than a page is probed page by page, so it can never
+    // jump over the stack guard page into other memory.
+    flags
+        .set("enable_probestack", "true")
+        .map_err(settings_error)?;
+    flags
+        .set("probestack_strategy", "inline")
+        .map_err(settings_error)?;
+    let regalloc = match regalloc {
+        JitRegalloc::Backtracking | JitRegalloc::Auto => "backtracking",
+        JitRegalloc::SinglePass => "single_pass",
+    };
+    flags
+        .set("regalloc_algorithm", regalloc)
+        .map_err(settings_error)?;
     let isa_builder = cranelift_native::builder().map_err(|reason| JitError::UnsupportedHost {
         reason: reason.to_string(),
     })?;

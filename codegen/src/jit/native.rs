@@ -57,9 +57,9 @@ impl OwnedModule {
     pub(super) fn finalize(
         mut self,
         functions: &[(FuncId, usize)],
-    ) -> Result<NativeCode, ModuleError> {
+    ) -> Result<NativeCode, Box<ModuleError>> {
         let module = self.module();
-        module.finalize_definitions()?;
+        module.finalize_definitions().map_err(Box::new)?;
         let entries = functions
             .iter()
             .map(|&(id, delay_slots)| {

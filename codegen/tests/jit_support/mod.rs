@@ -93,15 +93,17 @@ pub fn random_terminal(rng: &mut TestRng) -> Node {
 }
 
 /// A random tree of at most about `max_nodes` nodes over all seven
-/// functions, built iteratively in prefix order.
+/// functions, built iteratively in prefix order. Half the trees branch
+/// freely (and often stay small), half are filled up to their target size.
 pub fn random_tree(rng: &mut TestRng, max_nodes: usize) -> Tree {
     let target = rng.random_range(1..=max_nodes.max(1));
+    let function_probability = if rng.random_bool(0.5) { 0.6 } else { 0.9 };
     let mut nodes = Vec::with_capacity(target + 3);
     // Subtrees still to be generated.
     let mut open = 1usize;
     while open > 0 {
         let room = nodes.len() + open < target;
-        let node = if room && rng.random_bool(0.6) {
+        let node = if room && rng.random_bool(function_probability) {
             Node::FUNCTIONS[rng.random_range(0..Node::FUNCTIONS.len())]
         } else {
             random_terminal(rng)

@@ -1,0 +1,68 @@
+//! Compiling and dropping batches must not leak: every batch maps its own
+//! code memory and must unmap it on drop (`JITModule::free_memory`), or a
+//! GP run that compiles one batch per generation would grow without bound.
+//!
+//! Sized by `SERVOGP_LONG_TESTS`: unset, 200 batches of 100 trees; set to 1,
+//! the full 1000 batches of 1000 trees. This file holds a single test so that
+//! no other test thread moves the resident set while it measures.
+
+mod jit_support;
+
+use codegen::Tree;
+use codegen::jit::JitBatch;
+use jit_support::{TestRng, random_trace, random_tree};
+use rand::SeedableRng;
+
+/// Resident set size of this process in bytes, from `/proc/self/statm`.
+fn resident_bytes() -> usize {
+    let statm =
+        std::fs::read_to_string("/proc/self/statm").expect("/proc/self/statm is readable (Linux)");
+    let pages: usize = statm
+        .split_whitespace()
+        .nth(1)
+        .and_then(|field| field.parse().ok())
+        .expect("statm has a resident page count");
+    // x86-64 and aarch64 Linux default page size.
+    pages * 4096
+}
+
+#[test]
+fn compiling_and_dropping_batches_keeps_memory_flat() {
+    let long = std::env::var("SERVOGP_LONG_TESTS").is_ok_and(|v| v == "1");
+    let (batches, per_batch) = if long { (1000, 1000) } else { (200, 100) };
+    let warm_up = 20;
+
+    let mut rng = TestRng::seed_from_u64(0x3e3);
+    // One fixed pool of trees, so the test measures the JIT and not the generator.
+    let trees: Vec<Tree> = (0..per_batch).map(|_| random_tree(&mut rng, 100)).collect();
+    let refs: Vec<&Tree> = trees.iter().collect();
+    let trace = random_trace(&mut rng, 4);
+
+    let run_batch = |k: usize| {
+        let batch = JitBatch::compile(&refs).expect("compiles");
+        // Run one function per batch so the code is really used.
+        let mut controller = batch.function(k % per_batch).controller();
+        for s in &trace {
+            std::hint::black_box(codegen::Controller::step(&mut controller, s));
+        }
+        batch
+    };
+    for k in 0..warm_up {
+        drop(run_batch(k));
+    }
+    let before = resident_bytes();
+    for k in 0..batches {
+        drop(run_batch(k));
+    }
+    let after = resident_bytes();
+    let growth = after.saturating_sub(before);
+    eprintln!(
+        "resident set {before} -> {after} bytes after {batches} batches of {per_batch} trees"
+    );
+    // A leak of the code memory alone would be at least one page per batch.
+    let bound = 2 << 20;
+    assert!(
+        growth < bound,
+        "resident set grew by {growth} bytes over {batches} batches of {per_batch} trees (bound {bound})"
+    );
+}
