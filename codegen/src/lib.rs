@@ -10,6 +10,7 @@ pub mod controller;
 pub mod diff;
 pub mod emit;
 pub mod interp;
+pub mod jit;
 pub mod ops;
 pub mod pretty;
 pub mod read;
