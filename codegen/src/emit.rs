@@ -145,7 +145,7 @@ pub fn emit(tree: &Tree, opts: &EmitOptions) -> Result<String, EmitError> {
 
 /// Puts a blank line between top-level items and between methods, which
 /// prettyplease does not do.
-fn separate_items(text: &str) -> String {
+pub(crate) fn separate_items(text: &str) -> String {
     let indent = |line: &str| line.len() - line.trim_start().len();
     let mut out = String::with_capacity(text.len() + text.len() / 16);
     let mut previous: Option<&str> = None;
@@ -172,7 +172,7 @@ fn separate_items(text: &str) -> String {
 }
 
 /// Rejects names that cannot end a Rust identifier.
-fn check_name(name: &str) -> Result<(), EmitError> {
+pub(crate) fn check_name(name: &str) -> Result<(), EmitError> {
     let invalid = |reason: String| EmitError::InvalidName {
         name: name.to_string(),
         reason,
@@ -192,7 +192,7 @@ fn check_name(name: &str) -> Result<(), EmitError> {
 }
 
 /// The limits must be finite and ordered, or `f64::clamp` panics.
-fn check_limits(min: f64, max: f64) -> Result<(), EmitError> {
+pub(crate) fn check_limits(min: f64, max: f64) -> Result<(), EmitError> {
     if !min.is_finite() {
         return Err(EmitError::NonFiniteLimit {
             which: "CONTROL_MIN",
@@ -270,7 +270,7 @@ impl ConstantTokens {
 /// included: a float literal (negated when the sign bit is set, so `-0.0`
 /// keeps its sign), `f64::INFINITY`/`f64::NEG_INFINITY`, or
 /// `f64::from_bits(..)` for NaN.
-fn constant_tokens(c: f64) -> Result<TokenStream, EmitError> {
+pub(crate) fn constant_tokens(c: f64) -> Result<TokenStream, EmitError> {
     if c.is_nan() {
         let bits = parse_literal(&format!("0x{:016x}", c.to_bits()))?;
         return Ok(quote!(f64::from_bits(#bits)));
@@ -601,7 +601,7 @@ fn preamble(tree: &Tree, opts: &EmitOptions, uses_sin: bool) -> Vec<String> {
 }
 
 /// J in the shortest exact form, exponent notation for small values.
-fn format_fitness(j: f64) -> String {
+pub(crate) fn format_fitness(j: f64) -> String {
     if j.is_finite() && j != 0.0 && j.abs() < 1e-3 {
         format!("{j:e}")
     } else {
@@ -611,7 +611,7 @@ fn format_fitness(j: f64) -> String {
 
 /// One `//!` line: a leading space, control characters escaped (a bare CR is
 /// not allowed in a doc comment).
-fn doc_line(text: &str) -> String {
+pub(crate) fn doc_line(text: &str) -> String {
     let mut line = String::with_capacity(text.len() + 1);
     if !text.is_empty() {
         line.push(' ');

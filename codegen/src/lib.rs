@@ -9,6 +9,7 @@
 pub mod controller;
 pub mod diff;
 pub mod emit;
+pub mod emit_pid;
 pub mod interp;
 pub mod jit;
 pub mod ops;

@@ -215,6 +215,36 @@ impl RunConfig {
     }
 }
 
+/// The `key=value` overrides that turn the preset named `config.name` into
+/// `config` (empty when it is the preset itself or has a name of its own).
+pub fn overrides_from_preset(config: &RunConfig) -> Vec<String> {
+    let Ok(base) = preset(&config.name) else {
+        return Vec::new();
+    };
+    let base = toml::Table::try_from(&base).expect("configurations serialize to TOML");
+    let this = toml::Table::try_from(config).expect("configurations serialize to TOML");
+    let mut out = Vec::new();
+    flat_differences("", &base, &this, &mut out);
+    out
+}
+
+fn flat_differences(prefix: &str, base: &toml::Table, this: &toml::Table, out: &mut Vec<String>) {
+    for (key, value) in this {
+        let path = if prefix.is_empty() {
+            key.clone()
+        } else {
+            format!("{prefix}.{key}")
+        };
+        match (base.get(key), value) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(t)) => {
+                flat_differences(&path, b, t, out)
+            }
+            (Some(b), v) if b == v => {}
+            (_, v) => out.push(format!("{path}={v}")),
+        }
+    }
+}
+
 /// Parses one layer (file text) and checks its keys and types against the
 /// schema, so that errors carry the file's line and column.
 fn parse_layer(text: &str) -> Result<toml::Table, String> {
@@ -372,6 +402,20 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("KEY=VALUE"), "{e}");
+    }
+
+    #[test]
+    fn overrides_from_preset_rebuild_the_configuration() {
+        let sets = vec![
+            "gp.population=300".to_string(),
+            "servo.sensor.kind=real-b".into(),
+            "gp.terminals=[\"R\",\"P\"]".into(),
+        ];
+        let c = RunConfig::load("NA02", None, &sets).unwrap();
+        let found = overrides_from_preset(&c);
+        assert_eq!(found.len(), 3, "{found:?}");
+        assert_eq!(RunConfig::load("NA02", None, &found).unwrap(), c);
+        assert!(overrides_from_preset(&preset("F01").unwrap()).is_empty());
     }
 
     #[test]

@@ -10,6 +10,7 @@ pub mod atomic_file;
 pub mod config;
 pub mod engine;
 pub mod evaluate;
+pub mod export;
 pub mod fitness;
 pub mod params;
 pub mod pid;

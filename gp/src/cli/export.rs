@@ -1,13 +1,13 @@
-//! `servogp export`: a controller as a standalone Rust module.
+//! `servogp export` (one controller as a Rust module) and `servogp generate`
+//! (the `generated/` crate from its manifest).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::Context;
 use clap::Args;
 
-use codegen::emit::{EmitOptions, Provenance, emit};
-use gp::params::PlantParams;
+use gp::export::{ChampionEntry, Manifest, champion_module, render_crate};
 
 use super::load::load;
 
@@ -28,11 +28,25 @@ pub struct ExportArgs {
     #[arg(long)]
     name: String,
     /// The output file.
-    #[arg(short, long, value_name = "FILE.rs")]
-    output: PathBuf,
+    #[arg(
+        short,
+        long,
+        value_name = "FILE.rs",
+        required_unless_present = "add_to"
+    )]
+    output: Option<PathBuf>,
     /// Do not write: exit 1 if FILE.rs differs from what would be written.
-    #[arg(long)]
+    #[arg(long, requires = "output")]
     check: bool,
+    /// Instead of writing a file, add (or replace) the run's champion in this
+    /// manifest (e.g. generated/controllers.toml); then run `servogp generate`.
+    #[arg(
+        long,
+        value_name = "MANIFEST",
+        requires = "run",
+        conflicts_with = "output"
+    )]
+    add_to: Option<PathBuf>,
 }
 
 pub fn run(a: ExportArgs) -> anyhow::Result<ExitCode> {
@@ -44,51 +58,111 @@ pub fn run(a: ExportArgs) -> anyhow::Result<ExitCode> {
         }
         (None, None) => anyhow::bail!("give --expr or --run"),
     };
+    if let Some(manifest_path) = &a.add_to {
+        let record = record.context("--add-to needs --run")?;
+        let mut manifest = read_manifest(manifest_path)?;
+        let entry = ChampionEntry {
+            name: a.name.clone(),
+            config: record.config.name.clone(),
+            overrides: gp::config::overrides_from_preset(&record.config),
+            seed: record.seed,
+            generation: record.best.generation,
+            j: record.best.j,
+            expr: record.best.expr.clone(),
+        };
+        manifest.champions.retain(|c| c.name != entry.name);
+        manifest.champions.push(entry);
+        render_crate(&manifest)?;
+        gp::atomic_file::write_atomic(manifest_path, manifest.to_toml().as_bytes())?;
+        println!(
+            "added `{}` to {}; run `servogp generate` to write its module",
+            a.name,
+            manifest_path.display()
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
+    let output = a.output.as_ref().context("give -o FILE.rs")?;
     let plant = record
         .as_ref()
         .map(|r| r.config.servo.plant.clone())
         .unwrap_or_default();
-    let text = module_text(&tree, &a.name, &plant, record.as_ref())?;
+    let text = champion_module(&tree, &a.name, &plant, record.as_ref())?;
     if a.check {
-        let current = std::fs::read_to_string(&a.output).unwrap_or_default();
-        if current == text {
-            println!("{} is up to date", a.output.display());
-            return Ok(ExitCode::SUCCESS);
-        }
-        eprintln!(
-            "{} is stale: run the same command without --check to regenerate it",
-            a.output.display()
-        );
-        return Ok(ExitCode::from(1));
+        return Ok(check_file(output, &text));
     }
-    gp::atomic_file::write_atomic(&a.output, text.as_bytes())?;
-    println!("wrote {}", a.output.display());
+    gp::atomic_file::write_atomic(output, text.as_bytes())?;
+    println!("wrote {}", output.display());
     Ok(ExitCode::SUCCESS)
 }
 
-/// The emitted module of `tree`'s canonical form, the tree the fitness is computed on.
-pub fn module_text(
-    tree: &codegen::Tree,
-    name: &str,
-    plant: &PlantParams,
-    record: Option<&gp::run::RunRecord>,
-) -> anyhow::Result<String> {
-    let canon = codegen::simplify(tree);
-    let provenance = Provenance {
-        configuration: record.map(|r| r.config.name.clone()),
-        seed: record.map(|r| r.seed),
-        generation: record.map(|r| r.best.generation),
-        j: record.map(|r| r.best.j),
-        original: Some(tree.to_string()),
-        simplified: Some(canon.to_string()),
-        linear: Some(canon.difference_equation()),
-        tool: gp::run::tool_version(),
-    };
-    let options = EmitOptions {
-        name: name.to_string(),
-        control_min: plant.control_min,
-        control_max: plant.control_max,
-        provenance,
-    };
-    Ok(emit(&canon.to_tree(), &options)?)
+fn check_file(path: &Path, text: &str) -> ExitCode {
+    if std::fs::read_to_string(path).is_ok_and(|current| current == text) {
+        println!("{} is up to date", path.display());
+        ExitCode::SUCCESS
+    } else {
+        eprintln!(
+            "{} is stale: run the same command without --check to regenerate it",
+            path.display()
+        );
+        ExitCode::from(1)
+    }
+}
+
+fn read_manifest(path: &Path) -> anyhow::Result<Manifest> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    Manifest::from_toml(&text).with_context(|| path.display().to_string())
+}
+
+#[derive(Debug, Args)]
+pub struct GenerateArgs {
+    /// The manifest; modules are written to `src/` beside it.
+    #[arg(
+        long,
+        value_name = "FILE",
+        default_value = "generated/controllers.toml"
+    )]
+    manifest: PathBuf,
+    /// Do not write: exit 1 if any file is stale, missing or not in the manifest.
+    #[arg(long)]
+    check: bool,
+}
+
+pub fn generate(a: GenerateArgs) -> anyhow::Result<ExitCode> {
+    let manifest = read_manifest(&a.manifest)?;
+    let src = a.manifest.parent().unwrap_or(Path::new(".")).join("src");
+    let files = render_crate(&manifest)?;
+    if a.check {
+        let mut stale = Vec::new();
+        for (name, text) in &files {
+            if std::fs::read_to_string(src.join(name)).ok().as_deref() != Some(text.as_str()) {
+                stale.push(name.clone());
+            }
+        }
+        let expected: Vec<&str> = files.iter().map(|(n, _)| n.as_str()).collect();
+        if let Ok(dir) = std::fs::read_dir(&src) {
+            for entry in dir.flatten() {
+                let name = entry.file_name().to_string_lossy().into_owned();
+                if name.ends_with(".rs") && !expected.contains(&name.as_str()) {
+                    stale.push(format!("{name} (not in the manifest)"));
+                }
+            }
+        }
+        if stale.is_empty() {
+            println!("{} files in {} are up to date", files.len(), src.display());
+            return Ok(ExitCode::SUCCESS);
+        }
+        eprintln!(
+            "stale in {}: {}; run `servogp generate`",
+            src.display(),
+            stale.join(", ")
+        );
+        return Ok(ExitCode::from(1));
+    }
+    std::fs::create_dir_all(&src).with_context(|| format!("cannot create {}", src.display()))?;
+    for (name, text) in &files {
+        gp::atomic_file::write_atomic(&src.join(name), text.as_bytes())?;
+    }
+    println!("wrote {} files to {}", files.len(), src.display());
+    Ok(ExitCode::SUCCESS)
 }

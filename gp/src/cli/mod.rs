@@ -33,6 +33,8 @@ enum Command {
     Simplify(simplify::SimplifyArgs),
     /// Write a controller as a standalone Rust module.
     Export(export::ExportArgs),
+    /// Write the `generated/` crate's modules from its manifest.
+    Generate(export::GenerateArgs),
     /// Compare two controllers by their simplified forms (exit 0 equal, 1 different).
     Diff(diff::DiffArgs),
     /// List the built-in configurations or print one as TOML.
@@ -51,6 +53,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Simplify(a) => simplify::run(a),
         Command::Export(a) => export::run(a),
         Command::Diff(a) => diff::run(a),
+        Command::Generate(a) => export::generate(a),
         Command::Config(a) => evolve::config(a),
     }
 }
