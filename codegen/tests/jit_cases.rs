@@ -9,25 +9,8 @@ use codegen::jit::{
     JitBatch, JitError, JitOptLevel, JitOptions, JitRegalloc, compile_one, disassemble,
 };
 use codegen::{Controller, Interpreter, Node, Signal, Signals, Tree, parse};
-use jit_support::{NANS, TestRng, assert_same_as_interpreter, random_trace};
+use jit_support::{NANS, SETTINGS, TestRng, assert_same_as_interpreter, options, random_trace};
 use rand::SeedableRng;
-
-/// Every optimization level with every register allocator.
-const LEVELS: [(JitOptLevel, JitRegalloc); 4] = [
-    (JitOptLevel::None, JitRegalloc::SinglePass),
-    (JitOptLevel::None, JitRegalloc::Backtracking),
-    (JitOptLevel::Speed, JitRegalloc::SinglePass),
-    (JitOptLevel::Speed, JitRegalloc::Backtracking),
-];
-
-fn options((opt_level, regalloc): (JitOptLevel, JitRegalloc)) -> JitOptions {
-    JitOptions {
-        opt_level,
-        regalloc,
-        verify: true,
-        ..JitOptions::default()
-    }
-}
 
 fn sig(r: f64, c: f64, p: f64, v: f64, a: f64) -> Signals {
     Signals { r, c, p, v, a }
@@ -42,7 +25,7 @@ fn run(expr: &str, inputs: &[Signals]) -> Vec<u64> {
 
 fn run_tree(tree: &Tree, inputs: &[Signals]) -> Vec<u64> {
     let mut outputs = Vec::new();
-    for level in LEVELS {
+    for level in SETTINGS {
         let batch = JitBatch::compile_with(&[tree], &options(level)).unwrap();
         assert_same_as_interpreter(tree, &mut batch.function(0).controller(), inputs);
         let mut jit = batch.function(0).controller();
@@ -236,7 +219,7 @@ fn exact_rounding_no_fused_multiply_add() {
         run("(- (* R C) (- 0 P))", &inputs),
         vec![(a * b - (0.0 - c)).to_bits()]
     );
-    for level in LEVELS {
+    for level in SETTINGS {
         let listing = disassemble(
             &parse("(+ (* R C) (- P (* V A)))").unwrap(),
             &options(level),

@@ -6,29 +6,13 @@
 mod jit_support;
 
 use codegen::Tree;
-use codegen::jit::{CompiledFn, JitBatch, JitOptLevel, JitOptions, JitRegalloc};
-use jit_support::{TestRng, assert_same_as_interpreter, random_trace, random_tree};
+use codegen::jit::{CompiledFn, JitBatch, JitOptLevel, JitRegalloc};
+use jit_support::{
+    SETTINGS, TestRng, assert_same_as_interpreter, options, random_trace, random_tree,
+};
 use rand::SeedableRng;
 
 const CYCLES: usize = 24;
-
-/// Every optimization level with every register allocator.
-const SETTINGS: [(JitOptLevel, JitRegalloc); 5] = [
-    (JitOptLevel::None, JitRegalloc::Auto),
-    (JitOptLevel::None, JitRegalloc::SinglePass),
-    (JitOptLevel::None, JitRegalloc::Backtracking),
-    (JitOptLevel::Speed, JitRegalloc::SinglePass),
-    (JitOptLevel::Speed, JitRegalloc::Backtracking),
-];
-
-fn options((opt_level, regalloc): (JitOptLevel, JitRegalloc)) -> JitOptions {
-    JitOptions {
-        opt_level,
-        regalloc,
-        verify: true,
-        ..JitOptions::default()
-    }
-}
 
 /// Compiles `batches` batches of `per_batch` random trees and checks each.
 fn check_random_batches(

@@ -8,6 +8,9 @@
 //! With `SIMPLIFY_BLESS=1` the runner rewrites the expectations in place and
 //! prints a unified diff instead of failing on a mismatch.
 
+mod simplify_support;
+
+use simplify_support::close;
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -89,17 +92,6 @@ fn trace(len: usize) -> Vec<Signals> {
             a: next(),
         })
         .collect()
-}
-
-/// Same value up to rounding (NaN matches NaN, infinities must agree).
-fn close(a: f64, b: f64) -> bool {
-    if a.is_nan() || b.is_nan() {
-        return a.is_nan() && b.is_nan();
-    }
-    if a.is_infinite() || b.is_infinite() {
-        return a == b;
-    }
-    (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1.0)
 }
 
 #[test]

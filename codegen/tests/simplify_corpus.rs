@@ -19,6 +19,9 @@
 //! Anything else is *unexplained* and fails the test. The same classifier is
 //! shown to catch deliberately wrong rewrites.
 
+mod simplify_support;
+
+use simplify_support::close;
 use std::fmt::Write as _;
 
 use codegen::{Canonical, Interpreter, Node, Signal, Signals, Tree, parse, simplify};
@@ -91,17 +94,6 @@ fn random_trace(rng: &mut Xoshiro256PlusPlus) -> Vec<Signals> {
             a: sample(),
         })
         .collect()
-}
-
-/// Same value up to rounding: NaN matches NaN, infinities must agree.
-fn close(a: f64, b: f64) -> bool {
-    if a.is_nan() || b.is_nan() {
-        return a.is_nan() && b.is_nan();
-    }
-    if a.is_infinite() || b.is_infinite() {
-        return a == b;
-    }
-    (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1.0)
 }
 
 fn outputs(tree: &Tree, trace: &[Signals]) -> Vec<f64> {

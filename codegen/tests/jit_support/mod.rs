@@ -4,7 +4,7 @@
 
 #![allow(dead_code, reason = "each test binary uses a different subset")]
 
-use codegen::jit::JitController;
+use codegen::jit::{JitController, JitOptLevel, JitOptions, JitRegalloc};
 use codegen::{Controller, Interpreter, Node, Signal, Signals, Tree, print};
 use rand::RngExt;
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -156,5 +156,23 @@ pub fn assert_same_as_interpreter(tree: &Tree, jit: &mut JitController<'_>, trac
     jit.reset();
     for (k, s) in trace.iter().take(3).enumerate() {
         check(&mut interp, jit, k, s);
+    }
+}
+
+/// Every optimization level with every register allocator.
+pub const SETTINGS: [(JitOptLevel, JitRegalloc); 5] = [
+    (JitOptLevel::None, JitRegalloc::Auto),
+    (JitOptLevel::None, JitRegalloc::SinglePass),
+    (JitOptLevel::None, JitRegalloc::Backtracking),
+    (JitOptLevel::Speed, JitRegalloc::SinglePass),
+    (JitOptLevel::Speed, JitRegalloc::Backtracking),
+];
+
+pub fn options((opt_level, regalloc): (JitOptLevel, JitRegalloc)) -> JitOptions {
+    JitOptions {
+        opt_level,
+        regalloc,
+        verify: true,
+        ..JitOptions::default()
     }
 }

@@ -11,7 +11,7 @@ use codegen::Interpreter;
 use gp::sim::{simulate_traced, write_trace_csv};
 
 use super::servo_args::ServoArgs;
-use super::{num, print_json};
+use super::{num, print_json, print_outcome};
 
 #[derive(Debug, Args)]
 pub struct EvalArgs {
@@ -60,20 +60,7 @@ pub fn run(a: EvalArgs) -> anyhow::Result<ExitCode> {
     } else {
         println!("controller     {tree}");
         println!("nodes, depth   {}, {}", tree.len(), tree.depth());
-        println!(
-            "J              {:.6e}{}",
-            outcome.j,
-            if outcome.penalized {
-                "  (penalized)"
-            } else {
-                ""
-            }
-        );
-        println!("MSE            {:.6e}", outcome.mse);
-        println!("zero crossings {}", outcome.zero_crossings);
-        if !outcome.valid {
-            println!("invalid        the controller produced a non-finite control; J = +inf");
-        }
+        print_outcome(&outcome);
         if let Some(path) = &a.trace {
             println!("trace          {}", path.display());
         }

@@ -69,3 +69,18 @@ fn num(x: f64) -> serde_json::Value {
         .map(serde_json::Value::Number)
         .unwrap_or(serde_json::Value::Null)
 }
+
+/// The report lines of one closed-loop simulation.
+fn print_outcome(outcome: &gp::sim::Outcome) {
+    let mark = if outcome.penalized {
+        "  (penalized)"
+    } else {
+        ""
+    };
+    println!("J              {:.6e}{mark}", outcome.j);
+    println!("MSE            {:.6e}", outcome.mse);
+    println!("zero crossings {}", outcome.zero_crossings);
+    if !outcome.valid {
+        println!("invalid        the controller produced a non-finite control; J = +inf");
+    }
+}

@@ -9,7 +9,7 @@ use gp::pid::{Pid, PidGains, best, settling_time_grid, sweep};
 use gp::sim::simulate;
 
 use super::servo_args::ServoArgs;
-use super::{num, print_json};
+use super::{num, print_json, print_outcome};
 
 /// The paper's reported PID optimum (Figure 4c), shown for reference only.
 const PAPER_PID_J: f64 = 9.5e-6;
@@ -122,16 +122,7 @@ pub fn run(a: PidArgs) -> anyhow::Result<ExitCode> {
                 "gains          kp = {:.6}, ki = {:.6}, kd = {:.6}",
                 gains.kp, gains.ki, gains.kd
             );
-            println!(
-                "J              {:.6e}{}",
-                outcome.j,
-                if outcome.penalized {
-                    "  (penalized)"
-                } else {
-                    ""
-                }
-            );
-            println!("zero crossings {}", outcome.zero_crossings);
+            print_outcome(&outcome);
         }
     }
     Ok(ExitCode::SUCCESS)
