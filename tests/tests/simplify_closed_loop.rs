@@ -2,13 +2,14 @@
 //! ramped half-and-half trees and on every committed champion, J of the
 //! canonical form matches J of the raw tree within a relative 1e-6, except
 //! for chaotic controllers, whose J moves by more than that under a
-//! rounding-sized change of the reference slope and the inertia (they amplify
-//! any rounding difference, in the plant or in their own feedback through C).
+//! rounding-sized change of the reference slope and the inertia or of their
+//! own constants (they amplify any rounding difference, in the plant, in
+//! their own feedback through C, or by cancellation).
 //!
 //! `SERVOGP_LONG_TESTS=1` runs the full corpus of 10 000 trees; the default
 //! is a smaller sample so the suite stays fast.
 
-use codegen::{Interpreter, Tree};
+use codegen::{Interpreter, Node, Tree};
 use gp::engine::EngineRng;
 use gp::engine::build::Primitives;
 use gp::params::ServoParams;
