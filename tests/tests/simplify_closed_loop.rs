@@ -1,6 +1,7 @@
 //! The simplified form keeps a controller's closed-loop behaviour: on random
 //! ramped half-and-half trees and on every committed champion, J of the
-//! canonical form matches J of the raw tree within a relative 1e-6, except
+//! canonical form matches J of the raw tree within a relative 1e-6 (compared
+//! on the tracking error, without the zero-crossing penalty), except
 //! for chaotic controllers, whose J moves by more than that under a
 //! rounding-sized change of the reference slope and the inertia or of their
 //! own constants (they amplify any rounding difference, in the plant, in
@@ -24,8 +25,9 @@ enum Verdict {
     Wrong,
 }
 
+/// The tracking part of J: the penalty's 1e6 would hide differences in it.
 fn j_of(scenario: &Scenario, tree: &Tree) -> f64 {
-    simulate(scenario, &mut Interpreter::new(tree)).j
+    simulate(scenario, &mut Interpreter::new(tree)).mse
 }
 
 fn close(a: f64, b: f64) -> bool {
@@ -33,19 +35,51 @@ fn close(a: f64, b: f64) -> bool {
         || (a.is_finite() && b.is_finite() && (a - b).abs() <= 1e-6 * a.abs().max(b.abs()))
 }
 
-fn verdict(scenario: &Scenario, perturbed: &Scenario, tree: &Tree) -> Verdict {
+fn verdict(scenario: &Scenario, probes: &[Scenario], tree: &Tree) -> Verdict {
     let raw = j_of(scenario, tree);
     let simplified = j_of(scenario, &gp::evaluate::fitness_tree(tree));
     if close(raw, simplified) {
         return Verdict::Same;
     }
-    // Chaotic: the raw tree's own J is not stable under a change of the slope
-    // and the inertia by one part in 10^12, far below any modelling precision.
-    if !close(raw, j_of(perturbed, tree)) {
+    // Chaotic: the raw tree's own J is not stable under rounding-sized
+    // changes (one part in 10^12, either way) of the slope and the inertia or
+    // of its own constants. Stick-slip makes this common: a difference in the
+    // last bit can move a break-away by a sub-step, and the runs part.
+    let shaken = |factor: f64| {
+        let nodes = tree
+            .nodes()
+            .iter()
+            .map(|n| match n {
+                Node::Const(c) => Node::Const(c * factor),
+                other => *other,
+            })
+            .collect();
+        Tree::from_prefix(nodes).expect("same shape")
+    };
+    let unstable = probes.iter().any(|p| !close(raw, j_of(p, tree)))
+        || [1.0 + 1e-12, 1.0 - 1e-12]
+            .into_iter()
+            .any(|f| !close(raw, j_of(scenario, &shaken(f))));
+    if unstable {
         Verdict::Chaotic
     } else {
         Verdict::Wrong
     }
+}
+
+/// The servo with its slope and inertia moved by one part in 10^12, each way.
+fn probes(params: &ServoParams) -> Vec<Scenario> {
+    [1.0 + 1e-12, 1.0 - 1e-12]
+        .into_iter()
+        .flat_map(|f| {
+            let mut slope = params.clone();
+            slope.trajectory.slope *= f;
+            let mut inertia = params.clone();
+            inertia.plant.inertia *= f;
+            [slope, inertia]
+        })
+        .map(|p| Scenario::new(&p).unwrap())
+        .collect()
 }
 
 fn corpus(count: usize) -> Vec<Tree> {
@@ -70,10 +104,7 @@ fn simplified_controllers_keep_their_closed_loop_j() {
     let count = if long { 10_000 } else { 400 };
     let params = ServoParams::default();
     let scenario = Scenario::new(&params).unwrap();
-    let mut shaken = params.clone();
-    shaken.plant.inertia *= 1.0 + 1e-12;
-    shaken.trajectory.slope *= 1.0 + 1e-12;
-    let perturbed = Scenario::new(&shaken).unwrap();
+    let probes = probes(&params);
 
     let mut trees = corpus(count);
     let manifest = std::fs::read_to_string(concat!(
@@ -89,7 +120,7 @@ fn simplified_controllers_keep_their_closed_loop_j() {
 
     let verdicts: Vec<Verdict> = trees
         .par_iter()
-        .map(|t| verdict(&scenario, &perturbed, t))
+        .map(|t| verdict(&scenario, &probes, t))
         .collect();
     let count_of = |v: Verdict| verdicts.iter().filter(|x| **x == v).count();
     let (same, chaotic, wrong) = (
