@@ -11,6 +11,8 @@ pub mod config;
 pub mod engine;
 pub mod evaluate;
 pub mod fitness;
+pub mod lanes;
+pub mod mathfn;
 pub mod params;
 pub mod pid;
 pub mod plant;

@@ -2,8 +2,8 @@
 //!
 //! The model is split into three functions so that a later batched/vectorized
 //! plant can reuse them or be compared against them bit for bit:
-//! [`exp`] (the one exponential used by the plant and the sensors, `f64::exp`
-//! for now), [`stribeck`] (the friction curve) and [`Plant::substep`] (one
+//! [`exp`] (the one exponential used by the plant and the sensors, the
+//! project's own deterministic [`crate::mathfn::exp`]), [`stribeck`] (the friction curve) and [`Plant::substep`] (one
 //! trapezoidal integration step). Friction is evaluated at the velocity at the
 //! start of the sub-step, which breaks the algebraic loop of the trapezoidal
 //! rule; `sgn(0) = 0`.
@@ -14,10 +14,11 @@
 
 use crate::params::PlantParams;
 
-/// The exponential used by the plant and the sensor filter (one place to swap in a polynomial).
-#[inline]
+/// The exponential used by the plant and the sensor filter: the project's own
+/// [`crate::mathfn::exp`], so every simulation path computes the same bits on every platform.
+#[inline(always)]
 pub fn exp(x: f64) -> f64 {
-    x.exp()
+    crate::mathfn::exp(x)
 }
 
 /// Sign with `sgn(0) = 0` (and 0 for NaN, which cannot occur for clamped controls).
