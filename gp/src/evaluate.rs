@@ -1,21 +1,39 @@
 //! Fitness evaluation of GP trees in the closed-loop servo simulation.
 //!
 //! This is where the GP engine (which knows only the [`Evaluator`] trait) meets
-//! the simulator and the controller back ends. Every tree is simulated on its
-//! own and the result is a pure function of the tree, so evaluating in
-//! parallel never changes a result.
+//! the simulator and the controller back ends. The result for a tree is a
+//! pure function of the tree, so evaluating in parallel, in lanes, from a
+//! cache or with another back end never changes a result.
 //!
 //! The fitness of a tree is the closed-loop J of its canonical simplified
 //! form ([`fitness_tree`]): every back end (interpreter, JIT, emitted Rust)
 //! runs that same tree, so all of them reproduce the same J bit for bit. The
 //! simplified form matches the raw tree up to floating-point rounding
 //! (SPEC §11); `servogp eval --raw` simulates the tree as written.
+//!
+//! Two engines:
+//! - [`EvalEngine::Interp`], the reference: each canonical tree interpreted
+//!   and simulated alone by the scalar loop [`crate::sim::simulate`].
+//! - [`EvalEngine::Jit`], the default and the fast path: the batch's distinct
+//!   canonical trees not already in the [`FitnessCache`] are compiled by
+//!   Cranelift, [`LANES`] per JIT module (the modules of one batch compile in
+//!   parallel and are freed as soon as their trees are simulated), and
+//!   simulated [`LANES`] at a time by the lockstep plant of [`crate::lanes`].
+//!   A tree the JIT rejects is interpreted instead (same bits).
 
-use codegen::{Interpreter, Tree};
+use std::collections::HashMap;
+use std::collections::hash_map::Entry;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use codegen::jit::{JitBatch, JitController};
+use codegen::{Controller, Interpreter, Signals, Tree};
 use rayon::prelude::*;
 
+use crate::cache::{DEFAULT_CACHE_BYTES, FitnessCache, TreeKey};
 use crate::engine::Evaluator;
-use crate::sim::{Outcome, Scenario, simulate};
+use crate::lanes::{LANES, simulate_lanes};
+use crate::sim::{Outcome, Scenario, TraceRow, simulate, simulate_traced};
 
 /// Which controller back end runs the trees.
 #[derive(
@@ -31,9 +49,11 @@ use crate::sim::{Outcome, Scenario, simulate};
 )]
 #[serde(rename_all = "kebab-case")]
 pub enum EvalEngine {
-    /// The reference tree interpreter.
-    #[default]
+    /// The reference: tree interpreter and scalar plant, one tree at a time, no cache.
     Interp,
+    /// Cranelift-compiled trees, lockstep lane plant and the fitness cache (same J bit for bit).
+    #[default]
+    Jit,
 }
 
 impl EvalEngine {
@@ -41,6 +61,7 @@ impl EvalEngine {
     pub fn name(self) -> &'static str {
         match self {
             EvalEngine::Interp => "interp",
+            EvalEngine::Jit => "jit",
         }
     }
 }
@@ -50,17 +71,54 @@ pub fn fitness_tree(tree: &Tree) -> Tree {
     codegen::simplify(tree).to_tree()
 }
 
+/// Counts of the fast engine's work, for reports.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct CacheStats {
+    /// Trees handed to the evaluator.
+    pub lookups: u64,
+    /// Trees whose J came from the fitness cache.
+    pub cache_hits: u64,
+    /// Trees whose canonical form occurred earlier in the same batch (simulated once).
+    pub duplicates: u64,
+    /// Trees actually simulated.
+    pub simulated: u64,
+}
+
+impl CacheStats {
+    /// The share of trees not simulated, (cache hits + duplicates) / lookups (0 before any lookup).
+    pub fn hit_rate(&self) -> f64 {
+        if self.lookups == 0 {
+            0.0
+        } else {
+            (self.cache_hits + self.duplicates) as f64 / self.lookups as f64
+        }
+    }
+}
+
 /// Simulates trees on one scenario and returns their fitness J.
 #[derive(Debug)]
 pub struct SimEvaluator {
     scenario: Scenario,
     engine: EvalEngine,
+    cache: Mutex<FitnessCache>,
+    lookups: AtomicU64,
+    cache_hits: AtomicU64,
+    duplicates: AtomicU64,
+    simulated: AtomicU64,
 }
 
 impl SimEvaluator {
     /// An evaluator for `scenario` using `engine`.
     pub fn new(scenario: Scenario, engine: EvalEngine) -> SimEvaluator {
-        SimEvaluator { scenario, engine }
+        SimEvaluator {
+            scenario,
+            engine,
+            cache: Mutex::new(FitnessCache::new(DEFAULT_CACHE_BYTES)),
+            lookups: AtomicU64::new(0),
+            cache_hits: AtomicU64::new(0),
+            duplicates: AtomicU64::new(0),
+            simulated: AtomicU64::new(0),
+        }
     }
 
     /// The scenario trees are simulated on.
@@ -68,23 +126,273 @@ impl SimEvaluator {
         &self.scenario
     }
 
+    /// The engine in use.
+    pub fn engine(&self) -> EvalEngine {
+        self.engine
+    }
+
+    /// What the fitness cache has done so far (all zero for the reference engine).
+    pub fn cache_stats(&self) -> CacheStats {
+        CacheStats {
+            lookups: self.lookups.load(Ordering::Relaxed),
+            cache_hits: self.cache_hits.load(Ordering::Relaxed),
+            duplicates: self.duplicates.load(Ordering::Relaxed),
+            simulated: self.simulated.load(Ordering::Relaxed),
+        }
+    }
+
     /// The full outcome (J, MSE, zero crossings) of one tree, simulated in its canonical form.
     pub fn outcome(&self, tree: &Tree) -> Outcome {
-        let tree = fitness_tree(tree);
-        match self.engine {
-            EvalEngine::Interp => simulate(&self.scenario, &mut Interpreter::new(&tree)),
+        simulate_with(&self.scenario, &fitness_tree(tree), self.engine)
+    }
+
+    /// The fast path: canonical forms, cache, duplicates simulated once, JIT + lanes in parallel.
+    fn evaluate_fast(&self, trees: &[&Tree]) -> Vec<f64> {
+        let canonical: Vec<Tree> = trees
+            .par_iter()
+            .with_max_len(1)
+            .map(|t| fitness_tree(t))
+            .collect();
+        let keys: Vec<TreeKey> = canonical.par_iter().map(TreeKey::of).collect();
+        // Each tree's J is known (cached) or will be the outcome of slot s of
+        // the batch; a canonical tree that occurs twice is simulated once.
+        enum Source {
+            Known(f64),
+            Slot(usize),
         }
+        let mut slot_of: HashMap<&TreeKey, usize> = HashMap::new();
+        let mut to_simulate: Vec<usize> = Vec::new();
+        let sources: Vec<Source> = {
+            let mut cache = self.cache.lock().unwrap_or_else(|e| e.into_inner());
+            keys.iter()
+                .enumerate()
+                .map(|(i, key)| match cache.get(key) {
+                    Some(j) => Source::Known(j),
+                    None => match slot_of.entry(key) {
+                        Entry::Occupied(slot) => Source::Slot(*slot.get()),
+                        Entry::Vacant(slot) => {
+                            slot.insert(to_simulate.len());
+                            to_simulate.push(i);
+                            Source::Slot(to_simulate.len() - 1)
+                        }
+                    },
+                })
+                .collect()
+        };
+        let batch: Vec<&Tree> = to_simulate.iter().map(|&i| &canonical[i]).collect();
+        let outcomes = simulate_fastest_parallel(&self.scenario, &batch);
+        {
+            let mut cache = self.cache.lock().unwrap_or_else(|e| e.into_inner());
+            for (&i, outcome) in to_simulate.iter().zip(&outcomes) {
+                cache.insert(keys[i].clone(), outcome.j);
+            }
+        }
+        let cache_hits = sources
+            .iter()
+            .filter(|s| matches!(s, Source::Known(_)))
+            .count();
+        let count = |n: usize| n as u64;
+        self.lookups
+            .fetch_add(count(trees.len()), Ordering::Relaxed);
+        self.cache_hits
+            .fetch_add(count(cache_hits), Ordering::Relaxed);
+        self.duplicates.fetch_add(
+            count(trees.len() - cache_hits - to_simulate.len()),
+            Ordering::Relaxed,
+        );
+        self.simulated
+            .fetch_add(count(to_simulate.len()), Ordering::Relaxed);
+        sources
+            .iter()
+            .map(|source| match *source {
+                Source::Known(j) => j,
+                Source::Slot(s) => outcomes[s].j,
+            })
+            .collect()
     }
 }
 
 impl Evaluator for SimEvaluator {
     fn evaluate(&self, trees: &[&Tree]) -> Vec<f64> {
-        // One tree per task: simulations cost about the same, and rayon's
-        // work stealing evens out the rest.
-        trees
-            .par_iter()
-            .with_max_len(1)
-            .map(|t| self.outcome(t).j)
-            .collect()
+        match self.engine {
+            // One tree per task: simulations cost about the same, and rayon's
+            // work stealing evens out the rest.
+            EvalEngine::Interp => trees
+                .par_iter()
+                .with_max_len(1)
+                .map(|t| self.outcome(t).j)
+                .collect(),
+            EvalEngine::Jit => self.evaluate_fast(trees),
+        }
+    }
+}
+
+/// A compiled controller, or the interpreter for a tree the JIT rejected.
+#[derive(Debug)]
+enum LaneController<'a> {
+    Jit(JitController<'a>),
+    Interp(Interpreter),
+}
+
+impl Controller for LaneController<'_> {
+    #[inline]
+    fn reset(&mut self) {
+        match self {
+            LaneController::Jit(c) => c.reset(),
+            LaneController::Interp(c) => c.reset(),
+        }
+    }
+
+    #[inline]
+    fn step(&mut self, inputs: &Signals) -> f64 {
+        match self {
+            LaneController::Jit(c) => c.step(inputs),
+            LaneController::Interp(c) => c.step(inputs),
+        }
+    }
+}
+
+/// One tree exactly as given (not simplified), on `engine`'s path.
+pub fn simulate_with(scn: &Scenario, tree: &Tree, engine: EvalEngine) -> Outcome {
+    match engine {
+        EvalEngine::Interp => simulate(scn, &mut Interpreter::new(tree)),
+        EvalEngine::Jit => simulate_fastest(scn, &[tree])[0],
+    }
+}
+
+/// [`simulate_with`] recording the trace (the scalar loop with `engine`'s controller).
+pub fn simulate_traced_with(
+    scn: &Scenario,
+    tree: &Tree,
+    engine: EvalEngine,
+) -> (Outcome, Vec<TraceRow>) {
+    let compiled = match engine {
+        EvalEngine::Interp => None,
+        EvalEngine::Jit => JitBatch::compile(&[tree]).ok(),
+    };
+    match &compiled {
+        Some(batch) => simulate_traced(scn, &mut batch.function(0).controller()),
+        None => simulate_traced(scn, &mut Interpreter::new(tree)),
+    }
+}
+
+/// The reference path: each tree interpreted and simulated by the scalar loop, in order.
+pub fn simulate_reference<T: std::borrow::Borrow<Tree>>(
+    scn: &Scenario,
+    trees: &[T],
+) -> Vec<Outcome> {
+    trees
+        .iter()
+        .map(|t| simulate(scn, &mut Interpreter::new(t.borrow())))
+        .collect()
+}
+
+/// JIT-compiled trees (one module for all) with the scalar loop, in order.
+pub fn simulate_jit_scalar<T: std::borrow::Borrow<Tree>>(
+    scn: &Scenario,
+    trees: &[T],
+) -> Vec<Outcome> {
+    let refs: Vec<&Tree> = trees.iter().map(|t| t.borrow()).collect();
+    match JitBatch::compile(&refs) {
+        Ok(batch) => batch
+            .functions()
+            .map(|f| simulate(scn, &mut f.controller()))
+            .collect(),
+        Err(_) => simulate_reference(scn, &refs),
+    }
+}
+
+/// The fastest path on the current thread: [`LANES`] trees per JIT module, simulated in lockstep.
+pub fn simulate_fastest<T: std::borrow::Borrow<Tree>>(scn: &Scenario, trees: &[T]) -> Vec<Outcome> {
+    let refs: Vec<&Tree> = trees.iter().map(|t| t.borrow()).collect();
+    refs.chunks(LANES)
+        .flat_map(|chunk| simulate_chunk(scn, chunk))
+        .collect()
+}
+
+/// The fastest path on all rayon threads: chunks of [`LANES`] trees compiled and simulated in parallel.
+pub fn simulate_fastest_parallel<T: std::borrow::Borrow<Tree> + Sync>(
+    scn: &Scenario,
+    trees: &[T],
+) -> Vec<Outcome> {
+    let refs: Vec<&Tree> = trees.iter().map(|t| t.borrow()).collect();
+    // Smaller chunks when the batch is small, so both threads get work.
+    let threads = rayon::current_num_threads().max(1);
+    let chunk = refs.len().div_ceil(threads).clamp(1, LANES);
+    let parts: Vec<Vec<Outcome>> = refs
+        .par_chunks(chunk)
+        .with_max_len(1)
+        .map(|c| simulate_chunk(scn, c))
+        .collect();
+    parts.into_iter().flatten().collect()
+}
+
+/// Compiles up to [`LANES`] trees into one JIT module and simulates them in lockstep.
+fn simulate_chunk(scn: &Scenario, trees: &[&Tree]) -> Vec<Outcome> {
+    match JitBatch::compile(trees) {
+        Ok(batch) => {
+            let mut controllers: Vec<LaneController<'_>> = batch
+                .functions()
+                .map(|f| LaneController::Jit(f.controller()))
+                .collect();
+            simulate_lanes(scn, &mut controllers)
+        }
+        Err(_) => {
+            // Some tree is beyond the JIT (e.g. its node limit): interpret the
+            // trees it rejects, compile the others one by one.
+            let singles: Vec<Option<JitBatch>> =
+                trees.iter().map(|t| JitBatch::compile(&[t]).ok()).collect();
+            let mut controllers: Vec<LaneController<'_>> = trees
+                .iter()
+                .zip(&singles)
+                .map(|(t, b)| match b {
+                    Some(batch) => LaneController::Jit(batch.function(0).controller()),
+                    None => LaneController::Interp(Interpreter::new(t)),
+                })
+                .collect();
+            simulate_lanes(scn, &mut controllers)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::ServoParams;
+
+    fn trees() -> Vec<Tree> {
+        [
+            "(- (* 600 (- R P)) (* 40 V))",
+            "(+ (* 27 (- R P)) (U (S V)))",
+            "(- (* 600 (- R P)) (* 40 V))",
+            "(/ 1 (- P P))",
+            "(* 1000 (- R P))",
+            "(I (- R P) 10 (- 0 10))",
+            "(+ (- (* 600 (- R P)) (* 40 V)) 0)",
+        ]
+        .iter()
+        .map(|s| codegen::parse(s).unwrap())
+        .collect()
+    }
+
+    #[test]
+    fn engines_agree_and_cache_counts_hits() {
+        let scn = Scenario::new(&ServoParams::default()).unwrap();
+        let trees = trees();
+        let refs: Vec<&Tree> = trees.iter().collect();
+        let reference = SimEvaluator::new(scn.clone(), EvalEngine::Interp).evaluate(&refs);
+        let fast = SimEvaluator::new(scn, EvalEngine::Jit);
+        let first = fast.evaluate(&refs);
+        let second = fast.evaluate(&refs);
+        for i in 0..trees.len() {
+            assert_eq!(reference[i].to_bits(), first[i].to_bits(), "tree {i}");
+            assert_eq!(reference[i].to_bits(), second[i].to_bits(), "tree {i}");
+        }
+        // Trees 0, 2 and 6 share a canonical form: 5 distinct out of 7, then all cached.
+        let stats = fast.cache_stats();
+        assert_eq!(stats.lookups, 14);
+        assert_eq!(stats.simulated, 5);
+        assert_eq!(stats.duplicates, 2);
+        assert_eq!(stats.cache_hits, 7);
     }
 }

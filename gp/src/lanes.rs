@@ -87,20 +87,34 @@ fn sgn(x: f64) -> f64 {
 
 /// `n` sub-steps of every lane under per-lane forces held constant; the body
 /// is [`crate::plant::substep`] written with selects.
+///
+/// Two exact shortcuts avoid the slow vector divisions:
+/// - `UNIT_INERTIA`: with I = 1, `a/I` is `a` bit for bit, so it is not divided.
+/// - `FMA_QUOTIENT`: `x = v/v_s` is computed as `q = v·(1/v_s)` refined by one
+///   fused-multiply-add Newton step (Markstein), which is the correctly
+///   rounded quotient whenever v is a normal number not near the underflow
+///   threshold; below that (|v| < 1e−280) x² is so small that e^(−x²) is
+///   exactly 1 either way, and x is used nowhere else. The tests compare it
+///   with the true quotient on millions of arguments.
 #[inline(always)]
-fn advance_generic<const L: usize>(
+fn advance_generic<const L: usize, const UNIT_INERTIA: bool, const FMA_QUOTIENT: bool>(
     s: &mut LaneState<L>,
     force: &[f64; L],
     c: &PlantConsts,
     n: u32,
 ) {
     let (mut p, mut v, mut a) = (s.p, s.v, s.a);
+    let inverse_velocity = 1.0 / c.stribeck_velocity;
     for _ in 0..n {
         for i in 0..L {
             let (vi, f) = (v[i], force[i]);
             let in_band = vi.abs() < c.stick_band;
             let stuck = in_band & (f.abs() <= c.static_friction);
-            let x = vi / c.stribeck_velocity;
+            let x = if FMA_QUOTIENT {
+                fma_quotient(vi, c.stribeck_velocity, inverse_velocity)
+            } else {
+                vi / c.stribeck_velocity
+            };
             let stribeck = (c.coulomb_friction
                 + c.stribeck_drop * mathfn::exp(-(x * x))
                 + c.viscous_friction * vi.abs())
@@ -110,7 +124,11 @@ fn advance_generic<const L: usize>(
             } else {
                 stribeck
             };
-            let acc = (f - friction) / c.inertia;
+            let acc = if UNIT_INERTIA {
+                f - friction
+            } else {
+                (f - friction) / c.inertia
+            };
             let v_slide = vi + (a[i] + acc) * c.step / 2.0;
             let v_next = if stuck { 0.0 } else { v_slide };
             a[i] = if stuck { 0.0 } else { acc };
@@ -121,34 +139,43 @@ fn advance_generic<const L: usize>(
     *s = LaneState { p, v, a };
 }
 
-/// [`advance_generic`] compiled for AVX-512.
+/// `a/b` from `inverse = 1/b` (correctly rounded): `q = a·inverse`, the exact
+/// remainder `r = a − b·q` by FMA, then `q + r·inverse` rounded once.
+#[inline(always)]
+pub fn fma_quotient(a: f64, b: f64, inverse: f64) -> f64 {
+    let q = a * inverse;
+    let r = (-q).mul_add(b, a);
+    r.mul_add(inverse, q)
+}
+
+/// [`advance_generic`] compiled for AVX-512 (which includes FMA).
 ///
 /// # Safety
 /// The CPU must support AVX-512F.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn advance_avx512<const L: usize>(
+unsafe fn advance_avx512<const L: usize, const UNIT_INERTIA: bool>(
     s: &mut LaneState<L>,
     force: &[f64; L],
     c: &PlantConsts,
     n: u32,
 ) {
-    advance_generic(s, force, c, n)
+    advance_generic::<L, UNIT_INERTIA, true>(s, force, c, n)
 }
 
-/// [`advance_generic`] compiled for AVX2 (FMA enabled, never contracted).
+/// [`advance_generic`] compiled for AVX2 and FMA (used only where written as `mul_add`).
 ///
 /// # Safety
 /// The CPU must support AVX2 and FMA.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn advance_avx2<const L: usize>(
+unsafe fn advance_avx2<const L: usize, const UNIT_INERTIA: bool>(
     s: &mut LaneState<L>,
     force: &[f64; L],
     c: &PlantConsts,
     n: u32,
 ) {
-    advance_generic(s, force, c, n)
+    advance_generic::<L, UNIT_INERTIA, true>(s, force, c, n)
 }
 
 /// The instruction set the lane kernel runs with.
@@ -227,14 +254,23 @@ impl<const L: usize> LanePlant<L> {
     /// `n` sub-steps of every lane under the per-lane forces.
     #[inline]
     pub fn advance(&mut self, force: &[f64; L], n: u32) {
-        match self.kernel {
+        let (s, c) = (&mut self.state, &self.consts);
+        let unit = c.inertia == 1.0;
+        match (self.kernel, unit) {
             // SAFETY: `with_kernel` only selects a kernel the CPU supports.
             #[cfg(target_arch = "x86_64")]
-            Kernel::Avx512 => unsafe { advance_avx512(&mut self.state, force, &self.consts, n) },
+            (Kernel::Avx512, true) => unsafe { advance_avx512::<L, true>(s, force, c, n) },
             // SAFETY: as above.
             #[cfg(target_arch = "x86_64")]
-            Kernel::Avx2 => unsafe { advance_avx2(&mut self.state, force, &self.consts, n) },
-            _ => advance_generic(&mut self.state, force, &self.consts, n),
+            (Kernel::Avx512, false) => unsafe { advance_avx512::<L, false>(s, force, c, n) },
+            // SAFETY: as above.
+            #[cfg(target_arch = "x86_64")]
+            (Kernel::Avx2, true) => unsafe { advance_avx2::<L, true>(s, force, c, n) },
+            // SAFETY: as above.
+            #[cfg(target_arch = "x86_64")]
+            (Kernel::Avx2, false) => unsafe { advance_avx2::<L, false>(s, force, c, n) },
+            (_, true) => advance_generic::<L, true, false>(s, force, c, n),
+            (_, false) => advance_generic::<L, false, false>(s, force, c, n),
         }
     }
 }
@@ -365,7 +401,17 @@ mod tests {
 
     #[test]
     fn lane_substep_matches_scalar_bitwise() {
-        let params = PlantParams::default();
+        let heavy = PlantParams {
+            inertia: 2.5,
+            stribeck_velocity: 0.07,
+            ..PlantParams::default()
+        };
+        for params in [PlantParams::default(), heavy] {
+            check_lanes_against_scalar(&params);
+        }
+    }
+
+    fn check_lanes_against_scalar(params: &PlantParams) {
         let step = 1e-4;
         // States around the stick band, sliding, breaking away, and extreme forces.
         let velocities = [
@@ -375,7 +421,7 @@ mod tests {
             0.0, 1.0, -1.0, 2.999, 3.0, -3.0, 3.0000001, 10.0, -10.0, 0.5, -0.25, 6.0,
         ];
         for kernel in kernels() {
-            let mut lanes = LanePlant::<16>::with_kernel(&params, step, kernel);
+            let mut lanes = LanePlant::<16>::with_kernel(params, step, kernel);
             let mut scalar = [PlantState::default(); 16];
             let mut force = [0.0; 16];
             for i in 0..16 {
@@ -397,7 +443,7 @@ mod tests {
                 lanes.advance(&force, 10);
                 for i in 0..16 {
                     for _ in 0..10 {
-                        scalar[i] = substep(scalar[i], force[i], &params, step);
+                        scalar[i] = substep(scalar[i], force[i], params, step);
                     }
                     assert_eq!(
                         (
@@ -411,6 +457,38 @@ mod tests {
                             scalar[i].a.to_bits()
                         ),
                         "kernel {kernel:?}, lane {i}, round {round}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn fma_quotient_is_the_correctly_rounded_quotient() {
+        let mut state: u64 = 0x2545_f491_4f6c_dd1d;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for b in [0.1, 0.05, 0.3, 1.0 / 3.0, 7.0, 1e-3] {
+            let inverse = 1.0 / b;
+            for i in 0..2_000_000u32 {
+                let bits = next();
+                // Half the samples over the whole usable range, half where servo velocities live.
+                let a = if i % 2 == 0 {
+                    let mantissa = f64::from_bits(0x3ff0_0000_0000_0000 | (bits >> 12));
+                    let exponent = (bits % 1160) as i32 - 930; // 2^-930 … 2^229
+                    mantissa * 2f64.powi(exponent)
+                } else {
+                    (bits >> 11) as f64 / (1u64 << 53) as f64 * 40.0 - 20.0
+                };
+                for a in [a, -a] {
+                    assert_eq!(
+                        fma_quotient(a, b, inverse).to_bits(),
+                        (a / b).to_bits(),
+                        "{a} / {b}"
                     );
                 }
             }

@@ -7,7 +7,8 @@
 //!
 //! Method: `x = k·ln2 + r` with `k = round(x/ln2)` (round-half-even through
 //! the 1.5·2⁵² trick), `r` by a two-constant Cody–Waite reduction, `e^r` by a
-//! degree-13 Taylor polynomial on |r| ≤ 0.347 (truncation < 5e-18), and 2^k
+//! degree-13 Taylor polynomial on |r| ≤ 0.347 (truncation < 5e-18)
+//! evaluated by Estrin's scheme (a dependency chain of ~11 operations, not 26), and 2^k
 //! built from bits. Measured error against a correctly rounded reference:
 //! below one ulp (see the tests).
 //!
@@ -30,20 +31,20 @@ const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
 /// 1.5·2⁵²: adding it rounds a value of magnitude < 2⁵¹ to an integer (half to even).
 const ROUND_MAGIC: f64 = 6_755_399_441_055_744.0;
 
-/// Taylor coefficients 1/n!, n = 13 down to 2.
+/// Taylor coefficients 1/n!, n = 2 up to 13.
 const INV_FACT: [f64; 12] = [
-    1.0 / 6_227_020_800.0,
-    1.0 / 479_001_600.0,
-    1.0 / 39_916_800.0,
-    1.0 / 3_628_800.0,
-    1.0 / 362_880.0,
-    1.0 / 40_320.0,
-    1.0 / 5_040.0,
-    1.0 / 720.0,
-    1.0 / 120.0,
-    1.0 / 24.0,
-    1.0 / 6.0,
     1.0 / 2.0,
+    1.0 / 6.0,
+    1.0 / 24.0,
+    1.0 / 120.0,
+    1.0 / 720.0,
+    1.0 / 5_040.0,
+    1.0 / 40_320.0,
+    1.0 / 362_880.0,
+    1.0 / 3_628_800.0,
+    1.0 / 39_916_800.0,
+    1.0 / 479_001_600.0,
+    1.0 / 6_227_020_800.0,
 ];
 
 /// e^x, deterministic and branch-free (see the module docs for range and accuracy).
@@ -59,12 +60,24 @@ pub fn exp(x: f64) -> f64 {
     let shifted = xc * LOG2_E + ROUND_MAGIC;
     let k = shifted - ROUND_MAGIC;
     let r = (xc - k * LN2_HI) - k * LN2_LO;
-    let mut q = INV_FACT[0];
-    for &c in &INV_FACT[1..] {
-        q = q * r + c;
-    }
+    // q(r) = Σ r^j/(j+2)!, j = 0…11, by Estrin's scheme: a short dependency
+    // chain (the plant's sub-step is a serial chain through this function).
+    let c = &INV_FACT;
+    let r2 = r * r;
+    let r4 = r2 * r2;
+    let r8 = r4 * r4;
+    let p0 = c[0] + c[1] * r;
+    let p1 = c[2] + c[3] * r;
+    let p2 = c[4] + c[5] * r;
+    let p3 = c[6] + c[7] * r;
+    let p4 = c[8] + c[9] * r;
+    let p5 = c[10] + c[11] * r;
+    let q0 = p0 + p1 * r2;
+    let q1 = p2 + p3 * r2;
+    let q2 = p4 + p5 * r2;
+    let q = (q0 + q1 * r4) + q2 * r8;
     // e^r = 1 + r + r²·q: adding the small part last keeps the rounding error below one ulp.
-    let poly = 1.0 + (r + (r * r) * q);
+    let poly = 1.0 + (r + r2 * q);
     // The low bits of `shifted` hold k + 2⁵¹ with k in −1021…1024. Scaling by
     // 2·2^(k−1) keeps every intermediate normal at the bottom and lets the top
     // overflow to +∞ exactly where e^x does; both multiplications are exact.

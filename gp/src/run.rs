@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use crate::atomic_file::write_atomic;
 use crate::config::RunConfig;
 use crate::engine::{Engine, GenerationStats, Individual, Observer};
-use crate::evaluate::{EvalEngine, SimEvaluator};
+use crate::evaluate::{CacheStats, EvalEngine, SimEvaluator};
 use crate::sim::Scenario;
 
 /// The file holding a run's record.
@@ -60,8 +60,14 @@ pub struct Timing {
     pub threads: usize,
     /// Wall-clock time of the run in seconds.
     pub wall_s: f64,
-    /// Simulated controllers per second of wall time.
+    /// Evaluations per second of wall time.
     pub evals_per_s: f64,
+    /// What the fitness cache saved (all zero for the reference engine, which has none).
+    #[serde(default)]
+    pub cache: CacheStats,
+    /// The share of evaluations not simulated: found in the cache or duplicated within a generation.
+    #[serde(default)]
+    pub cache_hit_rate: f64,
 }
 
 /// Everything `run.json` holds.
@@ -135,6 +141,7 @@ pub fn execute(
     let start = Instant::now();
     let summary = engine.run(&evaluator, observer);
     let wall_s = start.elapsed().as_secs_f64();
+    let cache = evaluator.cache_stats();
 
     let record = RunRecord {
         tool: tool_version(),
@@ -150,6 +157,8 @@ pub fn execute(
             threads: rayon::current_num_threads(),
             wall_s,
             evals_per_s: summary.evaluations as f64 / wall_s.max(1e-9),
+            cache,
+            cache_hit_rate: cache.hit_rate(),
         },
     };
     write_run_dir(&options.out_dir, &record)?;

@@ -118,6 +118,98 @@ fn same_seed_same_run_with_one_and_two_threads() {
 }
 
 #[test]
+fn both_engines_give_the_same_run() {
+    let dir = tempfile::tempdir().unwrap();
+    for engine in ["interp", "jit"] {
+        let out = servogp(
+            &[
+                "evolve", "--pop", "40", "--gens", "4", "--seed", "3", "--engine", engine, "--out",
+                engine, "--json",
+            ],
+            dir.path(),
+        );
+        json_of(&out);
+        let run: Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.path().join(engine).join("run.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(run["timing"]["engine"], engine);
+    }
+    assert_eq!(
+        deterministic_part(&dir.path().join("interp")),
+        deterministic_part(&dir.path().join("jit"))
+    );
+}
+
+#[test]
+fn eval_gives_the_same_json_and_trace_on_both_engines() {
+    let dir = tempfile::tempdir().unwrap();
+    for expr in [
+        "(- (* 600 (- R P)) (* 40 V))",
+        "(+ (* 27 (- R P)) (U (S (* V 9))))",
+        "(I (- R P) (/ 50 (U (- R P))) (- 0 (* 30 V)))",
+        // Non-finite control from the second cycle on: J = +inf on both.
+        "(/ 1 (U (* 0 R)))",
+    ] {
+        let mut results = Vec::new();
+        for engine in ["interp", "jit"] {
+            let trace = format!("{engine}.csv");
+            let plain = json_of(&servogp(
+                &["eval", "--expr", expr, "--engine", engine, "--json"],
+                dir.path(),
+            ));
+            let traced = json_of(&servogp(
+                &[
+                    "eval", "--expr", expr, "--engine", engine, "--trace", &trace, "--json",
+                ],
+                dir.path(),
+            ));
+            assert_eq!(
+                plain, traced,
+                "{expr} on {engine}: with and without --trace"
+            );
+            let csv = std::fs::read_to_string(dir.path().join(&trace)).unwrap();
+            results.push((plain, csv));
+        }
+        assert_eq!(results[0], results[1], "{expr}: interp vs jit");
+    }
+}
+
+#[test]
+fn bench_checks_every_path_against_the_reference() {
+    let dir = tempfile::tempdir().unwrap();
+    let v = json_of(&servogp(&["bench", "--limit", "6", "--json"], dir.path()));
+    assert_eq!(v["trees"], 6);
+    assert_eq!(v["all_paths_agree"], true);
+    assert_eq!(v["mismatched_trees"].as_array().unwrap().len(), 0);
+    for key in [
+        "reference_evals_per_s",
+        "jit_evals_per_s",
+        "fastest_evals_per_s",
+        "fastest_parallel_evals_per_s",
+    ] {
+        assert!(v[key].as_f64().unwrap() > 0.0, "{key} in {v}");
+    }
+    assert!(v["threads"].as_u64().unwrap() >= 1);
+    assert_eq!(v["paths"].as_array().unwrap().len(), 4);
+
+    std::fs::write(dir.path().join("bad.sexp"), "(+ R P)\n(+ R\n").unwrap();
+    for (args, needle) in [
+        (vec!["bench", "--limit", "0"], "--limit"),
+        (vec!["bench", "--corpus", "bad.sexp"], "bad.sexp: line 2"),
+        (vec!["bench", "--corpus", "nowhere.sexp"], "nowhere.sexp"),
+    ] {
+        let out = servogp(&args, dir.path());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains(needle),
+            "{args:?}: expected `{needle}` in: {err}"
+        );
+    }
+}
+
+#[test]
 fn pid_reports_json() {
     let dir = tempfile::tempdir().unwrap();
     let v = json_of(&servogp(&["pid", "--ts", "2.0", "--json"], dir.path()));

@@ -7,8 +7,8 @@ use anyhow::Context;
 use clap::Args;
 use serde_json::json;
 
-use codegen::Interpreter;
-use gp::sim::{simulate_traced, write_trace_csv};
+use gp::evaluate::{EvalEngine, simulate_traced_with, simulate_with};
+use gp::sim::write_trace_csv;
 
 use super::servo_args::ServoArgs;
 use super::{num, print_json};
@@ -27,6 +27,9 @@ pub struct EvalArgs {
     /// Write t, reference, position, measured position, error and control per cycle to this CSV file.
     #[arg(long, value_name = "FILE")]
     trace: Option<PathBuf>,
+    /// Controller back end (both give the same result bit for bit).
+    #[arg(long, value_enum, default_value_t = EvalEngine::default())]
+    engine: EvalEngine,
     /// Print one JSON object instead of a report.
     #[arg(long)]
     json: bool,
@@ -40,13 +43,16 @@ pub fn run(a: EvalArgs) -> anyhow::Result<ExitCode> {
     } else {
         gp::evaluate::fitness_tree(&tree)
     };
-    let mut controller = Interpreter::new(&simulated);
-    let (outcome, rows) = simulate_traced(&scenario, &mut controller);
-    if let Some(path) = &a.trace {
-        let mut buf = Vec::new();
-        write_trace_csv(&rows, &mut buf)?;
-        gp::atomic_file::write_atomic(path, &buf)?;
-    }
+    let outcome = match &a.trace {
+        Some(path) => {
+            let (outcome, rows) = simulate_traced_with(&scenario, &simulated, a.engine);
+            let mut buf = Vec::new();
+            write_trace_csv(&rows, &mut buf)?;
+            gp::atomic_file::write_atomic(path, &buf)?;
+            outcome
+        }
+        None => simulate_with(&scenario, &simulated, a.engine),
+    };
     if a.json {
         print_json(&json!({
             "j": num(outcome.j),

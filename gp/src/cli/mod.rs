@@ -1,5 +1,6 @@
 //! Argument definitions and dispatch for the `servogp` subcommands.
 
+mod bench;
 mod diff;
 mod eval;
 mod evolve;
@@ -35,6 +36,8 @@ enum Command {
     Export(export::ExportArgs),
     /// Compare two controllers by their simplified forms (exit 0 equal, 1 different).
     Diff(diff::DiffArgs),
+    /// Measure evaluation speed of every simulation path on the built-in tree corpus.
+    Bench(bench::BenchArgs),
     /// List the built-in configurations or print one as TOML.
     Config(evolve::ConfigArgs),
 }
@@ -51,6 +54,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Simplify(a) => simplify::run(a),
         Command::Export(a) => export::run(a),
         Command::Diff(a) => diff::run(a),
+        Command::Bench(a) => bench::run(a),
         Command::Config(a) => evolve::config(a),
     }
 }

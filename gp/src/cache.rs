@@ -1,0 +1,226 @@
+//! The fitness cache: J per canonical tree, keyed exactly, bounded in bytes.
+//!
+//! Different GP trees often simplify to the same canonical form (crossover
+//! and mutation rebuild what the population already holds), and the J of a
+//! tree is a pure function of its canonical form, so a J computed once can be
+//! reused. The key is the canonical tree itself, written as an injective word
+//! sequence ([`TreeKey`]): two keys are equal exactly when the trees are
+//! node-for-node identical, constants compared as bit patterns. A hash only
+//! chooses the bucket; equality compares the whole sequence, so no collision
+//! can ever hand one tree another's J.
+//!
+//! Memory: entries are charged their key's bytes plus a fixed overhead, and
+//! the cache holds at most its byte budget in two halves: when the current
+//! half is full, it becomes the previous half and the old previous half is
+//! dropped. A hit in the previous half is carried into the current one, so
+//! what recent generations use survives. Only speed depends on what the
+//! cache holds, never a result.
+
+use std::collections::HashMap;
+
+use codegen::{Node, Tree};
+
+/// A canonical tree as a word sequence: one word per node, plus the bit
+/// pattern of each constant. Prefix order with fixed arities makes the
+/// encoding injective.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub struct TreeKey(Box<[u64]>);
+
+/// Tag words; an input's signal index sits above the tag byte.
+const TAG_CONST: u64 = 7;
+const TAG_INPUT: u64 = 8;
+
+impl TreeKey {
+    /// The key of `tree`.
+    pub fn of(tree: &Tree) -> TreeKey {
+        let mut words = Vec::with_capacity(tree.len() + tree.len() / 2);
+        for node in tree.nodes() {
+            match *node {
+                Node::Add => words.push(0),
+                Node::Sub => words.push(1),
+                Node::Mul => words.push(2),
+                Node::Div => words.push(3),
+                Node::If => words.push(4),
+                Node::Sin => words.push(5),
+                Node::Delay => words.push(6),
+                Node::Const(c) => words.extend([TAG_CONST, c.to_bits()]),
+                Node::Input(s) => words.push(TAG_INPUT | ((s.index() as u64) << 8)),
+            }
+        }
+        TreeKey(words.into_boxed_slice())
+    }
+
+    /// Bytes an entry with this key is charged (key words plus table overhead).
+    fn cost(&self) -> usize {
+        self.0.len() * size_of::<u64>() + ENTRY_OVERHEAD
+    }
+}
+
+/// Bytes charged per entry beyond its key words: the boxed slice's pointer
+/// and length, the J, the allocation header and the hash table's slack.
+const ENTRY_OVERHEAD: usize = 64;
+
+/// The default byte budget of a run's cache (64 MiB).
+pub const DEFAULT_CACHE_BYTES: usize = 64 << 20;
+
+/// J per canonical tree, at most `budget` bytes (see the module docs).
+#[derive(Debug)]
+pub struct FitnessCache {
+    current: HashMap<TreeKey, f64>,
+    previous: HashMap<TreeKey, f64>,
+    current_bytes: usize,
+    previous_bytes: usize,
+    budget: usize,
+}
+
+impl FitnessCache {
+    /// An empty cache holding at most `budget` bytes of entries.
+    pub fn new(budget: usize) -> FitnessCache {
+        FitnessCache {
+            current: HashMap::new(),
+            previous: HashMap::new(),
+            current_bytes: 0,
+            previous_bytes: 0,
+            budget,
+        }
+    }
+
+    /// The J remembered for `key`; a hit in the older half is carried into the current one.
+    pub fn get(&mut self, key: &TreeKey) -> Option<f64> {
+        if let Some(&j) = self.current.get(key) {
+            return Some(j);
+        }
+        let (key, j) = self.previous.remove_entry(key)?;
+        self.previous_bytes -= key.cost();
+        self.insert(key, j);
+        Some(j)
+    }
+
+    /// Remembers the J of `key` (an entry larger than half the budget is not kept).
+    pub fn insert(&mut self, key: TreeKey, j: f64) {
+        let cost = key.cost();
+        let half = self.budget / 2;
+        if cost > half {
+            return;
+        }
+        if self.current_bytes + cost > half {
+            self.previous = std::mem::take(&mut self.current);
+            self.previous_bytes = self.current_bytes;
+            self.current_bytes = 0;
+        }
+        if let Some(old) = self.current.insert(key, j) {
+            debug_assert_eq!(
+                old.to_bits(),
+                j.to_bits(),
+                "a tree's J is a pure function of it"
+            );
+        } else {
+            self.current_bytes += cost;
+        }
+    }
+
+    /// Entries held.
+    pub fn len(&self) -> usize {
+        self.current.len() + self.previous.len()
+    }
+
+    /// True when empty.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Bytes charged for the entries held (never more than the budget).
+    pub fn bytes(&self) -> usize {
+        self.current_bytes + self.previous_bytes
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn key(s: &str) -> TreeKey {
+        TreeKey::of(&codegen::parse(s).unwrap())
+    }
+
+    #[test]
+    fn keys_are_the_trees_exactly() {
+        let exprs = [
+            "(+ R P)",
+            "(+ P R)",
+            "(+ R 1)",
+            "(+ R 2)",
+            "(U R)",
+            "R",
+            "C",
+            "(S (U R))",
+            "(U (S R))",
+            "(I R P V)",
+            "(I R V P)",
+            "(- R P)",
+            "(* R P)",
+            "(/ R P)",
+        ];
+        for (i, a) in exprs.iter().enumerate() {
+            for (j, b) in exprs.iter().enumerate() {
+                assert_eq!(key(a) == key(b), i == j, "{a} vs {b}");
+            }
+        }
+        // Constants compare as bit patterns: 0 and −0 differ, a NaN equals itself.
+        let zero = Tree::from_prefix(vec![Node::Const(0.0)]).unwrap();
+        let minus_zero = Tree::from_prefix(vec![Node::Const(-0.0)]).unwrap();
+        assert_ne!(TreeKey::of(&zero), TreeKey::of(&minus_zero));
+        let nan = Tree::from_prefix(vec![Node::Const(f64::NAN)]).unwrap();
+        assert_eq!(TreeKey::of(&nan), TreeKey::of(&nan.clone()));
+    }
+
+    #[test]
+    fn a_constant_word_is_never_read_as_a_node() {
+        // The bit pattern 8 (an input tag word) as a constant, against an input.
+        let tricky = Tree::from_prefix(vec![
+            Node::Add,
+            Node::Const(f64::from_bits(TAG_INPUT)),
+            Node::Input(codegen::Signal::R),
+        ])
+        .unwrap();
+        let plain = codegen::parse("(+ R R)").unwrap();
+        assert_ne!(TreeKey::of(&tricky), TreeKey::of(&plain));
+    }
+
+    #[test]
+    fn stays_within_its_budget_and_keeps_recent_entries() {
+        let per_entry = key("(+ R 1)").cost();
+        let mut cache = FitnessCache::new(per_entry * 8);
+        let k = |c: u32| key(&format!("(+ R {c})"));
+        for c in 0..100u32 {
+            cache.insert(k(c), f64::from(c));
+            assert!(cache.bytes() <= per_entry * 8);
+            assert!(cache.len() <= 8);
+            // The last half budget of insertions (4 entries) is always held.
+            for back in 0..4.min(c + 1) {
+                let old = c - back;
+                assert_eq!(
+                    cache.current.get(&k(old)).or(cache.previous.get(&k(old))),
+                    Some(&f64::from(old))
+                );
+            }
+        }
+        assert_eq!(cache.get(&k(0)), None);
+        // A hit in the older half survives the next rotation.
+        assert!(cache.previous.contains_key(&k(95)) || cache.current.contains_key(&k(95)));
+        assert_eq!(cache.get(&k(95)), Some(95.0));
+        for c in 200..203u32 {
+            cache.insert(k(c), f64::from(c));
+        }
+        assert_eq!(cache.get(&k(95)), Some(95.0));
+    }
+
+    #[test]
+    fn an_entry_larger_than_half_the_budget_is_not_kept() {
+        let k = key("(+ (* R P) (- V 3))");
+        let mut cache = FitnessCache::new(k.cost());
+        cache.insert(k.clone(), 1.0);
+        assert!(cache.is_empty());
+        assert_eq!(cache.get(&k), None);
+    }
+}

@@ -1,0 +1,289 @@
+//! `servogp bench`: evaluation speed of every simulation path on a fixed corpus.
+//!
+//! Speed claims need a fixed workload and a check that the fast paths still
+//! compute the reference's results. The corpus (`gp/bench/corpus.sexp`,
+//! written by `examples/bench_corpus.rs`, embedded in the binary) holds trees
+//! of generations 0 and 100 of a seeded NA02 run. Each path simulates the
+//! canonical form of every tree (the GP fitness; simplification is done once,
+//! untimed, and no fitness cache is used), and the bench compares every J bit
+//! for bit across the paths:
+//! 1. reference: interpreter + scalar plant, one thread;
+//! 2. JIT + scalar plant, one thread (compile time included);
+//! 3. fastest: JIT + lockstep lanes, one thread (compile time included);
+//! 4. fastest on all rayon threads.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{Context, bail};
+use clap::Args;
+use serde_json::json;
+
+use codegen::Tree;
+use gp::evaluate::{
+    fitness_tree, simulate_fastest, simulate_fastest_parallel, simulate_jit_scalar,
+    simulate_reference,
+};
+use gp::lanes::{Kernel, LANES, LanePlant};
+use gp::params::ServoParams;
+use gp::plant::Plant;
+use gp::sim::{Outcome, Scenario};
+
+use super::{num, print_json};
+
+/// The committed benchmark corpus, one s-expression per line.
+const CORPUS: &str = include_str!("../../bench/corpus.sexp");
+
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// Use only N trees, spread evenly over the corpus (default: all 400, a few seconds).
+    #[arg(long, value_name = "N")]
+    limit: Option<usize>,
+    /// Read the corpus from this file (one s-expression per line) instead of the built-in one.
+    #[arg(long, value_name = "FILE")]
+    corpus: Option<PathBuf>,
+    /// Worker threads for the parallel path (default: all cores).
+    #[arg(long, value_name = "T")]
+    threads: Option<usize>,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+/// One measured path.
+struct PathResult {
+    name: &'static str,
+    seconds: f64,
+    outcomes: Vec<Outcome>,
+}
+
+pub fn run(a: BenchArgs) -> anyhow::Result<ExitCode> {
+    let text = match &a.corpus {
+        Some(path) => std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read corpus {}", path.display()))?,
+        None => CORPUS.to_string(),
+    };
+    let mut trees = Vec::new();
+    for (line_no, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with(';') {
+            continue;
+        }
+        let tree = codegen::parse(line).with_context(|| match &a.corpus {
+            Some(path) => format!("{}: line {}", path.display(), line_no + 1),
+            None => format!("built-in corpus: line {}", line_no + 1),
+        })?;
+        trees.push(tree);
+    }
+    if trees.is_empty() {
+        bail!("the corpus holds no trees");
+    }
+    if a.threads == Some(0) {
+        bail!("--threads must be at least 1");
+    }
+    if let Some(n) = a.limit {
+        if n == 0 {
+            bail!("--limit must be at least 1");
+        }
+        let total = trees.len();
+        let n = n.min(total);
+        trees = (0..n).map(|i| trees[i * total / n].clone()).collect();
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads.unwrap_or(0))
+        .build()
+        .context("cannot start the worker threads")?;
+    let threads = pool.current_num_threads();
+
+    let scenario = Scenario::new(&ServoParams::default())?;
+    let canonical: Vec<Tree> = trees.iter().map(fitness_tree).collect();
+    let nodes: usize = canonical.iter().map(Tree::len).sum();
+    let cycles = scenario.cycles() as f64;
+    let substeps = cycles * f64::from(scenario.params().clock.substeps);
+
+    let timed = |name: &'static str, f: &dyn Fn() -> Vec<Outcome>| {
+        let start = Instant::now();
+        let outcomes = f();
+        PathResult {
+            name,
+            seconds: start.elapsed().as_secs_f64(),
+            outcomes,
+        }
+    };
+    let results = [
+        timed("reference (interpreter + scalar plant, 1 thread)", &|| {
+            simulate_reference(&scenario, &canonical)
+        }),
+        timed("JIT + scalar plant, 1 thread", &|| {
+            simulate_jit_scalar(&scenario, &canonical)
+        }),
+        timed("fastest (JIT + lanes), 1 thread", &|| {
+            simulate_fastest(&scenario, &canonical)
+        }),
+        timed("fastest (JIT + lanes), all threads", &|| {
+            pool.install(|| simulate_fastest_parallel(&scenario, &canonical))
+        }),
+    ];
+    let reference = &results[0].outcomes;
+    let same = |x: &Outcome, y: &Outcome| {
+        x.j.to_bits() == y.j.to_bits()
+            && x.mse.to_bits() == y.mse.to_bits()
+            && x.zero_crossings == y.zero_crossings
+    };
+    // Trees on which some path differs from the reference.
+    let mismatches: Vec<usize> = (0..reference.len())
+        .filter(|&i| {
+            results
+                .iter()
+                .any(|r| r.outcomes.get(i).is_none_or(|o| !same(o, &reference[i])))
+        })
+        .collect();
+    let agree =
+        mismatches.is_empty() && results.iter().all(|r| r.outcomes.len() == reference.len());
+    let plant = plant_costs(&scenario);
+    let kernel = Kernel::detect();
+    let features = cpu_features();
+    let evals = canonical.len() as f64;
+    let rate = |r: &PathResult| evals / r.seconds.max(1e-12);
+    let ns_per_cycle = |r: &PathResult| r.seconds / evals / cycles * 1e9;
+    let ns_per_substep = |r: &PathResult| r.seconds / evals / substeps * 1e9;
+
+    if a.json {
+        print_json(&json!({
+            "trees": canonical.len(),
+            "canonical_nodes": nodes,
+            "threads": threads,
+            "lanes": LANES,
+            "kernel": kernel.name(),
+            "cpu_features": features,
+            "reference_evals_per_s": num(rate(&results[0])),
+            "jit_evals_per_s": num(rate(&results[1])),
+            "fastest_evals_per_s": num(rate(&results[2])),
+            "fastest_parallel_evals_per_s": num(rate(&results[3])),
+            "plant_scalar_ns_per_substep": num(plant.scalar_ns),
+            "plant_lanes_ns_per_substep": num(plant.lanes_ns),
+            "paths": results.iter().map(|r| json!({
+                "path": r.name,
+                "evals_per_s": num(rate(r)),
+                "ratio_to_reference": num(rate(r) / rate(&results[0])),
+                "ns_per_cycle": num(ns_per_cycle(r)),
+                "ns_per_substep": num(ns_per_substep(r)),
+                "seconds": num(r.seconds),
+            })).collect::<Vec<_>>(),
+            "all_paths_agree": agree,
+            "mismatched_trees": mismatches,
+        }));
+    } else {
+        println!(
+            "corpus          {} trees, {} canonical nodes ({:.1} per tree)",
+            canonical.len(),
+            nodes,
+            nodes as f64 / evals
+        );
+        println!(
+            "threads         {threads}; lane kernel {} ({LANES} lanes); CPU features {}",
+            kernel.name(),
+            features.join(" ")
+        );
+        println!(
+            "plant alone     scalar {:.2} ns/sub-step, lanes {:.2} ns/sub-step per loop",
+            plant.scalar_ns, plant.lanes_ns
+        );
+        println!(
+            "{:<52} {:>10} {:>8} {:>12} {:>12}",
+            "path", "evals/s", "ratio", "ns/cycle", "ns/sub-step"
+        );
+        for r in &results {
+            println!(
+                "{:<52} {:>10.1} {:>7.2}x {:>12.1} {:>12.2}",
+                r.name,
+                rate(r),
+                rate(r) / rate(&results[0]),
+                ns_per_cycle(r),
+                ns_per_substep(r)
+            );
+        }
+        println!(
+            "agreement       {}",
+            if agree {
+                "every path gave the same J, MSE and zero crossings for every tree (bitwise)"
+            } else {
+                "MISMATCH: the paths disagree"
+            }
+        );
+        if !mismatches.is_empty() {
+            println!("mismatched trees (sample order) {mismatches:?}");
+        }
+    }
+    Ok(if agree {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
+}
+
+/// The plant's own cost, without controllers.
+struct PlantCosts {
+    scalar_ns: f64,
+    lanes_ns: f64,
+}
+
+/// Times the scalar plant and the lane plant under a force pattern that
+/// sticks, breaks away and slides (ns per sub-step per simulated loop).
+fn plant_costs(scn: &Scenario) -> PlantCosts {
+    const CYCLES: usize = 20_000;
+    let params = &scn.params().plant;
+    let substeps = scn.params().clock.substeps;
+    let force_at = |k: usize, lane: usize| ((k / 700 + lane) % 9) as f64 * 2.5 - 10.0;
+
+    let start = Instant::now();
+    let mut checksum = 0.0;
+    for lane in 0..4 {
+        let mut plant = Plant::new(params, scn.substep());
+        for k in 0..CYCLES {
+            plant.advance(force_at(k, lane), substeps);
+        }
+        checksum += plant.state.p;
+    }
+    let scalar_ns = start.elapsed().as_secs_f64() * 1e9 / (4 * CYCLES) as f64 / f64::from(substeps);
+
+    let start = Instant::now();
+    let mut plant = LanePlant::<LANES>::new(params, scn.substep());
+    let mut force = [0.0; LANES];
+    for k in 0..CYCLES {
+        for (lane, f) in force.iter_mut().enumerate() {
+            *f = force_at(k, lane);
+        }
+        plant.advance(&force, substeps);
+    }
+    checksum += plant.state.p.iter().sum::<f64>();
+    let lanes_ns =
+        start.elapsed().as_secs_f64() * 1e9 / (LANES * CYCLES) as f64 / f64::from(substeps);
+    std::hint::black_box(checksum);
+    PlantCosts {
+        scalar_ns,
+        lanes_ns,
+    }
+}
+
+/// The vector instruction sets this CPU offers, as far as the kernels care.
+fn cpu_features() -> Vec<&'static str> {
+    let mut found = Vec::new();
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            found.push("avx2");
+        }
+        if std::arch::is_x86_feature_detected!("fma") {
+            found.push("fma");
+        }
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            found.push("avx512f");
+        }
+    }
+    if found.is_empty() {
+        found.push("baseline");
+    }
+    found
+}
