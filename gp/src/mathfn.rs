@@ -26,8 +26,8 @@ const EXP_CLAMP_MAX: f64 = 709.79;
 
 const LOG2_E: f64 = std::f64::consts::LOG2_E;
 /// ln 2 split so that `k·LN2_HI` is exact for |k| < 2¹¹.
-const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1;
-const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+const LN2_HI: f64 = 6.931_471_803_691_238e-1;
+const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
 /// 1.5·2⁵²: adding it rounds a value of magnitude < 2⁵¹ to an integer (half to even).
 const ROUND_MAGIC: f64 = 6_755_399_441_055_744.0;
 

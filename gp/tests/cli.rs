@@ -23,10 +23,14 @@ fn json_of(out: &Output) -> Value {
         .unwrap_or_else(|e| panic!("not JSON ({e}): {}", String::from_utf8_lossy(&out.stdout)))
 }
 
+/// A run directory's run.json.
+fn run_json(run_dir: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(run_dir.join("run.json")).unwrap()).unwrap()
+}
+
 /// The parts of run.json that must not depend on threads, engine or machine.
 fn deterministic_part(run_dir: &Path) -> Value {
-    let mut v: Value =
-        serde_json::from_str(&std::fs::read_to_string(run_dir.join("run.json")).unwrap()).unwrap();
+    let mut v = run_json(run_dir);
     v.as_object_mut()
         .unwrap()
         .remove("timing")
@@ -121,19 +125,20 @@ fn same_seed_same_run_with_one_and_two_threads() {
 fn both_engines_give_the_same_run() {
     let dir = tempfile::tempdir().unwrap();
     for engine in ["interp", "jit"] {
+        let args = [
+            "evolve", "--pop", "40", "--gens", "4", "--seed", "3", "--engine", engine,
+        ];
         let out = servogp(
-            &[
-                "evolve", "--pop", "40", "--gens", "4", "--seed", "3", "--engine", engine, "--out",
-                engine, "--json",
-            ],
+            &[&args[..], &["--out", engine, "--json"]].concat(),
             dir.path(),
         );
-        json_of(&out);
-        let run: Value = serde_json::from_str(
-            &std::fs::read_to_string(dir.path().join(engine).join("run.json")).unwrap(),
-        )
-        .unwrap();
-        assert_eq!(run["timing"]["engine"], engine);
+        assert!(json_of(&out)["best_j"].as_f64().unwrap() >= 0.0);
+        let timing = &run_json(&dir.path().join(engine))["timing"];
+        assert_eq!(timing["engine"], engine);
+        // Only the fast engine has a cache; GP populations always hold some duplicates.
+        let saved = timing["cache"]["cache_hits"].as_u64().unwrap()
+            + timing["cache"]["duplicates"].as_u64().unwrap();
+        assert_eq!(saved > 0, engine == "jit", "{timing}");
     }
     assert_eq!(
         deterministic_part(&dir.path().join("interp")),
