@@ -38,6 +38,15 @@ fn deterministic_part(run_dir: &Path) -> Value {
     v
 }
 
+/// Two run directories below `dir` hold the same run (timing aside).
+fn assert_same_run(dir: &Path, a: &str, b: &str) {
+    assert_eq!(
+        deterministic_part(&dir.join(a)),
+        deterministic_part(&dir.join(b)),
+        "{a} vs {b}"
+    );
+}
+
 #[test]
 fn short_evolve_writes_a_complete_run_directory() {
     let dir = tempfile::tempdir().unwrap();
@@ -103,10 +112,7 @@ fn same_seed_same_run_with_one_and_two_threads() {
         );
         json_of(&out);
     }
-    assert_eq!(
-        deterministic_part(&dir.path().join("1")),
-        deterministic_part(&dir.path().join("2"))
-    );
+    assert_same_run(dir.path(), "1", "2");
     let other = servogp(
         &[
             "evolve", "--config", "F02", "--pop", "40", "--gens", "4", "--seed", "12", "--out",
@@ -140,10 +146,7 @@ fn both_engines_give_the_same_run() {
             + timing["cache"]["duplicates"].as_u64().unwrap();
         assert_eq!(saved > 0, engine == "jit", "{timing}");
     }
-    assert_eq!(
-        deterministic_part(&dir.path().join("interp")),
-        deterministic_part(&dir.path().join("jit"))
-    );
+    assert_same_run(dir.path(), "interp", "jit");
 }
 
 #[test]
@@ -197,21 +200,6 @@ fn bench_checks_every_path_against_the_reference() {
     }
     assert!(v["threads"].as_u64().unwrap() >= 1);
     assert_eq!(v["paths"].as_array().unwrap().len(), 4);
-
-    std::fs::write(dir.path().join("bad.sexp"), "(+ R P)\n(+ R\n").unwrap();
-    for (args, needle) in [
-        (vec!["bench", "--limit", "0"], "--limit"),
-        (vec!["bench", "--corpus", "bad.sexp"], "bad.sexp: line 2"),
-        (vec!["bench", "--corpus", "nowhere.sexp"], "nowhere.sexp"),
-    ] {
-        let out = servogp(&args, dir.path());
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
-        assert!(
-            err.contains(needle),
-            "{args:?}: expected `{needle}` in: {err}"
-        );
-    }
 }
 
 #[test]
@@ -275,6 +263,7 @@ fn eval_writes_a_trace_and_takes_sensors_and_trajectories() {
 #[test]
 fn bad_input_fails_cleanly_with_exit_code_2() {
     let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("bad.sexp"), "(+ R P)\n(+ R\n").unwrap();
     for (args, needle) in [
         (vec!["eval", "--expr", "(+ R X)"], "unknown symbol `X`"),
         (vec!["eval", "--expr", "(- R)"], "column 1"),
@@ -291,6 +280,9 @@ fn bad_input_fails_cleanly_with_exit_code_2() {
         (vec!["evolve", "--set", "gp.bogus=1"], "bogus"),
         (vec!["pid", "--ts=-1"], "--ts"),
         (vec!["pid", "--sweep", "--step=0"], "--step"),
+        (vec!["bench", "--limit", "0"], "--limit"),
+        (vec!["bench", "--corpus", "bad.sexp"], "bad.sexp: line 2"),
+        (vec!["bench", "--corpus", "nowhere.sexp"], "nowhere.sexp"),
     ] {
         let out = servogp(&args, dir.path());
         let err = String::from_utf8_lossy(&out.stderr);

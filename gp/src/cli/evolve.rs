@@ -145,6 +145,8 @@ pub fn run(a: EvolveArgs) -> anyhow::Result<ExitCode> {
             "evaluations": record.evaluations,
             "wall_s": record.timing.wall_s,
             "evals_per_s": record.timing.evals_per_s,
+            "engine": record.timing.engine,
+            "cache_hit_rate": record.timing.cache_hit_rate,
             "config": record.config.name,
             "seed": record.seed,
             "run_dir": out_dir.display().to_string(),
@@ -180,6 +182,13 @@ pub fn run(a: EvolveArgs) -> anyhow::Result<ExitCode> {
             record.timing.evals_per_s,
             record.timing.threads
         );
+        match a.engine {
+            EvalEngine::Interp => println!("engine         interp (the reference, no cache)"),
+            EvalEngine::Jit => println!(
+                "engine         jit (the fitness cache and duplicates saved {:.1} % of the simulations)",
+                100.0 * record.timing.cache_hit_rate
+            ),
+        }
         println!("run directory  {}", out_dir.display());
     }
     Ok(ExitCode::SUCCESS)
