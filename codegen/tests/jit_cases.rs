@@ -404,3 +404,58 @@ fn jit_controller_is_a_controller() {
         assert_eq!(c.step(&sig(0.0, 1.0, 0.0, 0.0, 0.0)), 1.0);
     }
 }
+
+/// `call` instructions (sine calls) in the machine code of `tree`.
+fn sine_calls(tree: &Tree, level: (JitOptLevel, JitRegalloc)) -> usize {
+    let listing = disassemble(tree, &options(level)).unwrap();
+    listing
+        .lines()
+        .filter(|l| l.trim_start().starts_with("call"))
+        .count()
+}
+
+#[test]
+fn repeated_delay_free_subtrees_are_computed_once() {
+    // Two identical sines; a third sine over a delay (its slot has state of its own).
+    let shared = parse("(+ (S (* R P)) (- (S (* R P)) (S (U (* R P)))))").unwrap();
+    // Constants compare bitwise: 0 and −0 are different subtrees.
+    let signed = Tree::from_prefix(vec![
+        Node::Add,
+        Node::Sin,
+        Node::Mul,
+        Node::Input(Signal::R),
+        Node::Const(0.0),
+        Node::Sin,
+        Node::Mul,
+        Node::Input(Signal::R),
+        Node::Const(-0.0),
+    ])
+    .unwrap();
+    // Delay subtrees are never shared: (U R) twice keeps two slots.
+    let delays = parse("(* (S (U R)) (S (U R)))").unwrap();
+    for level in LEVELS {
+        assert_eq!(sine_calls(&shared, level), 2, "{level:?}");
+        assert_eq!(sine_calls(&signed, level), 2, "{level:?}");
+        assert_eq!(sine_calls(&delays, level), 2, "{level:?}");
+    }
+    let mut rng = TestRng::seed_from_u64(29);
+    let trace = random_trace(&mut rng, 300);
+    for tree in [&shared, &signed, &delays] {
+        run_tree(tree, &trace);
+    }
+    // Shared NaN-producing subtrees keep their payloads.
+    let nan = parse("(+ (/ (- R P) (* V V)) (- (/ (- R P) (* V V)) R))").unwrap();
+    let nans: Vec<Signals> = NANS
+        .iter()
+        .map(|&bits| {
+            sig(
+                f64::from_bits(bits),
+                1.0,
+                f64::from_bits(bits ^ 1),
+                2.0,
+                0.0,
+            )
+        })
+        .collect();
+    run_tree(&nan, &nans);
+}

@@ -22,6 +22,15 @@
 //! have state, and each slot is read and written once, by its own `U`), and
 //! it keeps the number of live values logarithmic in the tree size, so huge
 //! left-leaning trees do not drown the register allocator in spills.
+//!
+//! A delay-free operator subtree identical (node for node, constants
+//! bitwise) to one already emitted reuses its value: evolved trees repeat
+//! subtrees, often around `sin`, the costliest node. Under strict semantics
+//! such a subtree is a pure function of the cycle's inputs, so the result
+//! bits cannot change; subtrees holding a `U` are always emitted, since each
+//! `U` owns its delay slot.
+
+use std::collections::HashMap;
 
 use cranelift_codegen::ir::condcodes::FloatCC;
 use cranelift_codegen::ir::{FuncRef, Function, InstBuilder, MemFlagsData, Value, types};
@@ -61,6 +70,10 @@ struct Layout {
     need: Vec<u32>,
     /// Delay slot of each `U` node (prefix order of the `U` nodes); unused elsewhere.
     slot: Vec<u32>,
+    /// Structural hash of each subtree (equal subtrees, equal hashes).
+    hash: Vec<u64>,
+    /// Whether each subtree holds a `U` node.
+    has_delay: Vec<bool>,
 }
 
 impl Layout {
@@ -79,15 +92,23 @@ impl Layout {
         // Reverse prefix order visits children before parents; the stack
         // holds the roots of finished subtrees, the first child on top.
         let mut finished: Vec<u32> = Vec::new();
+        let mut hash = vec![0u64; n];
+        let mut has_delay = vec![false; n];
         for i in (0..n).rev() {
             let arity = nodes[i].arity();
             let mut child_needs = [0u32; 3];
             let mut last_child = i as u32;
+            let mut h = node_hash(&nodes[i]);
+            let mut delay = matches!(nodes[i], Node::Delay);
             for need_slot in child_needs.iter_mut().take(arity) {
                 let child = finished.pop().expect("complete prefix tree");
                 *need_slot = need[child as usize];
                 last_child = child;
+                h = mix(h ^ hash[child as usize]);
+                delay |= has_delay[child as usize];
             }
+            hash[i] = h;
+            has_delay[i] = delay;
             end[i] = if arity == 0 {
                 i as u32 + 1
             } else {
@@ -110,7 +131,19 @@ impl Layout {
             };
             finished.push(i as u32);
         }
-        Layout { end, need, slot }
+        Layout {
+            end,
+            need,
+            slot,
+            hash,
+            has_delay,
+        }
+    }
+
+    /// Whether the subtrees at `a` and `b` are node for node the same (constants bitwise).
+    fn same_subtree(&self, nodes: &[Node], a: usize, b: usize) -> bool {
+        let (ra, rb) = (a..self.end[a] as usize, b..self.end[b] as usize);
+        ra.len() == rb.len() && nodes[ra].iter().zip(&nodes[rb]).all(|(x, y)| x.same(y))
     }
 
     /// The children of `node`, left to right (unused entries are 0).
@@ -131,6 +164,24 @@ impl Layout {
         order[..arity].sort_by(|&a, &b| self.need[b as usize].cmp(&self.need[a as usize]));
         order
     }
+}
+
+/// A node's own contribution to its subtree's hash.
+fn node_hash(node: &Node) -> u64 {
+    let word = match *node {
+        Node::Const(c) => c.to_bits() ^ 0x9e37_79b9_7f4a_7c15,
+        Node::Input(s) => 16 + s.index() as u64,
+        ref op => Node::FUNCTIONS.iter().position(|o| o == op).unwrap_or(0) as u64,
+    };
+    mix(word)
+}
+
+/// A 64-bit finalizer (SplitMix64): spreads every input bit over the word.
+fn mix(mut x: u64) -> u64 {
+    x = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    x ^ (x >> 31)
 }
 
 /// Builds the body of `func` (whose signature is already the controller
@@ -164,6 +215,12 @@ pub(super) fn lower_tree(
     }
 
     let mut results: Vec<Operand> = vec![Operand::Const(0.0); nodes.len()];
+    // Emitted delay-free operator subtrees by hash: a later identical one
+    // reuses the value instead of computing it again (strict semantics make
+    // a delay-free subtree a pure function of this cycle's inputs, and the
+    // same operations on the same operands give the same bits).
+    let mut emitted: HashMap<u64, Vec<u32>> = HashMap::new();
+    let reusable = |i: usize| nodes[i].arity() > 0 && !layout.has_delay[i];
     let mut stack: Vec<Frame> = Vec::new();
     let push = |stack: &mut Vec<Frame>, node: u32| {
         let arity = nodes[node as usize].arity();
@@ -179,6 +236,18 @@ pub(super) fn lower_tree(
         if top.next < top.arity {
             let child = top.order[top.next as usize];
             top.next += 1;
+            let c = child as usize;
+            if reusable(c) {
+                let earlier = emitted.get(&layout.hash[c]).and_then(|candidates| {
+                    candidates
+                        .iter()
+                        .find(|&&m| layout.same_subtree(nodes, m as usize, c))
+                });
+                if let Some(&m) = earlier {
+                    results[c] = results[m as usize];
+                    continue;
+                }
+            }
             push(&mut stack, child);
             continue;
         }
@@ -235,6 +304,12 @@ pub(super) fn lower_tree(
             }
         };
         results[node] = result;
+        if reusable(node) {
+            emitted
+                .entry(layout.hash[node])
+                .or_default()
+                .push(node as u32);
+        }
     }
 
     let output = match results[0] {
