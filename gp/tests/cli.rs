@@ -23,15 +23,28 @@ fn json_of(out: &Output) -> Value {
         .unwrap_or_else(|e| panic!("not JSON ({e}): {}", String::from_utf8_lossy(&out.stdout)))
 }
 
+/// A run directory's run.json.
+fn run_json(run_dir: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(run_dir.join("run.json")).unwrap()).unwrap()
+}
+
 /// The parts of run.json that must not depend on threads, engine or machine.
 fn deterministic_part(run_dir: &Path) -> Value {
-    let mut v: Value =
-        serde_json::from_str(&std::fs::read_to_string(run_dir.join("run.json")).unwrap()).unwrap();
+    let mut v = run_json(run_dir);
     v.as_object_mut()
         .unwrap()
         .remove("timing")
         .expect("run.json has a timing section");
     v
+}
+
+/// Two run directories below `dir` hold the same run (timing aside).
+fn assert_same_run(dir: &Path, a: &str, b: &str) {
+    assert_eq!(
+        deterministic_part(&dir.join(a)),
+        deterministic_part(&dir.join(b)),
+        "{a} vs {b}"
+    );
 }
 
 #[test]
@@ -99,10 +112,7 @@ fn same_seed_same_run_with_one_and_two_threads() {
         );
         json_of(&out);
     }
-    assert_eq!(
-        deterministic_part(&dir.path().join("1")),
-        deterministic_part(&dir.path().join("2"))
-    );
+    assert_same_run(dir.path(), "1", "2");
     let other = servogp(
         &[
             "evolve", "--config", "F02", "--pop", "40", "--gens", "4", "--seed", "12", "--out",
@@ -115,6 +125,81 @@ fn same_seed_same_run_with_one_and_two_threads() {
         deterministic_part(&dir.path().join("1")),
         deterministic_part(&dir.path().join("3"))
     );
+}
+
+#[test]
+fn both_engines_give_the_same_run() {
+    let dir = tempfile::tempdir().unwrap();
+    for engine in ["interp", "jit"] {
+        let args = [
+            "evolve", "--pop", "40", "--gens", "4", "--seed", "3", "--engine", engine,
+        ];
+        let out = servogp(
+            &[&args[..], &["--out", engine, "--json"]].concat(),
+            dir.path(),
+        );
+        assert!(json_of(&out)["best_j"].as_f64().unwrap() >= 0.0);
+        let timing = &run_json(&dir.path().join(engine))["timing"];
+        assert_eq!(timing["engine"], engine);
+        // Only the fast engine has a cache; GP populations always hold some duplicates.
+        let saved = timing["cache"]["cache_hits"].as_u64().unwrap()
+            + timing["cache"]["duplicates"].as_u64().unwrap();
+        assert_eq!(saved > 0, engine == "jit", "{timing}");
+    }
+    assert_same_run(dir.path(), "interp", "jit");
+}
+
+#[test]
+fn eval_gives_the_same_json_and_trace_on_both_engines() {
+    let dir = tempfile::tempdir().unwrap();
+    for expr in [
+        "(- (* 600 (- R P)) (* 40 V))",
+        "(+ (* 27 (- R P)) (U (S (* V 9))))",
+        "(I (- R P) (/ 50 (U (- R P))) (- 0 (* 30 V)))",
+        // Non-finite control from the second cycle on: J = +inf on both.
+        "(/ 1 (U (* 0 R)))",
+    ] {
+        let mut results = Vec::new();
+        for engine in ["interp", "jit"] {
+            let trace = format!("{engine}.csv");
+            let plain = json_of(&servogp(
+                &["eval", "--expr", expr, "--engine", engine, "--json"],
+                dir.path(),
+            ));
+            let traced = json_of(&servogp(
+                &[
+                    "eval", "--expr", expr, "--engine", engine, "--trace", &trace, "--json",
+                ],
+                dir.path(),
+            ));
+            assert_eq!(
+                plain, traced,
+                "{expr} on {engine}: with and without --trace"
+            );
+            let csv = std::fs::read_to_string(dir.path().join(&trace)).unwrap();
+            results.push((plain, csv));
+        }
+        assert_eq!(results[0], results[1], "{expr}: interp vs jit");
+    }
+}
+
+#[test]
+fn bench_checks_every_path_against_the_reference() {
+    let dir = tempfile::tempdir().unwrap();
+    let v = json_of(&servogp(&["bench", "--limit", "6", "--json"], dir.path()));
+    assert_eq!(v["trees"], 6);
+    assert_eq!(v["all_paths_agree"], true);
+    assert_eq!(v["mismatched_trees"].as_array().unwrap().len(), 0);
+    for key in [
+        "reference_evals_per_s",
+        "jit_evals_per_s",
+        "fastest_evals_per_s",
+        "fastest_parallel_evals_per_s",
+    ] {
+        assert!(v[key].as_f64().unwrap() > 0.0, "{key} in {v}");
+    }
+    assert!(v["threads"].as_u64().unwrap() >= 1);
+    assert_eq!(v["paths"].as_array().unwrap().len(), 4);
 }
 
 #[test]
@@ -178,6 +263,7 @@ fn eval_writes_a_trace_and_takes_sensors_and_trajectories() {
 #[test]
 fn bad_input_fails_cleanly_with_exit_code_2() {
     let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("bad.sexp"), "(+ R P)\n(+ R\n").unwrap();
     for (args, needle) in [
         (vec!["eval", "--expr", "(+ R X)"], "unknown symbol `X`"),
         (vec!["eval", "--expr", "(- R)"], "column 1"),
@@ -194,6 +280,9 @@ fn bad_input_fails_cleanly_with_exit_code_2() {
         (vec!["evolve", "--set", "gp.bogus=1"], "bogus"),
         (vec!["pid", "--ts=-1"], "--ts"),
         (vec!["pid", "--sweep", "--step=0"], "--step"),
+        (vec!["bench", "--limit", "0"], "--limit"),
+        (vec!["bench", "--corpus", "bad.sexp"], "bad.sexp: line 2"),
+        (vec!["bench", "--corpus", "nowhere.sexp"], "nowhere.sexp"),
     ] {
         let out = servogp(&args, dir.path());
         let err = String::from_utf8_lossy(&out.stderr);

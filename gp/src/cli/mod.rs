@@ -1,5 +1,7 @@
 //! Argument definitions and dispatch for the `servogp` subcommands.
 
+mod bench;
+mod bench_controllers;
 mod diff;
 mod eval;
 mod evolve;
@@ -37,6 +39,8 @@ enum Command {
     Generate(export::GenerateArgs),
     /// Compare two controllers by their simplified forms (exit 0 equal, 1 different).
     Diff(diff::DiffArgs),
+    /// Measure evaluation speed of every simulation path on the built-in tree corpus.
+    Bench(bench::BenchArgs),
     /// List the built-in configurations or print one as TOML.
     Config(evolve::ConfigArgs),
 }
@@ -54,6 +58,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Export(a) => export::run(a),
         Command::Diff(a) => diff::run(a),
         Command::Generate(a) => export::generate(a),
+        Command::Bench(a) => bench::run(a),
         Command::Config(a) => evolve::config(a),
     }
 }
