@@ -4,32 +4,32 @@
 //!
 //! - configuration: NA02a with gp.generations=30, gp.population=200
 //! - seed: 1
-//! - generation: 25
-//! - J: 0.017436939614177843
+//! - generation: 22
+//! - J: 0.017444121434700928
 //!
 //! Expression (what `step` evaluates):
 //!
 //! ```text
-//! (I (I (* (- (+ P V) (S (+ R P))) (U (I (+ R (S R)) (+ C V) C))) (- (+ P V) (U (S V))) (- (+ P (S (I R P C))) (/ (S V) (I (* (U (* R V)) (I (+ R P) (S (I R P C)) C)) (+ R V) (+ V (S V)))))) (* R V) 57)
+//! (I (I (* (U (* R (S V))) (I (/ C P) 31 C)) (- (+ P V) (* (S C) (- (+ P V) (/ P V)))) (- (* 2 P) (/ (S V) (I (* P (U (* R V))) (S V) (+ V (S V)))))) P 57)
 //! ```
 //!
 //! Original expression:
 //!
 //! ```text
-//! (I (I (* (U (I (+ (I (* (U (* R V)) C) R R) (S R)) (+ C V) C)) (+ (- P (S (+ R P))) V)) (+ (- P (U (S V))) V) (+ (- P (/ (S V) (I (* (U (* R V)) (I (+ R P) (S (I R P C)) C)) (+ R (I (U (* R V)) V V)) (+ (S V) (I (U (* R V)) V V))))) (S (I R P C)))) (* R V) 57)
+//! (I (I (* (U (* R (S V))) (I (/ C P) 31 C)) (+ (- P (* (S C) (+ (- P (/ P V)) V))) V) (+ (- P (/ (S V) (I (* (U (* R V)) P) (S V) (+ (S V) (I C V V))))) P)) P 57)
 //! ```
 //!
 //! Simplified:
 //!
 //! ```text
-//! (I (I (* (- (+ P V) (S (+ R P))) (U (I (+ R (S R)) (+ C V) C))) (- (+ P V) (U (S V))) (- (+ P (S (I R P C))) (/ (S V) (I (* (U (* R V)) (I (+ R P) (S (I R P C)) C)) (+ R V) (+ V (S V)))))) (* R V) 57)
+//! (I (I (* (U (* R (S V))) (I (/ C P) 31 C)) (- (+ P V) (* (S C) (- (+ P V) (/ P V)))) (- (* 2 P) (/ (S V) (I (* P (U (* R V))) (S V) (+ V (S V)))))) P 57)
 //! ```
 //!
 //! Linear part, as a difference equation:
 //!
 //! ```text
 //! u[k] = N[k]
-//! N[k] = (I (I (* (- (+ P V) (S (+ R P))) (U (I (+ R (S R)) (+ C V) C))) (- (+ P V) (U (S V))) (- (+ P (S (I R P C))) (/ (S V) (I (* (U (* R V)) (I (+ R P) (S (I R P C)) C)) (+ R V) (+ V (S V)))))) (* R V) 57)
+//! N[k] = (I (I (* (U (* R (S V))) (I (/ C P) 31 C)) (- (+ P V) (* (S C) (- (+ P V) (/ P V)))) (- (* 2 P) (/ (S V) (I (* P (U (* R V))) (S V) (+ V (S V)))))) P 57)
 //! ```
 //!
 //! # Semantics
@@ -79,7 +79,7 @@ pub const CONTROL_MAX: f64 = 10.0;
 pub struct Controller {
     /// Delay state: slot `j` holds the last input of the `j`-th `U`
     /// node in prefix order of the tree.
-    z: [f64; 3],
+    z: [f64; 2],
     /// The control applied in the previous cycle (the signal `C`).
     c: f64,
 }
@@ -87,7 +87,7 @@ pub struct Controller {
 impl Controller {
     /// A controller before its first cycle: delays and `C` are zero.
     pub const fn new() -> Self {
-        Controller { z: [0.0; 3], c: 0.0 }
+        Controller { z: [0.0; 2], c: 0.0 }
     }
 
     /// Returns to the state before the first cycle.
@@ -114,46 +114,36 @@ impl Controller {
     /// through); ±∞ become the limits.
     pub fn step(&mut self, r: f64, p: f64, v: f64, _a: f64) -> f64 {
         let c = self.c;
-        let mul_62 = r * v;
-        let sin_60 = sin(v);
-        let add_58 = v + sin_60;
-        let add_55 = r + v;
-        let if_50 = if r > 0.0 { p } else { c };
-        let sin_49 = sin(if_50);
-        let add_46 = r + p;
-        let if_45 = if add_46 > 0.0 { sin_49 } else { c };
-        let mul_42 = r * v;
-        // z^-1 (U node 41): slot 2
-        let delay_41 = self.z[2];
-        self.z[2] = mul_42;
-        let mul_40 = delay_41 * if_45;
-        let if_39 = if mul_40 > 0.0 { add_55 } else { add_58 };
-        let sin_37 = sin(v);
-        let div_36 = if if_39 == 0.0 { 0.0 } else { sin_37 / if_39 };
-        let if_32 = if r > 0.0 { p } else { c };
-        let sin_31 = sin(if_32);
-        let add_29 = p + sin_31;
-        let sub_28 = add_29 - div_36;
-        let sin_26 = sin(v);
-        // z^-1 (U node 25): slot 1
-        let delay_25 = self.z[1];
-        self.z[1] = sin_26;
+        let sin_46 = sin(v);
+        let add_44 = v + sin_46;
+        let sin_42 = sin(v);
+        let mul_39 = r * v;
+        // z^-1 (U node 38): slot 1
+        let delay_38 = self.z[1];
+        self.z[1] = mul_39;
+        let mul_36 = p * delay_38;
+        let if_35 = if mul_36 > 0.0 { sin_42 } else { add_44 };
+        let sin_33 = sin(v);
+        let div_32 = if if_35 == 0.0 { 0.0 } else { sin_33 / if_35 };
+        let mul_29 = 2.0 * p;
+        let sub_28 = mul_29 - div_32;
+        let div_25 = if v == 0.0 { 0.0 } else { p / v };
         let add_22 = p + v;
-        let sub_21 = add_22 - delay_25;
-        let add_17 = c + v;
-        let sin_15 = sin(r);
-        let add_13 = r + sin_15;
-        let if_12 = if add_13 > 0.0 { add_17 } else { c };
-        // z^-1 (U node 11): slot 0
-        let delay_11 = self.z[0];
-        self.z[0] = if_12;
-        let add_8 = r + p;
-        let sin_7 = sin(add_8);
-        let add_4 = p + v;
-        let sub_3 = add_4 - sin_7;
-        let mul_2 = sub_3 * delay_11;
-        let if_1 = if mul_2 > 0.0 { sub_21 } else { sub_28 };
-        let if_0 = if if_1 > 0.0 { mul_62 } else { 57.0 };
+        let sub_21 = add_22 - div_25;
+        let sin_19 = sin(c);
+        let mul_18 = sin_19 * sub_21;
+        let add_15 = p + v;
+        let sub_14 = add_15 - mul_18;
+        let div_9 = if p == 0.0 { 0.0 } else { c / p };
+        let if_8 = if div_9 > 0.0 { 31.0 } else { c };
+        let sin_6 = sin(v);
+        let mul_4 = r * sin_6;
+        // z^-1 (U node 3): slot 0
+        let delay_3 = self.z[0];
+        self.z[0] = mul_4;
+        let mul_2 = delay_3 * if_8;
+        let if_1 = if mul_2 > 0.0 { sub_14 } else { sub_28 };
+        let if_0 = if if_1 > 0.0 { p } else { 57.0 };
         // clamp (a NaN stays NaN)
         let u = f64::clamp(if_0, CONTROL_MIN, CONTROL_MAX);
         self.c = u;

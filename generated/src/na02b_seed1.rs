@@ -4,32 +4,32 @@
 //!
 //! - configuration: NA02b with gp.generations=30, gp.population=200
 //! - seed: 1
-//! - generation: 29
-//! - J: 0.01751076709542987
+//! - generation: 25
+//! - J: 0.01751000167278877
 //!
 //! Expression (what `step` evaluates):
 //!
 //! ```text
-//! (I (I (+ 47 R) (I V (+ (* (+ 47 R) (* C V)) (U (- P (* 2 V)))) R) C) (I (* (* C P) (I C (I V (- (* (* V (S P)) (* (* C V) (* C V))) P) R) C)) P C) 57)
+//! (I (I (* (* V (S P)) (* (U (+ 47 R)) (U (* C V)))) (I V (- (* (* V (S P)) (+ 47 (U (* C V)))) V) R) C) (I V P C) 57)
 //! ```
 //!
 //! Original expression:
 //!
 //! ```text
-//! (I (I (+ R 47) (I V (- (* (+ R 47) (* C V)) (U (- (+ V V) P))) R) C) (I (* (* P C) (I C (I V (- (* (* (* C V) (* C V)) (* (S P) V)) P) R) C)) P C) 57)
+//! (I (I (* (* (U (* C V)) (U (+ R 47))) (* (S P) V)) (I V (- (* (+ (U (* C V)) 47) (* (S P) V)) V) R) C) (I (* 64 V) P C) 57)
 //! ```
 //!
 //! Simplified:
 //!
 //! ```text
-//! (I (I (+ 47 R) (I V (+ (* (+ 47 R) (* C V)) (U (- P (* 2 V)))) R) C) (I (* (* C P) (I C (I V (- (* (* V (S P)) (* (* C V) (* C V))) P) R) C)) P C) 57)
+//! (I (I (* (* V (S P)) (* (U (+ 47 R)) (U (* C V)))) (I V (- (* (* V (S P)) (+ 47 (U (* C V)))) V) R) C) (I V P C) 57)
 //! ```
 //!
 //! Linear part, as a difference equation:
 //!
 //! ```text
 //! u[k] = N[k]
-//! N[k] = (I (I (+ 47 R) (I V (+ (* (+ 47 R) (* C V)) (U (- P (* 2 V)))) R) C) (I (* (* C P) (I C (I V (- (* (* V (S P)) (* (* C V) (* C V))) P) R) C)) P C) 57)
+//! N[k] = (I (I (* (* V (S P)) (* (U (+ 47 R)) (U (* C V)))) (I V (- (* (* V (S P)) (+ 47 (U (* C V)))) V) R) C) (I V P C) 57)
 //! ```
 //!
 //! # Semantics
@@ -79,7 +79,7 @@ pub const CONTROL_MAX: f64 = 10.0;
 pub struct Controller {
     /// Delay state: slot `j` holds the last input of the `j`-th `U`
     /// node in prefix order of the tree.
-    z: [f64; 1],
+    z: [f64; 3],
     /// The control applied in the previous cycle (the signal `C`).
     c: f64,
 }
@@ -87,7 +87,7 @@ pub struct Controller {
 impl Controller {
     /// A controller before its first cycle: delays and `C` are zero.
     pub const fn new() -> Self {
-        Controller { z: [0.0; 1], c: 0.0 }
+        Controller { z: [0.0; 3], c: 0.0 }
     }
 
     /// Returns to the state before the first cycle.
@@ -114,31 +114,31 @@ impl Controller {
     /// through); ±∞ become the limits.
     pub fn step(&mut self, r: f64, p: f64, v: f64, _a: f64) -> f64 {
         let c = self.c;
-        let mul_42 = c * v;
-        let mul_39 = c * v;
-        let mul_38 = mul_39 * mul_42;
-        let sin_36 = sin(p);
-        let mul_34 = v * sin_36;
-        let mul_33 = mul_34 * mul_38;
-        let sub_32 = mul_33 - p;
-        let if_30 = if v > 0.0 { sub_32 } else { r };
-        let if_28 = if c > 0.0 { if_30 } else { c };
-        let mul_25 = c * p;
-        let mul_24 = mul_25 * if_28;
-        let if_23 = if mul_24 > 0.0 { p } else { c };
-        let mul_18 = 2.0 * v;
-        let sub_16 = p - mul_18;
-        // z^-1 (U node 15): slot 0
-        let delay_15 = self.z[0];
-        self.z[0] = sub_16;
-        let mul_12 = c * v;
+        let if_33 = if v > 0.0 { p } else { c };
+        let mul_27 = c * v;
+        // z^-1 (U node 26): slot 2
+        let delay_26 = self.z[2];
+        self.z[2] = mul_27;
+        let add_24 = 47.0 + delay_26;
+        let sin_22 = sin(p);
+        let mul_20 = v * sin_22;
+        let mul_19 = mul_20 * add_24;
+        let sub_18 = mul_19 - v;
+        let if_16 = if v > 0.0 { sub_18 } else { r };
+        let mul_13 = c * v;
+        // z^-1 (U node 12): slot 1
+        let delay_12 = self.z[1];
+        self.z[1] = mul_13;
         let add_9 = 47.0 + r;
-        let mul_8 = add_9 * mul_12;
-        let add_7 = mul_8 + delay_15;
-        let if_5 = if v > 0.0 { add_7 } else { r };
-        let add_2 = 47.0 + r;
-        let if_1 = if add_2 > 0.0 { if_5 } else { c };
-        let if_0 = if if_1 > 0.0 { if_23 } else { 57.0 };
+        // z^-1 (U node 8): slot 0
+        let delay_8 = self.z[0];
+        self.z[0] = add_9;
+        let mul_7 = delay_8 * delay_12;
+        let sin_5 = sin(p);
+        let mul_3 = v * sin_5;
+        let mul_2 = mul_3 * mul_7;
+        let if_1 = if mul_2 > 0.0 { if_16 } else { c };
+        let if_0 = if if_1 > 0.0 { if_33 } else { 57.0 };
         // clamp (a NaN stays NaN)
         let u = f64::clamp(if_0, CONTROL_MIN, CONTROL_MAX);
         self.c = u;

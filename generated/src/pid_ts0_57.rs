@@ -4,7 +4,7 @@
 //! evolved controllers, with the same API.
 //!
 //! Settling time t_s = 0.57 s; gains k_p = 664.819944598338, k_i = 2332.7015599941687, k_d = 47.36842105263158 (eq. 5); Δ* = 0.001 s.
-//! Fitness J = 3.4406532732204184e-14 on the learning trajectory.
+//! Fitness J = 3.4406532731984364e-14 on the learning trajectory.
 //!
 //! `step(r, p, v, a)` computes e = r − p, I += e·Δ*, D = (e − e_prev)/Δ*,
 //! u = k_p·e + k_i·I + k_d·D, clamps u to [CONTROL_MIN, CONTROL_MAX] and returns it;
