@@ -11,6 +11,48 @@ use std::path::{Path, PathBuf};
 
 /// Writes `bytes` to `path` atomically (temporary file, fsync, rename).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
+    write_atomic_all(&[(path, bytes)])
+}
+
+/// Writes several files that belong together: every temporary file is
+/// written and synced before the first rename, so a full disk or another
+/// write error leaves all destinations as they were (only a crash between
+/// the renames can leave some replaced and some not).
+pub fn write_atomic_all(files: &[(&Path, &[u8])]) -> io::Result<()> {
+    let mut staged: Vec<(PathBuf, &Path, PathBuf)> = Vec::with_capacity(files.len());
+    let mut result = Ok(());
+    for &(path, bytes) in files {
+        match stage(path, bytes) {
+            Ok((tmp, dir)) => staged.push((tmp, path, dir)),
+            Err(e) => {
+                result = Err(e);
+                break;
+            }
+        }
+    }
+    if result.is_ok() {
+        for (tmp, path, dir) in &staged {
+            if let Err(e) = fs::rename(tmp, path) {
+                result = Err(io::Error::new(
+                    e.kind(),
+                    format!("cannot write {}: {e}", path.display()),
+                ));
+                break;
+            }
+            // Persist the rename; not every platform lets a directory be opened for this.
+            if let Ok(d) = File::open(dir) {
+                let _ = d.sync_all();
+            }
+        }
+    }
+    for (tmp, _, _) in &staged {
+        let _ = fs::remove_file(tmp);
+    }
+    result
+}
+
+/// Writes and syncs the temporary file for `path`; returns it and its directory.
+fn stage(path: &Path, bytes: &[u8]) -> io::Result<(PathBuf, PathBuf)> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
@@ -29,21 +71,18 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
     let result = (|| {
         let mut f = File::create(&tmp)?;
         f.write_all(bytes)?;
-        f.sync_all()?;
-        drop(f);
-        fs::rename(&tmp, path)?;
-        // Persist the rename; not every platform lets a directory be opened for this.
-        if let Ok(d) = File::open(&dir) {
-            let _ = d.sync_all();
-        }
-        Ok(())
+        f.sync_all()
     })();
-    if result.is_err() {
-        let _ = fs::remove_file(&tmp);
+    match result {
+        Ok(()) => Ok((tmp, dir)),
+        Err(e) => {
+            let _ = fs::remove_file(&tmp);
+            Err(io::Error::new(
+                e.kind(),
+                format!("cannot write {}: {e}", path.display()),
+            ))
+        }
     }
-    result.map_err(|e: io::Error| {
-        io::Error::new(e.kind(), format!("cannot write {}: {e}", path.display()))
-    })
 }
 
 #[cfg(test)]

@@ -7,6 +7,7 @@
 //! The `servogp` binary is a thin command line over this library.
 
 pub mod atomic_file;
+pub mod checkpoint;
 pub mod config;
 pub mod engine;
 pub mod evaluate;

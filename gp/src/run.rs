@@ -4,13 +4,22 @@
 //! own directory: `run.json` (configuration, seed, best-of-run, per-generation
 //! statistics, counts, timing) and the champion as `best.sexp`. Both are
 //! written atomically, so a directory never holds a half-written result.
+//!
+//! While it runs, a run also writes a [`checkpoint`](crate::checkpoint) every
+//! `checkpoint_every` generations; [`resume`] continues from it, and the
+//! resumed run's `run.json` equals an uninterrupted run's apart from
+//! `timing`. When the run finishes, `run.json` is written first and the
+//! checkpoint removed afterwards: a directory with `run.json` is finished
+//! (whether or not a stale checkpoint survived a crash in between), one with
+//! only a checkpoint is in flight.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use crate::atomic_file::write_atomic;
+use crate::atomic_file::write_atomic_all;
+use crate::checkpoint::{self, CheckpointError, checkpoint_path};
 use crate::config::RunConfig;
 use crate::engine::{Engine, GenerationStats, Individual, Observer};
 use crate::evaluate::{EvalEngine, SimEvaluator};
@@ -30,7 +39,12 @@ pub struct RunOptions {
     pub engine: EvalEngine,
     /// Replace the results of an earlier run in `out_dir`.
     pub force: bool,
+    /// Write a checkpoint after every this many generations (0: never).
+    pub checkpoint_every: usize,
 }
+
+/// The default checkpoint interval in generations.
+pub const DEFAULT_CHECKPOINT_EVERY: usize = 10;
 
 /// The best-of-run individual with its closed-loop figures.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -99,8 +113,20 @@ pub enum RunError {
     /// The run directory already holds a finished run.
     #[error("{} already holds a run; choose another --out or pass --force to replace it", .0.display())]
     Exists(PathBuf),
-    /// Writing the results failed.
-    #[error("{0}")]
+    /// The run directory holds an unfinished run (a checkpoint) that a new run would overwrite.
+    #[error("{} holds an unfinished run ({}); continue it with `servogp evolve --resume {}` or pass --force to start over", .0.display(), checkpoint::CHECKPOINT_FILE, .0.display())]
+    InFlight(PathBuf),
+    /// `--resume` was asked for a run that has already finished.
+    #[error("{} holds a finished run (run.json exists); there is nothing to resume", .0.display())]
+    AlreadyFinished(PathBuf),
+    /// `--resume` was asked for a directory without a checkpoint.
+    #[error("{} has no checkpoint ({}) to resume from", .0.display(), checkpoint::CHECKPOINT_FILE)]
+    NoCheckpoint(PathBuf),
+    /// The checkpoint could not be written, read or trusted.
+    #[error(transparent)]
+    Checkpoint(#[from] CheckpointError),
+    /// Writing the results failed (the message names the file).
+    #[error(transparent)]
     Io(#[from] std::io::Error),
 }
 
@@ -121,6 +147,9 @@ pub fn execute(
     if run_file.exists() && !options.force {
         return Err(RunError::Exists(options.out_dir.clone()));
     }
+    if checkpoint_path(&options.out_dir).exists() && !options.force {
+        return Err(RunError::InFlight(options.out_dir.clone()));
+    }
     std::fs::create_dir_all(&options.out_dir).map_err(|e| {
         std::io::Error::new(
             e.kind(),
@@ -129,18 +158,104 @@ pub fn execute(
     })?;
     let scenario = Scenario::new(&config.servo)?;
     let evaluator = SimEvaluator::new(scenario, options.engine);
-    let mut engine = Engine::new(config.gp.clone(), seed)
+    let engine = Engine::new(config.gp.clone(), seed)
         .map_err(|e| crate::config::ConfigError::Invalid(e.to_string()))?;
+    drive(config, seed, engine, 0.0, &evaluator, options, observer)
+}
 
+/// The state of a run directory.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DirState {
+    /// No result and no checkpoint: a run has not started (or wrote nothing yet).
+    Empty,
+    /// A checkpoint and no `run.json`: a run was interrupted.
+    InFlight,
+    /// `run.json` exists: the run is finished.
+    Finished,
+}
+
+/// Classifies a run directory by the files it holds.
+pub fn dir_state(dir: &Path) -> DirState {
+    if dir.join(RUN_FILE).exists() {
+        DirState::Finished
+    } else if checkpoint_path(dir).exists() {
+        DirState::InFlight
+    } else {
+        DirState::Empty
+    }
+}
+
+/// Reads the checkpoint in `options.out_dir` and continues its run to the end.
+/// `expected`, when given, is the configuration and seed the checkpoint must
+/// belong to. The record equals that of an uninterrupted run except `timing`.
+pub fn resume(
+    options: &RunOptions,
+    expected: Option<(&RunConfig, u64)>,
+    observer: &mut dyn Observer,
+) -> Result<RunRecord, RunError> {
+    let dir = &options.out_dir;
+    match dir_state(dir) {
+        DirState::Finished => return Err(RunError::AlreadyFinished(dir.clone())),
+        DirState::Empty => return Err(RunError::NoCheckpoint(dir.clone())),
+        DirState::InFlight => {}
+    }
+    let path = checkpoint_path(dir);
+    let ckpt = checkpoint::read(&path)?;
+    if let Some((config, seed)) = expected {
+        checkpoint::check_matches(&ckpt, config, seed, &path)?;
+    }
+    let scenario = Scenario::new(&ckpt.config.servo)?;
+    let evaluator = SimEvaluator::new(scenario, options.engine);
+    // Replay the progress of the generations already done, so observers see the whole run.
+    if let Some((best, _)) = ckpt.engine.best() {
+        for stats in ckpt.engine.stats() {
+            observer.generation(stats, best);
+        }
+    }
+    drive(
+        &ckpt.config,
+        ckpt.seed,
+        ckpt.engine,
+        ckpt.elapsed_s,
+        &evaluator,
+        options,
+        observer,
+    )
+}
+
+/// Steps `engine` to the end, checkpointing as configured, then writes the
+/// run directory and removes the checkpoint.
+fn drive(
+    config: &RunConfig,
+    seed: u64,
+    mut engine: Engine,
+    elapsed_before: f64,
+    evaluator: &SimEvaluator,
+    options: &RunOptions,
+    observer: &mut dyn Observer,
+) -> Result<RunRecord, RunError> {
+    remove_stale_temporaries(&options.out_dir);
     let start = Instant::now();
-    let summary = engine.run(&evaluator, observer);
-    let wall_s = start.elapsed().as_secs_f64();
+    let evaluations_before = engine.evaluations();
+    while !engine.is_finished() {
+        engine.step(evaluator, observer);
+        let every = options.checkpoint_every;
+        if every > 0 && !engine.is_finished() && engine.generation().is_multiple_of(every) {
+            let elapsed = elapsed_before + start.elapsed().as_secs_f64();
+            checkpoint::write(&options.out_dir, config, seed, &engine, elapsed)?;
+        }
+    }
+    let summary = engine
+        .summary()
+        .expect("a finished run has evaluated at least one generation");
+    let session_s = start.elapsed().as_secs_f64();
+    let wall_s = elapsed_before + session_s;
 
     let record = RunRecord {
         tool: tool_version(),
         config: config.clone(),
         seed,
-        best: best_record(&evaluator, &summary.best, summary.best_generation),
+        best: best_record(evaluator, &summary.best, summary.best_generation),
         generations: summary.generations,
         evaluations: summary.evaluations,
         ideal_found: summary.ideal_found,
@@ -149,11 +264,40 @@ pub fn execute(
             engine: options.engine.name().to_string(),
             threads: rayon::current_num_threads(),
             wall_s,
-            evals_per_s: summary.evaluations as f64 / wall_s.max(1e-9),
+            evals_per_s: (summary.evaluations - evaluations_before) as f64 / session_s.max(1e-9),
         },
     };
     write_run_dir(&options.out_dir, &record)?;
+    // The finished run.json is what counts; a checkpoint left by a crash here is stale but harmless.
+    match std::fs::remove_file(checkpoint_path(&options.out_dir)) {
+        Ok(()) => {}
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+        Err(e) => {
+            return Err(RunError::Io(std::io::Error::new(
+                e.kind(),
+                format!(
+                    "cannot remove {}: {e}",
+                    checkpoint_path(&options.out_dir).display()
+                ),
+            )));
+        }
+    }
     Ok(record)
+}
+
+/// Removes temporary files that an atomic write killed mid-way left behind
+/// (`.NAME.tmp-PID`); they are never read, so this only tidies the directory.
+fn remove_stale_temporaries(dir: &Path) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let name = name.to_string_lossy();
+        if name.starts_with('.') && name.contains(".tmp-") {
+            let _ = std::fs::remove_file(entry.path());
+        }
+    }
 }
 
 fn best_record(evaluator: &SimEvaluator, best: &Individual, generation: usize) -> BestRecord {
@@ -173,11 +317,11 @@ fn best_record(evaluator: &SimEvaluator, best: &Individual, generation: usize) -
 pub fn write_run_dir(dir: &Path, record: &RunRecord) -> std::io::Result<()> {
     let mut json = serde_json::to_string_pretty(record).map_err(std::io::Error::other)?;
     json.push('\n');
-    write_atomic(
-        &dir.join(CHAMPION_FILE),
-        format!("{}\n", record.best.expr).as_bytes(),
-    )?;
-    write_atomic(&dir.join(RUN_FILE), json.as_bytes())
+    let champion = format!("{}\n", record.best.expr);
+    write_atomic_all(&[
+        (&dir.join(CHAMPION_FILE), champion.as_bytes()),
+        (&dir.join(RUN_FILE), json.as_bytes()),
+    ])
 }
 
 /// Reads a run directory's record.

@@ -11,7 +11,7 @@ use serde_json::json;
 use gp::config::{DEFAULT_PRESET, RunConfig, preset_names};
 use gp::engine::{GenerationStats, Individual, Observer};
 use gp::evaluate::EvalEngine;
-use gp::run::{RunOptions, execute};
+use gp::run::{DEFAULT_CHECKPOINT_EVERY, RunOptions, execute, resume};
 
 use super::servo_args::{SensorArg, apply};
 use super::{num, print_json};
@@ -51,6 +51,17 @@ pub struct EvolveArgs {
     /// Controller back end for fitness evaluation.
     #[arg(long, value_enum, default_value_t = EvalEngine::default())]
     engine: EvalEngine,
+    /// Write a checkpoint every N generations into the run directory (0: never).
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_CHECKPOINT_EVERY)]
+    checkpoint_every: usize,
+    /// Continue the interrupted run in DIR from its checkpoint (configuration and seed
+    /// come from the checkpoint).
+    #[arg(
+        long,
+        value_name = "DIR",
+        conflicts_with_all = ["config", "seed", "config_file", "overrides", "pop", "gens", "sensor", "out", "force"]
+    )]
+    resume: Option<PathBuf>,
     /// Print one JSON object instead of a report.
     #[arg(long)]
     json: bool,
@@ -70,6 +81,8 @@ impl Default for EvolveArgs {
             out: None,
             force: false,
             engine: EvalEngine::default(),
+            checkpoint_every: DEFAULT_CHECKPOINT_EVERY,
+            resume: None,
             json: false,
         }
     }
@@ -80,6 +93,22 @@ struct Progress {
     bar: ProgressBar,
     start: Instant,
     evaluations: u64,
+}
+
+impl Progress {
+    fn new(generations: u64) -> Progress {
+        let bar = ProgressBar::new(generations);
+        bar.set_style(
+            ProgressStyle::with_template("{elapsed_precise} gen {pos}/{len} [{bar:30}] {msg}")
+                .expect("valid template")
+                .progress_chars("=> "),
+        );
+        Progress {
+            bar,
+            start: Instant::now(),
+            evaluations: 0,
+        }
+    }
 }
 
 impl Observer for Progress {
@@ -95,45 +124,50 @@ impl Observer for Progress {
 }
 
 pub fn run(a: EvolveArgs) -> anyhow::Result<ExitCode> {
-    let mut overrides = a.overrides.clone();
-    if let Some(p) = a.pop {
-        overrides.push(format!("gp.population={p}"));
-    }
-    if let Some(g) = a.gens {
-        overrides.push(format!("gp.generations={g}"));
-    }
-    let mut config = RunConfig::load(&a.config, a.config_file.as_deref(), &overrides)?;
-    apply(&mut config.servo, a.sensor, None)?;
-    config.validate()?;
-
     if let Some(t) = a.threads {
         anyhow::ensure!(t >= 1, "--threads must be at least 1");
         rayon::ThreadPoolBuilder::new()
             .num_threads(t)
             .build_global()?;
     }
-    let out_dir = a
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("runs").join(format!("{}-seed{}", config.name, a.seed)));
-    let options = RunOptions {
-        out_dir: out_dir.clone(),
-        engine: a.engine,
-        force: a.force,
+    let (record, out_dir, progress) = match &a.resume {
+        Some(dir) => {
+            let options = RunOptions {
+                out_dir: dir.clone(),
+                engine: a.engine,
+                force: false,
+                checkpoint_every: a.checkpoint_every,
+            };
+            // The total is not known before the checkpoint is read; the bar learns it then.
+            let mut progress = Progress::new(0);
+            let record = resume(&options, None, &mut progress)?;
+            (record, dir.clone(), progress)
+        }
+        None => {
+            let mut overrides = a.overrides.clone();
+            if let Some(p) = a.pop {
+                overrides.push(format!("gp.population={p}"));
+            }
+            if let Some(g) = a.gens {
+                overrides.push(format!("gp.generations={g}"));
+            }
+            let mut config = RunConfig::load(&a.config, a.config_file.as_deref(), &overrides)?;
+            apply(&mut config.servo, a.sensor, None)?;
+            config.validate()?;
+            let out_dir = a.out.clone().unwrap_or_else(|| {
+                PathBuf::from("runs").join(format!("{}-seed{}", config.name, a.seed))
+            });
+            let options = RunOptions {
+                out_dir: out_dir.clone(),
+                engine: a.engine,
+                force: a.force,
+                checkpoint_every: a.checkpoint_every,
+            };
+            let mut progress = Progress::new(config.gp.generations as u64);
+            let record = execute(&config, a.seed, &options, &mut progress)?;
+            (record, out_dir, progress)
+        }
     };
-
-    let bar = ProgressBar::new(config.gp.generations as u64);
-    bar.set_style(
-        ProgressStyle::with_template("{elapsed_precise} gen {pos}/{len} [{bar:30}] {msg}")
-            .expect("valid template")
-            .progress_chars("=> "),
-    );
-    let mut progress = Progress {
-        bar,
-        start: Instant::now(),
-        evaluations: 0,
-    };
-    let record = execute(&config, a.seed, &options, &mut progress)?;
     progress.bar.finish_and_clear();
 
     if a.json {
