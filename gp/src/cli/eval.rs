@@ -3,7 +3,6 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::Context;
 use clap::Args;
 use serde_json::json;
 
@@ -16,8 +15,11 @@ use super::{num, print_json};
 #[derive(Debug, Args)]
 pub struct EvalArgs {
     /// The controller as an s-expression, e.g. "(- (* 600 (- R P)) (* 40 V))".
-    #[arg(long, value_name = "SEXP")]
-    expr: String,
+    #[arg(long, value_name = "SEXP", required_unless_present = "expr_file")]
+    expr: Option<String>,
+    /// Read the controller's s-expression from FILE (for trees too long for a command line).
+    #[arg(long, value_name = "FILE", conflicts_with = "expr")]
+    expr_file: Option<PathBuf>,
     #[command(flatten)]
     servo: ServoArgs,
     /// Simulate the tree exactly as written instead of its simplified form (the form
@@ -33,7 +35,7 @@ pub struct EvalArgs {
 }
 
 pub fn run(a: EvalArgs) -> anyhow::Result<ExitCode> {
-    let tree = codegen::parse(&a.expr).context("--expr")?;
+    let tree = super::load::expr_or_file(a.expr.as_deref(), a.expr_file.as_deref())?;
     let scenario = a.servo.scenario()?;
     let simulated = if a.raw {
         tree.clone()

@@ -3,7 +3,6 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::Context;
 use clap::Args;
 
 use codegen::emit::{EmitOptions, Provenance, emit};
@@ -18,9 +17,12 @@ pub struct ExportArgs {
         long,
         value_name = "SEXP",
         conflicts_with = "run",
-        required_unless_present = "run"
+        required_unless_present_any = ["run", "expr_file"]
     )]
     expr: Option<String>,
+    /// Read the controller's s-expression from FILE (for trees too long for a command line).
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["expr", "run"])]
+    expr_file: Option<PathBuf>,
     /// A run directory: exports its champion with the run's provenance and control limits.
     #[arg(long, value_name = "DIR")]
     run: Option<PathBuf>,
@@ -36,13 +38,15 @@ pub struct ExportArgs {
 }
 
 pub fn run(a: ExportArgs) -> anyhow::Result<ExitCode> {
-    let (tree, record) = match (&a.expr, &a.run) {
-        (Some(expr), _) => (codegen::parse(expr).context("--expr")?, None),
-        (None, Some(dir)) => {
+    let (tree, record) = match &a.run {
+        Some(dir) => {
             let loaded = load(&dir.display().to_string())?;
             (loaded.tree, loaded.run)
         }
-        (None, None) => anyhow::bail!("give --expr or --run"),
+        None => (
+            super::load::expr_or_file(a.expr.as_deref(), a.expr_file.as_deref())?,
+            None,
+        ),
     };
     let plant = record
         .as_ref()

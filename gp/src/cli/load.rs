@@ -59,3 +59,25 @@ pub fn load(spec: &str) -> anyhow::Result<Loaded> {
         run: None,
     })
 }
+
+/// Parses the controller given as `--expr SEXP` or `--expr-file FILE` (for
+/// expressions longer than a command-line argument may be); errors name the
+/// flag or the file and the position.
+pub fn expr_or_file(expr: Option<&str>, file: Option<&Path>) -> anyhow::Result<Tree> {
+    match (expr, file) {
+        (Some(text), _) => codegen::parse(text).context("--expr"),
+        (None, Some(path)) => {
+            let bytes =
+                std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+            let text = std::str::from_utf8(&bytes).map_err(|e| {
+                anyhow::anyhow!(
+                    "{}: not UTF-8 text (invalid byte at offset {})",
+                    path.display(),
+                    e.valid_up_to()
+                )
+            })?;
+            codegen::parse(text).with_context(|| path.display().to_string())
+        }
+        (None, None) => anyhow::bail!("give the controller with --expr SEXP or --expr-file FILE"),
+    }
+}

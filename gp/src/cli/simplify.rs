@@ -1,8 +1,8 @@
 //! `servogp simplify`: a controller's canonical form, linear part plus nonlinear remainder.
 
+use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::Context;
 use clap::Args;
 use serde_json::json;
 
@@ -11,15 +11,18 @@ use super::{num, print_json};
 #[derive(Debug, Args)]
 pub struct SimplifyArgs {
     /// The controller as an s-expression.
-    #[arg(long, value_name = "SEXP")]
-    expr: String,
+    #[arg(long, value_name = "SEXP", required_unless_present = "expr_file")]
+    expr: Option<String>,
+    /// Read the controller's s-expression from FILE (for trees too long for a command line).
+    #[arg(long, value_name = "FILE", conflicts_with = "expr")]
+    expr_file: Option<PathBuf>,
     /// Print one JSON object instead of a report.
     #[arg(long)]
     json: bool,
 }
 
 pub fn run(a: SimplifyArgs) -> anyhow::Result<ExitCode> {
-    let tree = codegen::parse(&a.expr).context("--expr")?;
+    let tree = super::load::expr_or_file(a.expr.as_deref(), a.expr_file.as_deref())?;
     let canon = codegen::simplify(&tree);
     if a.json {
         let linear: Vec<_> = canon
