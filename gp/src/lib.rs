@@ -11,6 +11,7 @@ pub mod checkpoint;
 pub mod config;
 pub mod engine;
 pub mod evaluate;
+pub mod experiment;
 pub mod fitness;
 pub mod params;
 pub mod pid;

@@ -3,6 +3,7 @@
 mod diff;
 mod eval;
 mod evolve;
+mod experiment;
 mod export;
 mod load;
 mod pid;
@@ -25,6 +26,8 @@ pub struct Cli {
 enum Command {
     /// Run a GP search (default: the paper's NA02 configuration at full scale).
     Evolve(evolve::EvolveArgs),
+    /// Run configurations × repetitions into one directory (resumable, shardable).
+    Experiment(experiment::ExperimentArgs),
     /// Simulate one controller expression in the closed loop and report J.
     Eval(eval::EvalArgs),
     /// Simulate the PID baseline for one settling time or sweep the settling time.
@@ -46,6 +49,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         .unwrap_or(Command::Evolve(evolve::EvolveArgs::default()))
     {
         Command::Evolve(a) => evolve::run(a),
+        Command::Experiment(a) => experiment::run(a),
         Command::Eval(a) => eval::run(a),
         Command::Pid(a) => pid::run(a),
         Command::Simplify(a) => simplify::run(a),

@@ -1,0 +1,164 @@
+//! `servogp experiment`: configurations × repetitions, resumable and shardable.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::Args;
+use serde_json::json;
+
+use gp::config::{RunConfig, preset_names};
+use gp::engine::NoObserver;
+use gp::evaluate::EvalEngine;
+use gp::experiment::{Action, Definition, Experiment, SUMMARY_FILE, Selection};
+use gp::run::DEFAULT_CHECKPOINT_EVERY;
+
+use super::print_json;
+
+#[derive(Debug, Args)]
+pub struct ExperimentArgs {
+    /// Comma-separated configurations (default: all 27 presets), e.g. `NA02,NA02a`.
+    #[arg(long, value_name = "NAMES", value_delimiter = ',')]
+    configs: Vec<String>,
+    /// Repetitions per configuration.
+    #[arg(long, value_name = "N", default_value_t = 100)]
+    reps: u32,
+    /// Experiment seed; run seeds are derived from it, the configuration name and the repetition.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// The experiment directory (holds experiment.json, runs/, summary.json).
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// TOML file laid over every configuration.
+    #[arg(long, value_name = "FILE")]
+    config_file: Option<PathBuf>,
+    /// Override one setting of every configuration, e.g. `--set gp.tournament_size=5` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    overrides: Vec<String>,
+    /// Population size (overrides gp.population).
+    #[arg(long, value_name = "N")]
+    pop: Option<usize>,
+    /// Number of generations (overrides gp.generations).
+    #[arg(long, value_name = "G")]
+    gens: Option<usize>,
+    /// Carry out only run I (0-based; runs are numbered configuration-major), e.g. a job-array task.
+    #[arg(long, value_name = "I", conflicts_with = "shard")]
+    only_index: Option<usize>,
+    /// Carry out only the runs whose index is K modulo N (0 ≤ K < N).
+    #[arg(long, value_name = "K/N")]
+    shard: Option<String>,
+    /// Worker threads for fitness evaluation (default: all cores). Results do not depend on it.
+    #[arg(long, value_name = "T")]
+    threads: Option<usize>,
+    /// Controller back end for fitness evaluation.
+    #[arg(long, value_enum, default_value_t = EvalEngine::default())]
+    engine: EvalEngine,
+    /// Write each run's checkpoint every N generations (0: never).
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_CHECKPOINT_EVERY)]
+    checkpoint_every: usize,
+    /// Print one JSON object (the summary) instead of a report.
+    #[arg(long)]
+    json: bool,
+}
+
+fn parse_shard(text: &str) -> anyhow::Result<Selection> {
+    let bad = || format!("--shard {text:?}: expected K/N with 0 ≤ K < N, e.g. 3/10");
+    let (k, n) = text.split_once('/').with_context(bad)?;
+    let k: usize = k.trim().parse().ok().with_context(bad)?;
+    let n: usize = n.trim().parse().ok().with_context(bad)?;
+    anyhow::ensure!(n >= 1 && k < n, bad());
+    Ok(Selection::Shard { k, n })
+}
+
+pub fn run(a: ExperimentArgs) -> anyhow::Result<ExitCode> {
+    if let Some(t) = a.threads {
+        anyhow::ensure!(t >= 1, "--threads must be at least 1");
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(t)
+            .build_global()?;
+    }
+    let selection = match (&a.shard, a.only_index) {
+        (Some(s), _) => parse_shard(s)?,
+        (None, Some(i)) => Selection::Index(i),
+        (None, None) => Selection::All,
+    };
+    let names = if a.configs.is_empty() {
+        preset_names()
+    } else {
+        a.configs.clone()
+    };
+    let mut overrides = a.overrides.clone();
+    if let Some(p) = a.pop {
+        overrides.push(format!("gp.population={p}"));
+    }
+    if let Some(g) = a.gens {
+        overrides.push(format!("gp.generations={g}"));
+    }
+    let configs = names
+        .iter()
+        .map(|n| RunConfig::load(n.trim(), a.config_file.as_deref(), &overrides))
+        .collect::<Result<Vec<_>, _>>()?;
+    let definition = Definition {
+        seed: a.seed,
+        reps: a.reps,
+        configs,
+    };
+    let experiment = Experiment::open(&a.out, definition)?;
+    let slots = experiment.select(selection)?;
+    let total = experiment.definition().len();
+    let mut counts = [0usize; 3];
+    for slot in &slots {
+        let name = &experiment.definition().configs[slot.config_index].name;
+        let action = experiment.run_slot(slot, a.engine, a.checkpoint_every, &mut NoObserver)?;
+        counts[action as usize] += 1;
+        if !a.json {
+            let verb = match action {
+                Action::Skipped => "already finished",
+                Action::Resumed => "resumed and finished",
+                Action::Started => "finished",
+            };
+            eprintln!(
+                "run {} of {total}: {name} rep {} (seed {}) {verb}",
+                slot.index + 1,
+                slot.rep,
+                slot.seed
+            );
+        }
+    }
+    let summary = experiment.write_summary()?;
+    if a.json {
+        print_json(&json!({
+            "skipped": counts[Action::Skipped as usize],
+            "resumed": counts[Action::Resumed as usize],
+            "started": counts[Action::Started as usize],
+            "summary": summary,
+        }));
+    } else {
+        println!(
+            "selected runs  {} of {total}: {} started, {} resumed, {} already finished",
+            slots.len(),
+            counts[Action::Started as usize],
+            counts[Action::Resumed as usize],
+            counts[Action::Skipped as usize]
+        );
+        println!(
+            "finished       {} of {total}",
+            summary["runs_finished"].as_u64().unwrap_or(0)
+        );
+        println!("configuration  finished  best J        median J");
+        for config in &experiment.definition().configs {
+            let c = &summary["per_config"][&config.name];
+            let show =
+                |v: &serde_json::Value| v.as_f64().map_or("-".to_string(), |j| format!("{j:.6e}"));
+            println!(
+                "{:<14} {:>8}  {:<12}  {}",
+                config.name,
+                c["finished"].as_u64().unwrap_or(0),
+                show(&c["best_j"]),
+                show(&c["median_j"])
+            );
+        }
+        println!("summary        {}", a.out.join(SUMMARY_FILE).display());
+    }
+    Ok(ExitCode::SUCCESS)
+}

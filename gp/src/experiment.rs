@@ -1,0 +1,504 @@
+//! Experiments: a set of configurations × repetitions, each run in its own directory.
+//!
+//! An experiment directory holds `experiment.json` (the definition: seed,
+//! repetitions and every configuration in full), `runs/NAME-rREP/` (one
+//! ordinary run directory per run, see [`crate::run`]) and `summary.json`
+//! (best J of every run). Run `i` is repetition `i % reps` of configuration
+//! `i / reps`, with seed [`repetition_seed`]`(seed, NAME, rep)`, so a run is
+//! fully determined by the definition and its index and writes only its own
+//! directory. Starting an experiment again skips finished runs, resumes
+//! in-flight ones from their checkpoints (after checking that they belong to
+//! the same configuration and seed) and starts the rest; a definition that
+//! differs from the stored one is an error, never a silent mix. Several
+//! processes may work on disjoint selections of the same experiment (a job
+//! array): each writes its runs and then a summary of whatever is finished,
+//! atomically, so the last one to finish leaves the complete summary.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use serde_json::json;
+
+use crate::atomic_file::write_atomic;
+use crate::config::{RunConfig, repetition_seed};
+use crate::engine::Observer;
+use crate::evaluate::EvalEngine;
+use crate::run::{DirState, RunError, RunOptions, dir_state, execute, read_run, resume};
+
+/// The file holding the experiment's definition.
+pub const MANIFEST_FILE: &str = "experiment.json";
+/// The file holding the summary of all finished runs.
+pub const SUMMARY_FILE: &str = "summary.json";
+/// The directory holding the run directories.
+pub const RUNS_DIR: &str = "runs";
+
+/// What determines an experiment: every run follows from it and the run's index.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Definition {
+    /// The experiment seed, from which every run's seed is derived.
+    pub seed: u64,
+    /// Repetitions per configuration.
+    pub reps: u32,
+    /// The configurations, in order.
+    pub configs: Vec<RunConfig>,
+}
+
+/// Why an experiment could not be carried out.
+#[derive(Debug, thiserror::Error)]
+pub enum ExperimentError {
+    /// The definition itself is unusable (no configurations, duplicate names, …).
+    #[error("experiment: {0}")]
+    Definition(String),
+    /// `experiment.json` exists but cannot be read or differs from the request.
+    #[error("{}: {message}", path.display())]
+    Manifest { path: PathBuf, message: String },
+    /// A finished run directory belongs to another configuration or seed.
+    #[error("{}: {message}", path.display())]
+    Foreign { path: PathBuf, message: String },
+    /// The selection (`--only-index`, `--shard`) is out of range.
+    #[error("{0}")]
+    Selection(String),
+    /// A run failed.
+    #[error("run {index} ({}): {source}", dir.display())]
+    Run {
+        index: usize,
+        dir: PathBuf,
+        source: RunError,
+    },
+    /// A file could not be written (the message names it).
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+}
+
+/// One run of an experiment.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Slot {
+    /// Its index, `config_index * reps + rep`.
+    pub index: usize,
+    /// Index of its configuration in the definition.
+    pub config_index: usize,
+    /// Its repetition, from 0.
+    pub rep: u32,
+    /// Its seed.
+    pub seed: u64,
+    /// Its run directory.
+    pub dir: PathBuf,
+}
+
+/// Which runs one process carries out.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Selection {
+    /// Every run.
+    All,
+    /// The run with this index.
+    Index(usize),
+    /// Runs whose index is `k` modulo `n`.
+    Shard { k: usize, n: usize },
+}
+
+/// What happened to a run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Action {
+    /// It was finished before; nothing was done.
+    Skipped,
+    /// It was continued from its checkpoint.
+    Resumed,
+    /// It was run from the start.
+    Started,
+}
+
+/// An experiment directory with its definition.
+#[derive(Debug)]
+pub struct Experiment {
+    root: PathBuf,
+    definition: Definition,
+}
+
+impl Definition {
+    /// Checks the definition: at least one configuration and repetition, each valid, names distinct.
+    pub fn validate(&self) -> Result<(), ExperimentError> {
+        if self.configs.is_empty() {
+            return Err(ExperimentError::Definition(
+                "no configurations given".into(),
+            ));
+        }
+        if self.reps == 0 {
+            return Err(ExperimentError::Definition(
+                "--reps must be at least 1".into(),
+            ));
+        }
+        for (i, c) in self.configs.iter().enumerate() {
+            c.validate().map_err(|e| {
+                ExperimentError::Definition(format!("configuration {}: {e}", c.name))
+            })?;
+            if self.configs[..i].iter().any(|o| o.name == c.name) {
+                return Err(ExperimentError::Definition(format!(
+                    "configuration {} appears twice (run directories are named after configurations)",
+                    c.name
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// Number of runs.
+    pub fn len(&self) -> usize {
+        self.configs.len() * self.reps as usize
+    }
+
+    /// Whether there are no runs (never true for a validated definition).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+impl Experiment {
+    /// Opens (creating if needed) the experiment in `root` for `definition`:
+    /// writes `experiment.json` if absent, or checks that the stored one is the same.
+    pub fn open(root: &Path, definition: Definition) -> Result<Experiment, ExperimentError> {
+        definition.validate()?;
+        let path = root.join(MANIFEST_FILE);
+        let manifest_err = |message: String| ExperimentError::Manifest {
+            path: path.clone(),
+            message,
+        };
+        match std::fs::read(&path) {
+            Ok(bytes) => {
+                let stored = decode_manifest(&bytes).map_err(manifest_err)?;
+                if let Some(diff) = describe_difference(&stored, &definition) {
+                    return Err(manifest_err(format!(
+                        "this directory holds another experiment ({diff}); choose another --out"
+                    )));
+                }
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                std::fs::create_dir_all(root.join(RUNS_DIR)).map_err(|e| {
+                    std::io::Error::new(e.kind(), format!("cannot create {}: {e}", root.display()))
+                })?;
+                write_atomic(&path, encode_manifest(&definition).as_bytes())?;
+            }
+            Err(e) => return Err(manifest_err(format!("cannot read: {e}"))),
+        }
+        Ok(Experiment {
+            root: root.to_path_buf(),
+            definition,
+        })
+    }
+
+    /// The definition.
+    pub fn definition(&self) -> &Definition {
+        &self.definition
+    }
+
+    /// Every run, in index order.
+    pub fn slots(&self) -> Vec<Slot> {
+        let d = &self.definition;
+        let width = (d.reps.saturating_sub(1)).to_string().len().max(3);
+        let mut slots = Vec::with_capacity(d.len());
+        for (ci, c) in d.configs.iter().enumerate() {
+            for rep in 0..d.reps {
+                slots.push(Slot {
+                    index: slots.len(),
+                    config_index: ci,
+                    rep,
+                    seed: repetition_seed(d.seed, &c.name, rep),
+                    dir: self
+                        .root
+                        .join(RUNS_DIR)
+                        .join(format!("{}-r{rep:0width$}", c.name)),
+                });
+            }
+        }
+        slots
+    }
+
+    /// The runs `selection` picks.
+    pub fn select(&self, selection: Selection) -> Result<Vec<Slot>, ExperimentError> {
+        let all = self.slots();
+        let n_runs = all.len();
+        Ok(match selection {
+            Selection::All => all,
+            Selection::Index(i) if i < n_runs => vec![all[i].clone()],
+            Selection::Index(i) => {
+                return Err(ExperimentError::Selection(format!(
+                    "--only-index {i} is out of range: the experiment has {n_runs} runs (0 … {})",
+                    n_runs - 1
+                )));
+            }
+            Selection::Shard { k, n } if n > 0 && k < n => {
+                all.into_iter().filter(|s| s.index % n == k).collect()
+            }
+            Selection::Shard { k, n } => {
+                return Err(ExperimentError::Selection(format!(
+                    "--shard {k}/{n}: need N ≥ 1 and 0 ≤ K < N"
+                )));
+            }
+        })
+    }
+
+    /// Carries out one run: skips it if finished, resumes it if in flight, starts it otherwise.
+    pub fn run_slot(
+        &self,
+        slot: &Slot,
+        engine: EvalEngine,
+        checkpoint_every: usize,
+        observer: &mut dyn Observer,
+    ) -> Result<Action, ExperimentError> {
+        let config = &self.definition.configs[slot.config_index];
+        let run_err = |source: RunError| ExperimentError::Run {
+            index: slot.index,
+            dir: slot.dir.clone(),
+            source,
+        };
+        let options = RunOptions {
+            out_dir: slot.dir.clone(),
+            engine,
+            force: false,
+            checkpoint_every,
+        };
+        match dir_state(&slot.dir) {
+            DirState::Finished => {
+                let record = read_run(&slot.dir).map_err(|message| ExperimentError::Foreign {
+                    path: slot.dir.clone(),
+                    message,
+                })?;
+                if record.seed != slot.seed || record.config != *config {
+                    return Err(ExperimentError::Foreign {
+                        path: slot.dir.clone(),
+                        message: format!(
+                            "holds a run of {} seed {}, expected {} seed {}",
+                            record.config.name, record.seed, config.name, slot.seed
+                        ),
+                    });
+                }
+                Ok(Action::Skipped)
+            }
+            DirState::InFlight => {
+                resume(&options, Some((config, slot.seed)), observer).map_err(run_err)?;
+                Ok(Action::Resumed)
+            }
+            DirState::Empty => {
+                execute(config, slot.seed, &options, observer).map_err(run_err)?;
+                Ok(Action::Started)
+            }
+        }
+    }
+
+    /// Writes `summary.json` (atomically) from the run directories as they are now, and returns it.
+    pub fn write_summary(&self) -> Result<serde_json::Value, ExperimentError> {
+        let d = &self.definition;
+        let slots = self.slots();
+        let mut runs = Vec::with_capacity(slots.len());
+        let mut per_config = serde_json::Map::new();
+        for (ci, c) in d.configs.iter().enumerate() {
+            let mut js = Vec::new();
+            for slot in slots.iter().filter(|s| s.config_index == ci) {
+                let dir = relative(&slot.dir, &self.root);
+                let state = dir_state(&slot.dir);
+                let mut entry = json!({
+                    "index": slot.index,
+                    "config": c.name,
+                    "rep": slot.rep,
+                    "seed": slot.seed,
+                    "dir": dir,
+                    "state": match state {
+                        DirState::Finished => "finished",
+                        DirState::InFlight => "in-flight",
+                        DirState::Empty => "pending",
+                    },
+                });
+                if state == DirState::Finished {
+                    let r = read_run(&slot.dir).map_err(|message| ExperimentError::Foreign {
+                        path: slot.dir.clone(),
+                        message,
+                    })?;
+                    js.push(r.best.j);
+                    let fields = entry.as_object_mut().expect("an object");
+                    fields.insert("best_j".into(), number(r.best.j));
+                    fields.insert("best_expr".into(), r.best.expr.into());
+                    fields.insert("best_generation".into(), r.best.generation.into());
+                    fields.insert("generations".into(), r.generations.into());
+                    fields.insert("evaluations".into(), r.evaluations.into());
+                    fields.insert("ideal_found".into(), r.ideal_found.into());
+                }
+                runs.push(entry);
+            }
+            js.sort_by(f64::total_cmp);
+            per_config.insert(
+                c.name.clone(),
+                json!({
+                    "finished": js.len(),
+                    "best_j": js.first().map_or(serde_json::Value::Null, |&j| number(j)),
+                    "median_j": median(&js).map_or(serde_json::Value::Null, number),
+                }),
+            );
+        }
+        let finished = runs.iter().filter(|r| r["state"] == "finished").count();
+        let summary = json!({
+            "tool": crate::run::tool_version(),
+            "seed": d.seed,
+            "reps": d.reps,
+            "configs": d.configs.iter().map(|c| c.name.clone()).collect::<Vec<_>>(),
+            "runs_total": runs.len(),
+            "runs_finished": finished,
+            "per_config": per_config,
+            "runs": runs,
+        });
+        let mut text = serde_json::to_string_pretty(&summary).map_err(std::io::Error::other)?;
+        text.push('\n');
+        write_atomic(&self.root.join(SUMMARY_FILE), text.as_bytes())?;
+        Ok(summary)
+    }
+}
+
+/// The manifest's text: the definition with the configurations as TOML
+/// (whose float syntax reads back to the same bits).
+fn encode_manifest(d: &Definition) -> String {
+    let configs: Vec<String> = d.configs.iter().map(RunConfig::to_toml).collect();
+    let mut text = serde_json::to_string_pretty(&json!({
+        "tool": crate::run::tool_version(),
+        "seed": d.seed,
+        "reps": d.reps,
+        "configs_toml": configs,
+    }))
+    .expect("a JSON value serializes");
+    text.push('\n');
+    text
+}
+
+fn decode_manifest(bytes: &[u8]) -> Result<Definition, String> {
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Manifest {
+        #[allow(dead_code)]
+        tool: String,
+        seed: u64,
+        reps: u32,
+        configs_toml: Vec<String>,
+    }
+    let m: Manifest = serde_json::from_slice(bytes).map_err(|e| format!("not a manifest: {e}"))?;
+    let configs = m
+        .configs_toml
+        .iter()
+        .enumerate()
+        .map(|(i, t)| {
+            toml::from_str::<RunConfig>(t)
+                .map_err(|e| format!("configuration {i}: {}", e.message()))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(Definition {
+        seed: m.seed,
+        reps: m.reps,
+        configs,
+    })
+}
+
+/// The first difference between a stored and a requested definition, for the error message.
+fn describe_difference(stored: &Definition, requested: &Definition) -> Option<String> {
+    if stored.seed != requested.seed {
+        return Some(format!(
+            "seed {} there, {} requested",
+            stored.seed, requested.seed
+        ));
+    }
+    if stored.reps != requested.reps {
+        return Some(format!(
+            "{} repetitions there, {} requested",
+            stored.reps, requested.reps
+        ));
+    }
+    let names = |d: &Definition| d.configs.iter().map(|c| c.name.clone()).collect::<Vec<_>>();
+    if names(stored) != names(requested) {
+        return Some(format!(
+            "configurations {} there, {} requested",
+            names(stored).join(","),
+            names(requested).join(",")
+        ));
+    }
+    stored
+        .configs
+        .iter()
+        .zip(&requested.configs)
+        .find(|(a, b)| a != b)
+        .map(|(a, _)| format!("the settings of {} differ", a.name))
+}
+
+fn relative(path: &Path, root: &Path) -> String {
+    path.strip_prefix(root)
+        .unwrap_or(path)
+        .display()
+        .to_string()
+}
+
+fn number(x: f64) -> serde_json::Value {
+    serde_json::Number::from_f64(x).map_or(serde_json::Value::Null, serde_json::Value::Number)
+}
+
+fn median(sorted: &[f64]) -> Option<f64> {
+    let n = sorted.len();
+    match n {
+        0 => None,
+        _ if n % 2 == 1 => Some(sorted[n / 2]),
+        _ => Some(0.5 * (sorted[n / 2 - 1] + sorted[n / 2])),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn definition(reps: u32) -> Definition {
+        Definition {
+            seed: 3,
+            reps,
+            configs: ["NA02", "F01a"]
+                .iter()
+                .map(|n| crate::config::preset(n).unwrap())
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn slots_are_config_major_with_repetition_seeds() {
+        let dir = tempfile::tempdir().unwrap();
+        let e = Experiment::open(dir.path(), definition(3)).unwrap();
+        let slots = e.slots();
+        assert_eq!(slots.len(), 6);
+        assert_eq!(slots[4].config_index, 1);
+        assert_eq!(slots[4].rep, 1);
+        assert_eq!(slots[4].seed, repetition_seed(3, "F01a", 1));
+        assert!(slots[4].dir.ends_with("runs/F01a-r001"));
+        let shard = e.select(Selection::Shard { k: 1, n: 4 }).unwrap();
+        assert_eq!(
+            shard.iter().map(|s| s.index).collect::<Vec<_>>(),
+            vec![1, 5]
+        );
+        assert!(e.select(Selection::Index(6)).is_err());
+        assert!(e.select(Selection::Shard { k: 4, n: 4 }).is_err());
+    }
+
+    #[test]
+    fn reopening_with_another_definition_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        Experiment::open(dir.path(), definition(2)).unwrap();
+        Experiment::open(dir.path(), definition(2)).unwrap();
+        let e = Experiment::open(dir.path(), definition(3)).unwrap_err();
+        assert!(
+            e.to_string().contains("2 repetitions there, 3 requested"),
+            "{e}"
+        );
+        let mut other = definition(2);
+        other.configs[1].gp.population = 10;
+        let e = Experiment::open(dir.path(), other).unwrap_err();
+        assert!(e.to_string().contains("settings of F01a differ"), "{e}");
+    }
+
+    #[test]
+    fn bad_definitions_are_refused() {
+        let mut d = definition(1);
+        d.configs.push(d.configs[0].clone());
+        assert!(d.validate().unwrap_err().to_string().contains("twice"));
+        assert!(definition(0).validate().is_err());
+    }
+}

@@ -1,0 +1,199 @@
+//! `servogp experiment` on real subprocesses: an experiment killed with
+//! SIGKILL at random moments and restarted ends with the same runs and the
+//! same summary as an uninterrupted one, finished runs are never re-run, and
+//! shards of a job array together give the same result.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, SystemTime, UNIX_EPOCH};
+
+use serde_json::Value;
+
+const ARGS: [&str; 16] = [
+    "experiment",
+    "--configs",
+    "NA02,NAV01",
+    "--reps",
+    "2",
+    "--pop",
+    "30",
+    "--gens",
+    "20",
+    "--seed",
+    "5",
+    "--threads",
+    "1",
+    "--checkpoint-every",
+    "1",
+    "--json",
+];
+
+fn servogp(extra: &[&str], cwd: &Path) -> Output {
+    let out = Command::new(env!("CARGO_BIN_EXE_servogp"))
+        .args(ARGS)
+        .args(extra)
+        .current_dir(cwd)
+        .output()
+        .expect("servogp runs");
+    assert!(
+        out.status.success(),
+        "servogp {extra:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+fn run_files(root: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    let mut files = BTreeMap::new();
+    let Ok(dirs) = std::fs::read_dir(root.join("runs")) else {
+        return files;
+    };
+    for d in dirs {
+        let p = d.unwrap().path().join("run.json");
+        if let Ok(bytes) = std::fs::read(&p) {
+            files.insert(p.strip_prefix(root).unwrap().to_path_buf(), bytes);
+        }
+    }
+    files
+}
+
+/// Every run.json without its machine-dependent `timing`, by run directory.
+fn deterministic_runs(root: &Path) -> BTreeMap<PathBuf, Value> {
+    run_files(root)
+        .into_iter()
+        .map(|(p, bytes)| {
+            let mut v: Value = serde_json::from_slice(&bytes).unwrap();
+            v.as_object_mut().unwrap().remove("timing").unwrap();
+            (p, v)
+        })
+        .collect()
+}
+
+fn summary(root: &Path) -> Vec<u8> {
+    std::fs::read(root.join("summary.json")).unwrap()
+}
+
+#[test]
+fn killed_and_restarted_experiment_equals_an_uninterrupted_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let plain = dir.path().join("plain");
+    let out = servogp(&["--out", "plain"], dir.path());
+    let report: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(report["started"], 4);
+    assert_eq!(report["summary"]["runs_finished"], 4);
+    assert_eq!(deterministic_runs(&plain).len(), 4);
+
+    let seed = std::env::var("KILL_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| {
+            SystemTime::now()
+                .duration_since(UNIX_EPOCH)
+                .unwrap()
+                .as_nanos() as u64
+                | 1
+        });
+    eprintln!("kill delays seeded with KILL_SEED={seed}");
+    let mut rng = seed;
+    let killed = dir.path().join("killed");
+    // Every run.json seen after a kill must survive to the end byte for byte
+    // (its timing would differ if the run were done again).
+    let mut seen_finished = BTreeMap::new();
+    let (mut kills, mut starts) = (0, 0);
+    loop {
+        assert!(starts < 60, "the experiment never finished");
+        starts += 1;
+        let mut child = Command::new(env!("CARGO_BIN_EXE_servogp"))
+            .args(ARGS)
+            .args(["--out", "killed"])
+            .current_dir(dir.path())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        if kills < 8 {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            std::thread::sleep(Duration::from_millis(50 + rng % 700));
+            if child.try_wait().unwrap().is_none() {
+                child.kill().unwrap(); // SIGKILL on Unix
+                kills += 1;
+            }
+        }
+        let status = child.wait_with_output().unwrap();
+        for (path, bytes) in run_files(&killed) {
+            let first = seen_finished.entry(path.clone()).or_insert(bytes.clone());
+            assert_eq!(
+                *first,
+                bytes,
+                "{} was rewritten: a finished run ran again",
+                path.display()
+            );
+        }
+        match status.status.code() {
+            Some(0) => break,
+            Some(_) => panic!("{}", String::from_utf8_lossy(&status.stderr)),
+            None => {} // killed
+        }
+    }
+    eprintln!("{kills} kills in {starts} starts");
+    assert!(
+        kills >= 1,
+        "nothing was interrupted; the test proved nothing"
+    );
+    assert_eq!(deterministic_runs(&killed), deterministic_runs(&plain));
+    assert_eq!(summary(&killed), summary(&plain));
+
+    // Starting a finished experiment again runs nothing and changes nothing.
+    let before = run_files(&killed);
+    let out = servogp(&["--out", "killed"], dir.path());
+    let report: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(
+        (report["skipped"].as_u64(), report["started"].as_u64()),
+        (Some(4), Some(0))
+    );
+    assert_eq!(run_files(&killed), before);
+    assert_eq!(summary(&killed), summary(&plain));
+}
+
+#[test]
+fn shards_and_single_indices_together_equal_the_whole_experiment() {
+    let dir = tempfile::tempdir().unwrap();
+    servogp(&["--out", "whole"], dir.path());
+    servogp(&["--out", "sharded", "--shard", "1/3"], dir.path());
+    let partial: Value = serde_json::from_slice(&summary(&dir.path().join("sharded"))).unwrap();
+    assert_eq!(
+        partial["runs_finished"], 1,
+        "shard 1/3 of 4 runs is run 1 only"
+    );
+    assert_eq!(partial["runs"][1]["state"], "finished");
+    assert_eq!(partial["runs"][0]["state"], "pending");
+    servogp(&["--out", "sharded", "--shard", "0/3"], dir.path());
+    assert_eq!(
+        deterministic_runs(&dir.path().join("sharded")).len(),
+        3,
+        "runs 0, 1, 3"
+    );
+    let out = servogp(&["--out", "sharded", "--shard", "2/3"], dir.path());
+    let report: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(
+        (report["skipped"].as_u64(), report["started"].as_u64()),
+        (Some(0), Some(1))
+    );
+    let out = servogp(&["--out", "sharded", "--only-index", "2"], dir.path());
+    let report: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(
+        (report["skipped"].as_u64(), report["started"].as_u64()),
+        (Some(1), Some(0))
+    );
+    assert_eq!(
+        deterministic_runs(&dir.path().join("sharded")),
+        deterministic_runs(&dir.path().join("whole"))
+    );
+    assert_eq!(
+        summary(&dir.path().join("sharded")),
+        summary(&dir.path().join("whole"))
+    );
+}
