@@ -58,6 +58,9 @@ pub enum ParseErrorKind {
     /// A numeric literal that is not finite (overflows to infinity) or malformed.
     #[error("number `{literal}` is not a finite decimal")]
     BadNumber { literal: String },
+    /// A nonzero literal so small that it rounds to 0 (silently changing the tree).
+    #[error("number `{literal}` is too small for an f64: it would round to 0")]
+    Underflow { literal: String },
     /// Text after a complete expression.
     #[error("unexpected text after the end of the expression")]
     Trailing,
@@ -220,6 +223,15 @@ fn parse_number(atom: &str) -> Result<f64, ParseErrorKind> {
         return Err(bad());
     }
     let v: f64 = atom.parse().map_err(|_| bad())?;
+    let mantissa = &b[..b
+        .iter()
+        .position(|&c| c == b'e' || c == b'E')
+        .unwrap_or(b.len())];
+    if v == 0.0 && mantissa.iter().any(|&c| matches!(c, b'1'..=b'9')) {
+        return Err(ParseErrorKind::Underflow {
+            literal: atom.to_string(),
+        });
+    }
     if v.is_finite() { Ok(v) } else { Err(bad()) }
 }
 
@@ -516,6 +528,10 @@ mod tests {
         assert!(matches!(
             err("1e999").kind,
             ParseErrorKind::BadNumber { .. }
+        ));
+        assert!(matches!(
+            err("(* P 1e-400)").kind,
+            ParseErrorKind::Underflow { .. }
         ));
         assert!(matches!(
             err("1.2.3").kind,

@@ -40,6 +40,11 @@ pub struct ExportArgs {
 pub fn run(a: ExportArgs) -> anyhow::Result<ExitCode> {
     let (tree, record) = match &a.run {
         Some(dir) => {
+            anyhow::ensure!(
+                dir.is_dir(),
+                "--run {}: not a run directory (no such directory)",
+                dir.display()
+            );
             let loaded = load(&dir.display().to_string())?;
             (loaded.tree, loaded.run)
         }
