@@ -21,9 +21,12 @@
 
 use std::fmt::Write as _;
 
-use codegen::{Canonical, Interpreter, Node, Signal, Signals, Tree, parse, simplify};
+mod simplify_support;
+
+use codegen::{Canonical, Node, Signal, Signals, Tree, parse, simplify};
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
+use simplify_support::{Verdict, verdict};
 
 /// Trees in the corpus.
 const TREES: usize = 12_000;
@@ -91,125 +94,6 @@ fn random_trace(rng: &mut Xoshiro256PlusPlus) -> Vec<Signals> {
             a: sample(),
         })
         .collect()
-}
-
-/// Same value up to rounding: NaN matches NaN, infinities must agree.
-fn close(a: f64, b: f64) -> bool {
-    if a.is_nan() || b.is_nan() {
-        return a.is_nan() && b.is_nan();
-    }
-    if a.is_infinite() || b.is_infinite() {
-        return a == b;
-    }
-    (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1.0)
-}
-
-fn outputs(tree: &Tree, trace: &[Signals]) -> Vec<f64> {
-    let mut it = Interpreter::new(tree);
-    trace.iter().map(|s| it.eval(s)).collect()
-}
-
-/// For each cycle, whether any intermediate value of `tree` has been
-/// non-finite so far (a second evaluator with the same strict semantics that
-/// looks at every node's value).
-fn non_finite_so_far(tree: &Tree, trace: &[Signals]) -> Vec<bool> {
-    let nodes = tree.nodes();
-    let mut state = vec![0.0f64; tree.delay_count()];
-    let mut stack: Vec<f64> = Vec::new();
-    let mut seen = false;
-    let mut flags = Vec::with_capacity(trace.len());
-    for s in trace {
-        stack.clear();
-        let mut slot = state.len();
-        for n in nodes.iter().rev() {
-            let v = match *n {
-                Node::Const(c) => c,
-                Node::Input(sig) => s.get(sig),
-                Node::Sin => {
-                    let a = stack.pop().expect("operand");
-                    codegen::ops::sin(a)
-                }
-                Node::Delay => {
-                    slot -= 1;
-                    let a = stack.pop().expect("operand");
-                    std::mem::replace(&mut state[slot], a)
-                }
-                Node::If => {
-                    let a = stack.pop().expect("operand");
-                    let b = stack.pop().expect("operand");
-                    let c = stack.pop().expect("operand");
-                    codegen::ops::if_positive(a, b, c)
-                }
-                op => {
-                    let a = stack.pop().expect("operand");
-                    let b = stack.pop().expect("operand");
-                    match op {
-                        Node::Add => a + b,
-                        Node::Sub => a - b,
-                        Node::Mul => a * b,
-                        _ => codegen::ops::div(a, b),
-                    }
-                }
-            };
-            seen |= !v.is_finite();
-            stack.push(v);
-        }
-        flags.push(seen);
-    }
-    flags
-}
-
-/// Why a simplified tree's outputs differ from the original's.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Verdict {
-    Same,
-    NonFinite,
-    IllConditioned,
-    Unexplained,
-}
-
-/// The same trace with every nonzero input scaled by 1 ± 1e-12.
-fn perturbed(trace: &[Signals], rng: &mut Xoshiro256PlusPlus) -> Vec<Signals> {
-    let mut jiggle = |x: f64| x * (1.0 + 1e-12 * rng.random_range(-1.0..1.0));
-    trace
-        .iter()
-        .map(|s| Signals {
-            r: jiggle(s.r),
-            c: jiggle(s.c),
-            p: jiggle(s.p),
-            v: jiggle(s.v),
-            a: jiggle(s.a),
-        })
-        .collect()
-}
-
-/// The first cycle at which two output sequences differ.
-fn first_difference(a: &[f64], b: &[f64]) -> Option<usize> {
-    a.iter().zip(b).position(|(x, y)| !close(*x, *y))
-}
-
-fn verdict(
-    original: &Tree,
-    simple: &Tree,
-    trace: &[Signals],
-    rng: &mut Xoshiro256PlusPlus,
-) -> Verdict {
-    let want = outputs(original, trace);
-    let got = outputs(simple, trace);
-    let Some(k) = first_difference(&want, &got) else {
-        return Verdict::Same;
-    };
-    if non_finite_so_far(original, trace)[k] || non_finite_so_far(simple, trace)[k] {
-        return Verdict::NonFinite;
-    }
-    let shaken = perturbed(trace, rng);
-    let sensitive = |tree: &Tree, base: &[f64]| {
-        first_difference(base, &outputs(tree, &shaken)).is_some_and(|j| j <= k)
-    };
-    if sensitive(original, &want) || sensitive(simple, &got) {
-        return Verdict::IllConditioned;
-    }
-    Verdict::Unexplained
 }
 
 #[test]

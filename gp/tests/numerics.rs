@@ -65,7 +65,10 @@ fn a_generation_of_invalid_controllers_neither_stops_nor_wins_the_run() {
     let mut engine = Engine::new(params, 5).unwrap();
     engine.run(&AllBroken, &mut NoObserver);
     let summary = engine.summary().unwrap();
-    assert_eq!(summary.generations, 4, "the run went on to its last generation");
+    assert_eq!(
+        summary.generations, 4,
+        "the run went on to its last generation"
+    );
     assert!(!summary.ideal_found);
     assert_eq!(summary.best.fitness, f64::INFINITY);
     assert!(summary.stats.iter().all(|s| s.invalid == 30));

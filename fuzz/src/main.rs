@@ -1,0 +1,357 @@
+//! `servogp-fuzz`: coverage-free mutation fuzzing on stable Rust.
+//!
+//! Targets `sexpr` (the s-expression parser, plus print/parse round trip),
+//! `config` (the TOML configuration loader, plus a TOML round trip),
+//! `checkpoint` (the checkpoint decoder; half the mutants get a repaired
+//! header so the payload decoder and the engine snapshot are reached, and a
+//! decoded engine must be able to step), `rs` (the emitted-module reader,
+//! plus an emit/read round trip) mutate inputs from the committed seed corpus
+//! in `fuzz/corpus/TARGET/` (checkpoints are built in-process, so they never
+//! go stale) with byte and token mutations drawn from a seeded RNG; any panic
+//! or failed round trip is a finding. Target `differential` draws random trees and
+//! traces and requires the JIT to match the interpreter bit for bit and the
+//! simplified form to match within rounding, as the simplifier's corpus test
+//! classifies differences. Each target runs for `--seconds`; the sequence of
+//! inputs depends only on `--seed`. Exit code 1 when something was found.
+
+#[path = "../../codegen/tests/jit_support/mod.rs"]
+mod jit_support;
+#[path = "../../codegen/tests/simplify_support/mod.rs"]
+mod simplify_support;
+
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use rand::{RngExt, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+use codegen::emit::{EmitOptions, Provenance, emit};
+use codegen::jit::JitBatch;
+use codegen::{Node, Signals, Tree};
+use gp::config::RunConfig;
+use gp::engine::{Engine, Evaluator, NoObserver};
+
+type Rng = Xoshiro256PlusPlus;
+
+const TARGETS: [&str; 5] = ["sexpr", "config", "checkpoint", "rs", "differential"];
+
+/// Tokens worth inserting: the languages' delimiters, operators and edge-case literals.
+const DICTIONARY: [&str; 32] = [
+    "(",
+    ")",
+    "(+ ",
+    "(U ",
+    "(I ",
+    "(S ",
+    " P",
+    " R",
+    "1e400",
+    "1e-400",
+    "-0",
+    "nan",
+    "inf",
+    "[",
+    "]",
+    "{",
+    "}",
+    "=",
+    "\"",
+    "\n",
+    "[gp]",
+    "[servo.plant]",
+    "population",
+    "0",
+    "-1",
+    "let ",
+    ";",
+    "self.z[0]",
+    "f64::clamp(",
+    "/*",
+    "//",
+    "\u{feff}",
+];
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mut target = "all".to_string();
+    let mut seconds = 10.0f64;
+    let mut seed = 1u64;
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        let value = it.next();
+        let parsed = match (a.as_str(), value) {
+            ("--target", Some(v)) => {
+                target = v.clone();
+                true
+            }
+            ("--seconds", Some(v)) => v.parse().map(|s| seconds = s).is_ok(),
+            ("--seed", Some(v)) => v.parse().map(|s| seed = s).is_ok(),
+            _ => false,
+        };
+        if !parsed {
+            eprintln!(
+                "usage: servogp-fuzz [--target {}|all] [--seconds S] [--seed N]",
+                TARGETS.join("|")
+            );
+            return ExitCode::from(2);
+        }
+    }
+    let targets: Vec<&str> = if target == "all" {
+        TARGETS.to_vec()
+    } else if let Some(t) = TARGETS.iter().find(|t| **t == target) {
+        vec![t]
+    } else {
+        eprintln!("unknown target `{target}`; known: {}", TARGETS.join(" "));
+        return ExitCode::from(2);
+    };
+    // Panics are findings, reported below; the default hook would flood stderr.
+    std::panic::set_hook(Box::new(|_| {}));
+    let corpus_root = Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus");
+    let mut found = 0;
+    for t in targets {
+        let budget = Duration::from_secs_f64(seconds.max(0.0));
+        let (execs, findings) = run_target(t, &corpus_root, seed, budget);
+        println!("{t:<12} seed {seed}  {execs} executions  {findings} findings");
+        found += findings;
+    }
+    if found > 0 {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    }
+}
+
+fn run_target(target: &str, corpus: &Path, seed: u64, budget: Duration) -> (u64, u64) {
+    let mut rng = Rng::seed_from_u64(seed);
+    let seeds = match target {
+        "checkpoint" => checkpoint_seeds(),
+        "differential" => Vec::new(),
+        _ => read_corpus(&corpus.join(target)),
+    };
+    let scratch = std::env::temp_dir().join(format!("servogp-fuzz-{}.toml", std::process::id()));
+    let start = Instant::now();
+    let (mut execs, mut findings) = (0u64, 0u64);
+    while start.elapsed() < budget {
+        let input = if seeds.is_empty() {
+            Vec::new()
+        } else {
+            mutate(&seeds, &mut rng)
+        };
+        let case_seed: u64 = rng.random();
+        let outcome = catch_unwind(AssertUnwindSafe(|| match target {
+            "sexpr" => sexpr(&input),
+            "config" => config(&input, &scratch),
+            "checkpoint" => checkpoint(&input),
+            "rs" => rs(&input),
+            _ => differential(case_seed),
+        }));
+        execs += 1;
+        let problem = match outcome {
+            Ok(Ok(())) => continue,
+            Ok(Err(message)) => message,
+            Err(payload) => format!("panic: {}", panic_message(&*payload)),
+        };
+        findings += 1;
+        if findings <= 5 {
+            let shown: String = String::from_utf8_lossy(&input).chars().take(300).collect();
+            println!(
+                "FINDING {target} #{execs} (case seed {case_seed}): {problem}\n  input: {shown:?}"
+            );
+        }
+    }
+    let _ = std::fs::remove_file(&scratch);
+    (execs, findings)
+}
+
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "(no message)".into())
+}
+
+fn read_corpus(dir: &Path) -> Vec<Vec<u8>> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map(|d| d.flatten().map(|e| e.path()).collect())
+        .unwrap_or_default();
+    files.sort();
+    let seeds: Vec<Vec<u8>> = files.iter().filter_map(|p| std::fs::read(p).ok()).collect();
+    assert!(!seeds.is_empty(), "no seed corpus in {}", dir.display());
+    seeds
+}
+
+/// One to eight byte or token mutations of a corpus entry, sometimes spliced with another.
+fn mutate(seeds: &[Vec<u8>], rng: &mut Rng) -> Vec<u8> {
+    let mut data = seeds[rng.random_range(0..seeds.len())].clone();
+    for _ in 0..rng.random_range(1..=8) {
+        let len = data.len();
+        let at = rng.random_range(0..=len);
+        match rng.random_range(0..8) {
+            0 if len > 0 => data[at.min(len - 1)] ^= 1 << rng.random_range(0..8),
+            1 if len > 0 => data[at.min(len - 1)] = rng.random(),
+            2 => data.insert(at, rng.random()),
+            3 if len > 0 => {
+                let end = (at + rng.random_range(1..=16)).min(len);
+                data.drain(at.min(end)..end);
+            }
+            4 if len > 0 => {
+                let end = (at + rng.random_range(1..=64)).min(len);
+                let piece = data[at.min(end)..end].to_vec();
+                let to = rng.random_range(0..=data.len());
+                data.splice(to..to, piece);
+            }
+            5 => {
+                let word = DICTIONARY[rng.random_range(0..DICTIONARY.len())];
+                data.splice(at..at, word.bytes());
+            }
+            6 => data.truncate(at),
+            _ => {
+                let other = &seeds[rng.random_range(0..seeds.len())];
+                let from = rng.random_range(0..=other.len());
+                data.truncate(at);
+                data.extend_from_slice(&other[from..]);
+            }
+        }
+    }
+    data
+}
+
+fn sexpr(input: &[u8]) -> Result<(), String> {
+    let text = String::from_utf8_lossy(input);
+    if let Ok(tree) = codegen::parse(&text) {
+        let printed = tree.to_string();
+        let again = codegen::parse(&printed).map_err(|e| format!("print/parse: {e}"))?;
+        if again != tree {
+            return Err(format!("print/parse changed the tree: {printed}"));
+        }
+    }
+    Ok(())
+}
+
+fn config(input: &[u8], scratch: &Path) -> Result<(), String> {
+    std::fs::write(scratch, input).map_err(|e| e.to_string())?;
+    if let Ok(c) = RunConfig::load("NA02", Some(scratch), &[]) {
+        std::fs::write(scratch, c.to_toml()).map_err(|e| e.to_string())?;
+        let again = RunConfig::load("NA02", Some(scratch), &[])
+            .map_err(|e| format!("its own TOML does not load: {e}"))?;
+        if again != c {
+            return Err("TOML round trip changed the configuration".into());
+        }
+    }
+    Ok(())
+}
+
+/// A cheap pure fitness, so decoded engines can step without simulating.
+struct SizeFitness;
+impl Evaluator for SizeFitness {
+    fn evaluate(&self, trees: &[&Tree]) -> Vec<f64> {
+        trees.iter().map(|t| t.len() as f64).collect()
+    }
+}
+
+fn checkpoint_seeds() -> Vec<Vec<u8>> {
+    ["NA02", "F01b"]
+        .iter()
+        .zip([3u64, 8])
+        .map(|(name, seed)| {
+            let overrides = ["gp.population=12".to_string(), "gp.generations=4".into()];
+            let config = RunConfig::load(name, None, &overrides).expect("a valid configuration");
+            let mut engine = Engine::new(config.gp.clone(), seed).expect("valid parameters");
+            engine.step(&SizeFitness, &mut NoObserver);
+            gp::checkpoint::encode(&config, seed, &engine, 1.0).expect("encodes")
+        })
+        .collect()
+}
+
+fn checkpoint(input: &[u8]) -> Result<(), String> {
+    let path = Path::new("fuzz.ckpt");
+    let _ = gp::checkpoint::decode(input, path);
+    // With a repaired header the damage reaches the payload decoder.
+    let Some(nl) = input.iter().position(|&b| b == b'\n') else {
+        return Ok(());
+    };
+    let body = &input[nl + 1..];
+    let mut repaired = format!(
+        "servogp-checkpoint {} {} {:016x}\n",
+        gp::checkpoint::CHECKPOINT_FORMAT,
+        body.len(),
+        gp::checkpoint::fnv1a64(body)
+    )
+    .into_bytes();
+    repaired.extend_from_slice(body);
+    if let Ok(mut c) = gp::checkpoint::decode(&repaired, path) {
+        // A snapshot that decodes must be a usable engine.
+        if !c.engine.is_finished() {
+            c.engine.step(&SizeFitness, &mut NoObserver);
+        }
+    }
+    Ok(())
+}
+
+fn rs(input: &[u8]) -> Result<(), String> {
+    let text = String::from_utf8_lossy(input);
+    if let Ok(m) = codegen::read::read_module(&text) {
+        let options = EmitOptions {
+            name: "fuzz".into(),
+            control_min: m.control_min,
+            control_max: m.control_max,
+            provenance: Provenance::default(),
+        };
+        let emitted = emit(&m.tree, &options).map_err(|e| format!("cannot re-emit: {e}"))?;
+        let back = codegen::read::read_module(&emitted).map_err(|e| format!("re-read: {e}"))?;
+        if back.tree != m.tree {
+            return Err("emit/read changed the tree".into());
+        }
+    }
+    Ok(())
+}
+
+/// A random finite trace in ±2 with exact zeros mixed in (the simplifier's domain).
+fn finite_trace(rng: &mut Rng, cycles: usize) -> Vec<Signals> {
+    let mut sample = || match rng.random_range(0..10) {
+        0 => 0.0,
+        _ => rng.random_range(-2.0..2.0),
+    };
+    (0..cycles)
+        .map(|_| Signals {
+            r: sample(),
+            c: sample(),
+            p: sample(),
+            v: sample(),
+            a: sample(),
+        })
+        .collect()
+}
+
+fn differential(case_seed: u64) -> Result<(), String> {
+    let mut rng = Rng::seed_from_u64(case_seed);
+    let tree = jit_support::random_tree(&mut rng, 80);
+    let batch = JitBatch::compile(&[&tree]).map_err(|e| format!("JIT refused {tree}: {e}"))?;
+    let mut jit = batch.function(0).controller();
+    // Bit for bit, IEEE corner cases included (panics with the details on a mismatch).
+    let corners = jit_support::random_trace(&mut rng, 48);
+    jit_support::assert_same_as_interpreter(&tree, &mut jit, &corners);
+    // The simplifier is held to rounding on the trees the GP builds: integer
+    // constants 1 … 100 (extreme constants such as 5e-324 make its exact
+    // rewrites underflow differently; see README, "Fuzzing").
+    let nodes = tree
+        .nodes()
+        .iter()
+        .map(|n| match n {
+            Node::Const(_) => Node::Const(f64::from(rng.random_range(1..=100u32))),
+            other => *other,
+        })
+        .collect();
+    let tree = Tree::from_prefix(nodes).map_err(|e| format!("{e}"))?;
+    let simple = codegen::simplify(&tree).to_tree();
+    let trace = finite_trace(&mut rng, 64);
+    match simplify_support::verdict(&tree, &simple, &trace, &mut rng) {
+        simplify_support::Verdict::Unexplained => Err(format!(
+            "simplified form differs beyond rounding: {tree} → {simple}"
+        )),
+        _ => Ok(()),
+    }
+}
