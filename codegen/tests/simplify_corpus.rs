@@ -14,7 +14,8 @@
 //! - *ill-conditioned*: the original or the simplified tree itself changes its
 //!   output when the inputs are perturbed by a relative 1e-12, i.e. rounding
 //!   noise is amplified (an `I` condition that is rounding noise, `sin` of a
-//!   huge argument, cancellation of huge terms).
+//!   huge argument, cancellation of huge terms); constants are perturbed the
+//!   same way, for values that cancel exactly from constants alone.
 //!
 //! Anything else is *unexplained* and fails the test. The same classifier is
 //! shown to catch deliberately wrong rewrites.
@@ -26,7 +27,7 @@ mod simplify_support;
 use codegen::{Canonical, Node, Signal, Signals, Tree, parse, simplify};
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
-use simplify_support::{Verdict, verdict};
+use simplify_support::{Verdict, random_trace, verdict};
 
 /// Trees in the corpus.
 const TREES: usize = 12_000;
@@ -75,25 +76,6 @@ fn corpus_tree(rng: &mut Xoshiro256PlusPlus) -> Tree {
             return tree;
         }
     }
-}
-
-/// A random finite trace in ±2 with exact zeros and small integers mixed in.
-fn random_trace(rng: &mut Xoshiro256PlusPlus) -> Vec<Signals> {
-    let len = rng.random_range(50..=200);
-    let mut sample = || match rng.random_range(0..20) {
-        0 => 0.0,
-        1 => f64::from(rng.random_range(-2..=2i32)),
-        _ => rng.random_range(-2.0..2.0),
-    };
-    (0..len)
-        .map(|_| Signals {
-            r: sample(),
-            c: sample(),
-            p: sample(),
-            v: sample(),
-            a: sample(),
-        })
-        .collect()
 }
 
 #[test]

@@ -6,7 +6,8 @@
 //! header so the payload decoder and the engine snapshot are reached, and a
 //! decoded engine must be able to step), `rs` (the emitted-module reader,
 //! plus an emit/read round trip) mutate inputs from the committed seed corpus
-//! in `fuzz/corpus/TARGET/` (checkpoints are built in-process, so they never
+//! in `fuzz/corpus/TARGET/` (for `rs`, the emitter's snapshots in
+//! `codegen/tests/emitted/`; checkpoints are built in-process, so they never
 //! go stale) with byte and token mutations drawn from a seeded RNG; any panic
 //! or failed round trip is a finding. Target `differential` draws random trees and
 //! traces and requires the JIT to match the interpreter bit for bit and the
@@ -29,7 +30,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 
 use codegen::emit::{EmitOptions, Provenance, emit};
 use codegen::jit::JitBatch;
-use codegen::{Node, Signals, Tree};
+use codegen::{Node, Tree};
 use gp::config::RunConfig;
 use gp::engine::{Engine, Evaluator, NoObserver};
 
@@ -128,6 +129,8 @@ fn run_target(target: &str, corpus: &Path, seed: u64, budget: Duration) -> (u64,
     let seeds = match target {
         "checkpoint" => checkpoint_seeds(),
         "differential" => Vec::new(),
+        // The emitter's committed snapshots are the `.rs` seeds.
+        "rs" => read_corpus(&corpus.join("../../codegen/tests/emitted")),
         _ => read_corpus(&corpus.join(target)),
     };
     let scratch = std::env::temp_dir().join(format!("servogp-fuzz-{}.toml", std::process::id()));
@@ -309,23 +312,6 @@ fn rs(input: &[u8]) -> Result<(), String> {
     Ok(())
 }
 
-/// A random finite trace in ±2 with exact zeros mixed in (the simplifier's domain).
-fn finite_trace(rng: &mut Rng, cycles: usize) -> Vec<Signals> {
-    let mut sample = || match rng.random_range(0..10) {
-        0 => 0.0,
-        _ => rng.random_range(-2.0..2.0),
-    };
-    (0..cycles)
-        .map(|_| Signals {
-            r: sample(),
-            c: sample(),
-            p: sample(),
-            v: sample(),
-            a: sample(),
-        })
-        .collect()
-}
-
 fn differential(case_seed: u64) -> Result<(), String> {
     let mut rng = Rng::seed_from_u64(case_seed);
     let tree = jit_support::random_tree(&mut rng, 80);
@@ -347,7 +333,7 @@ fn differential(case_seed: u64) -> Result<(), String> {
         .collect();
     let tree = Tree::from_prefix(nodes).map_err(|e| format!("{e}"))?;
     let simple = codegen::simplify(&tree).to_tree();
-    let trace = finite_trace(&mut rng, 64);
+    let trace = simplify_support::random_trace(&mut rng);
     match simplify_support::verdict(&tree, &simple, &trace, &mut rng) {
         simplify_support::Verdict::Unexplained => Err(format!(
             "simplified form differs beyond rounding: {tree} → {simple}"

@@ -1,8 +1,9 @@
 //! The simplifier's difference classifier, shared by the corpus test and the
 //! differential fuzz target: a difference between a tree and its simplified
 //! form is explained only if an intermediate value was non-finite up to that
-//! cycle, or if either tree is ill-conditioned there (a relative 1e-12 input
-//! perturbation changes its output); anything else is unexplained.
+//! cycle, or if either tree is ill-conditioned there (a relative 1e-12
+//! perturbation of its inputs or of its constants changes its output);
+//! anything else is unexplained.
 
 #![allow(dead_code, reason = "each user needs a different subset")]
 
@@ -127,5 +128,47 @@ pub fn verdict(
     if sensitive(original, &want) || sensitive(simple, &got) {
         return Verdict::IllConditioned;
     }
+    // Constant folding rounds too: a value that cancels exactly to 0 from
+    // constants alone (an `I` condition such as (x + 65)/87 at x = −65) is
+    // rounding noise the input perturbation cannot reach.
+    let constants_sensitive = |tree: &Tree, base: &[f64], rng: &mut Xoshiro256PlusPlus| {
+        let shaken = perturbed_constants(tree, rng);
+        first_difference(base, &outputs(&shaken, trace)).is_some_and(|j| j <= k)
+    };
+    if constants_sensitive(original, &want, rng) || constants_sensitive(simple, &got, rng) {
+        return Verdict::IllConditioned;
+    }
     Verdict::Unexplained
+}
+
+/// `tree` with every constant scaled by 1 ± 1e-12.
+pub fn perturbed_constants(tree: &Tree, rng: &mut Xoshiro256PlusPlus) -> Tree {
+    let nodes = tree
+        .nodes()
+        .iter()
+        .map(|n| match *n {
+            Node::Const(c) => Node::Const(c * (1.0 + 1e-12 * rng.random_range(-1.0..1.0))),
+            other => other,
+        })
+        .collect();
+    Tree::from_prefix(nodes).expect("same shape as a valid tree")
+}
+
+/// A random finite trace in ±2 with exact zeros and small integers mixed in.
+pub fn random_trace(rng: &mut Xoshiro256PlusPlus) -> Vec<Signals> {
+    let len = rng.random_range(50..=200);
+    let mut sample = || match rng.random_range(0..20) {
+        0 => 0.0,
+        1 => f64::from(rng.random_range(-2..=2i32)),
+        _ => rng.random_range(-2.0..2.0),
+    };
+    (0..len)
+        .map(|_| Signals {
+            r: sample(),
+            c: sample(),
+            p: sample(),
+            v: sample(),
+            a: sample(),
+        })
+        .collect()
 }
