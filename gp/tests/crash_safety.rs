@@ -4,10 +4,13 @@
 //! a write that fails (full disk, impossible path) is a clear error with exit
 //! code 2 that leaves earlier results intact.
 
+mod common;
+
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
-use std::time::{Duration, SystemTime, UNIX_EPOCH};
+use std::time::Duration;
 
+use common::Delays;
 use serde_json::Value;
 
 fn servogp(args: &[&str], cwd: &Path) -> Output {
@@ -24,17 +27,6 @@ fn deterministic_part(run_dir: &Path) -> Value {
     let mut v: Value = serde_json::from_str(&text).unwrap();
     v.as_object_mut().unwrap().remove("timing").unwrap();
     v
-}
-
-/// A small xorshift generator for kill delays (the seed is printed, so a failure can be replayed).
-struct Delays(u64);
-impl Delays {
-    fn next_ms(&mut self, lo: u64, hi: u64) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        lo + self.0 % (hi - lo)
-    }
 }
 
 const RUN_ARGS: [&str; 10] = [
@@ -67,18 +59,7 @@ fn sigkill_at_random_moments_then_resume_gives_the_uninterrupted_result() {
         "a finished run removes its checkpoint"
     );
 
-    let seed = std::env::var("KILL_SEED")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or_else(|| {
-            SystemTime::now()
-                .duration_since(UNIX_EPOCH)
-                .unwrap()
-                .as_nanos() as u64
-                | 1
-        });
-    eprintln!("kill delays seeded with KILL_SEED={seed}");
-    let mut delays = Delays(seed);
+    let mut delays = Delays::from_env();
     let killed_dir = dir.path().join("killed");
     let mut kills = 0;
     let mut resumes = 0;

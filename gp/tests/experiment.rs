@@ -3,11 +3,14 @@
 //! same summary as an uninterrupted one, finished runs are never re-run, and
 //! shards of a job array together give the same result.
 
+mod common;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
-use std::time::{Duration, SystemTime, UNIX_EPOCH};
+use std::time::Duration;
 
+use common::Delays;
 use serde_json::Value;
 
 const ARGS: [&str; 16] = [
@@ -84,18 +87,7 @@ fn killed_and_restarted_experiment_equals_an_uninterrupted_one() {
     assert_eq!(report["summary"]["runs_finished"], 4);
     assert_eq!(deterministic_runs(&plain).len(), 4);
 
-    let seed = std::env::var("KILL_SEED")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or_else(|| {
-            SystemTime::now()
-                .duration_since(UNIX_EPOCH)
-                .unwrap()
-                .as_nanos() as u64
-                | 1
-        });
-    eprintln!("kill delays seeded with KILL_SEED={seed}");
-    let mut rng = seed;
+    let mut delays = Delays::from_env();
     let killed = dir.path().join("killed");
     // Every run.json seen after a kill must survive to the end byte for byte
     // (its timing would differ if the run were done again).
@@ -113,10 +105,7 @@ fn killed_and_restarted_experiment_equals_an_uninterrupted_one() {
             .spawn()
             .unwrap();
         if kills < 8 {
-            rng ^= rng << 13;
-            rng ^= rng >> 7;
-            rng ^= rng << 17;
-            std::thread::sleep(Duration::from_millis(50 + rng % 700));
+            std::thread::sleep(Duration::from_millis(delays.next_ms(50, 750)));
             if child.try_wait().unwrap().is_none() {
                 child.kill().unwrap(); // SIGKILL on Unix
                 kills += 1;

@@ -749,6 +749,7 @@ fn cases() -> Vec<Case> {
 fn hostile_inputs_are_clear_errors_with_exit_code_2() {
     let cases = cases();
     assert!(cases.len() >= 40, "only {} cases", cases.len());
+    eprintln!("{} hostile cases", cases.len());
     let mut failures = Vec::new();
     for case in &cases {
         let dir = tempfile::tempdir().unwrap();
