@@ -182,7 +182,11 @@ fn read_corpus(dir: &Path) -> Vec<Vec<u8>> {
         .unwrap_or_default();
     files.sort();
     let seeds: Vec<Vec<u8>> = files.iter().filter_map(|p| std::fs::read(p).ok()).collect();
-    assert!(!seeds.is_empty(), "no seed corpus in {}", dir.display());
+    if seeds.is_empty() {
+        // Not a finding: the panic hook is silenced, so say it and stop.
+        eprintln!("servogp-fuzz: no seed corpus in {}", dir.display());
+        std::process::exit(2);
+    }
     seeds
 }
 
