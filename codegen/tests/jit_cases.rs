@@ -416,7 +416,7 @@ fn repeated_delay_free_subtrees_are_computed_once() {
     .unwrap();
     // Delay subtrees are never shared: (U R) twice keeps two slots.
     let delays = parse("(* (S (U R)) (S (U R)))").unwrap();
-    for level in LEVELS {
+    for level in SETTINGS {
         assert_eq!(sine_calls(&shared, level), 2, "{level:?}");
         assert_eq!(sine_calls(&signed, level), 2, "{level:?}");
         assert_eq!(sine_calls(&delays, level), 2, "{level:?}");

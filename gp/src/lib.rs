@@ -9,9 +9,11 @@
 
 pub mod atomic_file;
 pub mod cache;
+pub mod checkpoint;
 pub mod config;
 pub mod engine;
 pub mod evaluate;
+pub mod experiment;
 pub mod export;
 pub mod fitness;
 pub mod lanes;
