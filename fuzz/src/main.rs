@@ -12,8 +12,8 @@
 //! or failed round trip is a finding. Target `differential` draws random trees and
 //! traces and requires the JIT to match the interpreter bit for bit and the
 //! simplified form to match within rounding, as the simplifier's corpus test
-//! classifies differences. Each target runs for `--seconds`; the sequence of
-//! inputs depends only on `--seed`. Exit code 1 when something was found.
+//! classifies differences. Each target runs for `--seconds` or `--execs`,
+//! whichever ends first; the sequence of inputs depends only on `--seed`. Exit code 1 when something was found.
 
 #[path = "../../codegen/tests/jit_support/mod.rs"]
 mod jit_support;
@@ -25,6 +25,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
+use clap::Parser;
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
@@ -74,45 +75,58 @@ const DICTIONARY: [&str; 32] = [
     "\u{feff}",
 ];
 
-fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let mut target = "all".to_string();
-    let mut seconds = 10.0f64;
-    let mut seed = 1u64;
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        let value = it.next();
-        let parsed = match (a.as_str(), value) {
-            ("--target", Some(v)) => {
-                target = v.clone();
-                true
-            }
-            ("--seconds", Some(v)) => v.parse().map(|s| seconds = s).is_ok(),
-            ("--seed", Some(v)) => v.parse().map(|s| seed = s).is_ok(),
-            _ => false,
-        };
-        if !parsed {
-            eprintln!(
-                "usage: servogp-fuzz [--target {}|all] [--seconds S] [--seed N]",
-                TARGETS.join("|")
-            );
-            return ExitCode::from(2);
-        }
-    }
-    let targets: Vec<&str> = if target == "all" {
-        TARGETS.to_vec()
-    } else if let Some(t) = TARGETS.iter().find(|t| **t == target) {
-        vec![t]
+/// Command line of `servogp-fuzz`.
+#[derive(Debug, Parser)]
+#[command(
+    about = "Coverage-free mutation fuzzing of servogp's readers and a differential check of its back ends"
+)]
+struct Args {
+    /// The target to run, or `all` for every target in turn.
+    #[arg(long, default_value = "all", value_parser = target_name)]
+    target: String,
+    /// Time budget per target, seconds.
+    #[arg(long, default_value_t = 10.0)]
+    seconds: f64,
+    /// Stop a target after this many executions even if time is left, so a
+    /// bounded run finds the same things on a fast machine as on a slow one.
+    #[arg(long, value_name = "N")]
+    execs: Option<u64>,
+    /// The seed of the input sequence.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+}
+
+fn target_name(name: &str) -> Result<String, String> {
+    if name == "all" || TARGETS.contains(&name) {
+        Ok(name.to_string())
     } else {
-        eprintln!("unknown target `{target}`; known: {}", TARGETS.join(" "));
-        return ExitCode::from(2);
+        Err(format!("unknown target; known: all {}", TARGETS.join(" ")))
+    }
+}
+
+fn main() -> ExitCode {
+    let args = match Args::try_parse() {
+        Ok(args) => args,
+        Err(e) => {
+            let _ = e.print();
+            return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
+        }
+    };
+    let targets: Vec<&str> = if args.target == "all" {
+        TARGETS.to_vec()
+    } else {
+        vec![args.target.as_str()]
+    };
+    let seed = args.seed;
+    let budget = Budget {
+        time: Duration::from_secs_f64(args.seconds.max(0.0)),
+        execs: args.execs.unwrap_or(u64::MAX),
     };
     // Panics are findings, reported below; the default hook would flood stderr.
     std::panic::set_hook(Box::new(|_| {}));
     let corpus_root = Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus");
     let mut found = 0;
     for t in targets {
-        let budget = Duration::from_secs_f64(seconds.max(0.0));
         let (execs, findings) = run_target(t, &corpus_root, seed, budget);
         println!("{t:<12} seed {seed}  {execs} executions  {findings} findings");
         found += findings;
@@ -124,7 +138,14 @@ fn main() -> ExitCode {
     }
 }
 
-fn run_target(target: &str, corpus: &Path, seed: u64, budget: Duration) -> (u64, u64) {
+/// How long a target runs: until the time is up or the executions are done.
+#[derive(Clone, Copy, Debug)]
+struct Budget {
+    time: Duration,
+    execs: u64,
+}
+
+fn run_target(target: &str, corpus: &Path, seed: u64, budget: Budget) -> (u64, u64) {
     let mut rng = Rng::seed_from_u64(seed);
     let seeds = match target {
         "checkpoint" => checkpoint_seeds(),
@@ -136,7 +157,7 @@ fn run_target(target: &str, corpus: &Path, seed: u64, budget: Duration) -> (u64,
     let scratch = std::env::temp_dir().join(format!("servogp-fuzz-{}.toml", std::process::id()));
     let start = Instant::now();
     let (mut execs, mut findings) = (0u64, 0u64);
-    while start.elapsed() < budget {
+    while execs < budget.execs && start.elapsed() < budget.time {
         let input = if seeds.is_empty() {
             Vec::new()
         } else {
