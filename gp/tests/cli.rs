@@ -1,17 +1,13 @@
 //! End-to-end tests of the `servogp` binary: real subprocesses, real files.
 
+mod common;
+
+use common::{deterministic_part, servogp};
+
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
 use serde_json::Value;
-
-fn servogp(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_servogp"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("servogp runs")
-}
 
 fn json_of(out: &Output) -> Value {
     assert!(
@@ -26,16 +22,6 @@ fn json_of(out: &Output) -> Value {
 /// A run directory's run.json.
 fn run_json(run_dir: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(run_dir.join("run.json")).unwrap()).unwrap()
-}
-
-/// The parts of run.json that must not depend on threads, engine or machine.
-fn deterministic_part(run_dir: &Path) -> Value {
-    let mut v = run_json(run_dir);
-    v.as_object_mut()
-        .unwrap()
-        .remove("timing")
-        .expect("run.json has a timing section");
-    v
 }
 
 /// Two run directories below `dir` hold the same run (timing aside).

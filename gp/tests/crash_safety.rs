@@ -7,27 +7,10 @@
 mod common;
 
 use std::path::Path;
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use common::Delays;
-use serde_json::Value;
-
-fn servogp(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_servogp"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("servogp runs")
-}
-
-/// run.json without the machine-dependent `timing` object.
-fn deterministic_part(run_dir: &Path) -> Value {
-    let text = std::fs::read_to_string(run_dir.join("run.json")).unwrap();
-    let mut v: Value = serde_json::from_str(&text).unwrap();
-    v.as_object_mut().unwrap().remove("timing").unwrap();
-    v
-}
+use common::{Delays, deterministic_part, servogp};
 
 const RUN_ARGS: [&str; 10] = [
     "--pop",

@@ -8,22 +8,17 @@
 //! nothing half-written). A last test sends a million-level tree through
 //! every stage the command line has, which must not overflow any stack.
 
+mod common;
+
+use common::servogp;
+
 use std::collections::BTreeMap;
 use std::path::Path;
-use std::process::{Command, Output};
 
 use codegen::Tree;
 use gp::config::{RunConfig, repetition_seed};
 use gp::engine::{Engine, Evaluator, NoObserver};
 use gp::experiment::{Definition, Experiment};
-
-fn servogp(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_servogp"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("servogp runs")
-}
 
 /// One hostile case: files to create, the command, and what stderr must say.
 struct Case {

@@ -8,12 +8,12 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 
-use gp::config::{DEFAULT_PRESET, RunConfig, preset_names};
+use gp::config::{DEFAULT_PRESET, preset_names};
 use gp::engine::{GenerationStats, Individual, Observer};
 use gp::evaluate::EvalEngine;
 use gp::run::{DEFAULT_CHECKPOINT_EVERY, RunOptions, execute, resume};
 
-use super::servo_args::{SensorArg, apply};
+use super::servo_args::{SensorArg, SettingsArgs, apply};
 use super::{num, print_json};
 
 #[derive(Debug, Args)]
@@ -24,18 +24,8 @@ pub struct EvolveArgs {
     /// Seed: the run is fully determined by configuration and seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// TOML file laid over the configuration.
-    #[arg(long, value_name = "FILE")]
-    config_file: Option<PathBuf>,
-    /// Override one setting, e.g. `--set gp.tournament_size=5` (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    overrides: Vec<String>,
-    /// Population size (overrides gp.population).
-    #[arg(long, value_name = "N")]
-    pop: Option<usize>,
-    /// Number of generations (overrides gp.generations).
-    #[arg(long, value_name = "G")]
-    gens: Option<usize>,
+    #[command(flatten)]
+    settings: SettingsArgs,
     /// Sensor scenario (overrides the configuration's).
     #[arg(long, value_enum)]
     sensor: Option<SensorArg>,
@@ -72,10 +62,7 @@ impl Default for EvolveArgs {
         EvolveArgs {
             config: DEFAULT_PRESET.to_string(),
             seed: 1,
-            config_file: None,
-            overrides: Vec::new(),
-            pop: None,
-            gens: None,
+            settings: SettingsArgs::default(),
             sensor: None,
             threads: None,
             out: None,
@@ -144,14 +131,7 @@ pub fn run(a: EvolveArgs) -> anyhow::Result<ExitCode> {
             (record, dir.clone(), progress)
         }
         None => {
-            let mut overrides = a.overrides.clone();
-            if let Some(p) = a.pop {
-                overrides.push(format!("gp.population={p}"));
-            }
-            if let Some(g) = a.gens {
-                overrides.push(format!("gp.generations={g}"));
-            }
-            let mut config = RunConfig::load(&a.config, a.config_file.as_deref(), &overrides)?;
+            let mut config = a.settings.load(&a.config)?;
             apply(&mut config.servo, a.sensor, None)?;
             config.validate()?;
             let out_dir = a.out.clone().unwrap_or_else(|| {

@@ -7,13 +7,14 @@ use anyhow::Context;
 use clap::Args;
 use serde_json::json;
 
-use gp::config::{RunConfig, preset_names};
+use gp::config::preset_names;
 use gp::engine::NoObserver;
 use gp::evaluate::EvalEngine;
 use gp::experiment::{Action, Definition, Experiment, SUMMARY_FILE, Selection};
 use gp::run::DEFAULT_CHECKPOINT_EVERY;
 
 use super::print_json;
+use super::servo_args::SettingsArgs;
 
 #[derive(Debug, Args)]
 pub struct ExperimentArgs {
@@ -29,18 +30,9 @@ pub struct ExperimentArgs {
     /// The experiment directory (holds experiment.json, runs/, summary.json).
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
-    /// TOML file laid over every configuration.
-    #[arg(long, value_name = "FILE")]
-    config_file: Option<PathBuf>,
-    /// Override one setting of every configuration, e.g. `--set gp.tournament_size=5` (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    overrides: Vec<String>,
-    /// Population size (overrides gp.population).
-    #[arg(long, value_name = "N")]
-    pop: Option<usize>,
-    /// Number of generations (overrides gp.generations).
-    #[arg(long, value_name = "G")]
-    gens: Option<usize>,
+    /// Laid over every configuration of the experiment.
+    #[command(flatten)]
+    settings: SettingsArgs,
     /// Carry out only run I (0-based; runs are numbered configuration-major), e.g. a job-array task.
     #[arg(long, value_name = "I", conflicts_with = "shard")]
     only_index: Option<usize>,
@@ -87,17 +79,10 @@ pub fn run(a: ExperimentArgs) -> anyhow::Result<ExitCode> {
     } else {
         a.configs.clone()
     };
-    let mut overrides = a.overrides.clone();
-    if let Some(p) = a.pop {
-        overrides.push(format!("gp.population={p}"));
-    }
-    if let Some(g) = a.gens {
-        overrides.push(format!("gp.generations={g}"));
-    }
     let configs = names
         .iter()
-        .map(|n| RunConfig::load(n.trim(), a.config_file.as_deref(), &overrides))
-        .collect::<Result<Vec<_>, _>>()?;
+        .map(|n| a.settings.load(n.trim()))
+        .collect::<anyhow::Result<Vec<_>>>()?;
     let definition = Definition {
         seed: a.seed,
         reps: a.reps,

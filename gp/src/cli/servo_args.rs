@@ -1,4 +1,5 @@
-//! The options that choose the simulated servo, shared by `eval` and `pid`.
+//! The options that choose the simulated servo, shared by `eval` and `pid`,
+//! and the settings laid over a configuration, shared by `evolve` and `experiment`.
 
 use std::path::PathBuf;
 
@@ -89,4 +90,39 @@ pub fn apply(
         servo.trajectory.kind = kind;
     }
     Ok(())
+}
+
+/// Settings laid over a built-in configuration, shared by `evolve` and `experiment`.
+#[derive(Debug, Args, Default)]
+pub struct SettingsArgs {
+    /// TOML file laid over the configuration.
+    #[arg(long, value_name = "FILE")]
+    pub config_file: Option<PathBuf>,
+    /// Override one setting, e.g. `--set gp.tournament_size=5` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
+    /// Population size (overrides gp.population).
+    #[arg(long, value_name = "N")]
+    pub pop: Option<usize>,
+    /// Number of generations (overrides gp.generations).
+    #[arg(long, value_name = "G")]
+    pub gens: Option<usize>,
+}
+
+impl SettingsArgs {
+    /// The preset `name` with the file, the `--set` overrides, then `--pop` and `--gens` laid over it.
+    pub fn load(&self, name: &str) -> anyhow::Result<RunConfig> {
+        let mut overrides = self.overrides.clone();
+        if let Some(p) = self.pop {
+            overrides.push(format!("gp.population={p}"));
+        }
+        if let Some(g) = self.gens {
+            overrides.push(format!("gp.generations={g}"));
+        }
+        Ok(RunConfig::load(
+            name,
+            self.config_file.as_deref(),
+            &overrides,
+        )?)
+    }
 }

@@ -1,8 +1,32 @@
-//! Helpers shared by the subprocess tests that kill `servogp` at random moments.
+//! Helpers shared by the tests that run the `servogp` binary as a subprocess.
 
 #![allow(dead_code, reason = "each test binary uses a different subset")]
 
+use std::path::Path;
+use std::process::{Command, Output};
 use std::time::{SystemTime, UNIX_EPOCH};
+
+use serde_json::Value;
+
+/// Runs the `servogp` binary with `args` in `cwd` and waits for it.
+pub fn servogp(args: &[&str], cwd: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_servogp"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("servogp runs")
+}
+
+/// A run directory's run.json without the machine-dependent `timing` object.
+pub fn deterministic_part(run_dir: &Path) -> Value {
+    let text = std::fs::read_to_string(run_dir.join("run.json")).expect("run.json is readable");
+    let mut v: Value = serde_json::from_str(&text).expect("run.json is JSON");
+    v.as_object_mut()
+        .expect("run.json is an object")
+        .remove("timing")
+        .expect("run.json has a timing section");
+    v
+}
 
 /// A small xorshift generator for kill delays (the seed is printed, so a failure can be replayed).
 pub struct Delays(u64);
