@@ -8,9 +8,8 @@ mod common;
 
 use std::path::Path;
 use std::process::{Command, Stdio};
-use std::time::Duration;
 
-use common::{Delays, deterministic_part, servogp};
+use common::{Delays, deterministic_part, run_maybe_killed, servogp};
 
 const RUN_ARGS: [&str; 10] = [
     "--pop",
@@ -59,21 +58,9 @@ fn sigkill_at_random_moments_then_resume_gives_the_uninterrupted_result() {
             args.extend(["evolve", "--out", "killed"]);
             args.extend(RUN_ARGS);
         }
-        let mut child = Command::new(env!("CARGO_BIN_EXE_servogp"))
-            .args(&args)
-            .current_dir(dir.path())
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
-        if kills < 6 {
-            std::thread::sleep(Duration::from_millis(delays.next_ms(40, 350)));
-            if child.try_wait().unwrap().is_none() {
-                child.kill().unwrap(); // SIGKILL on Unix
-                kills += 1;
-            }
-        }
-        let status = child.wait_with_output().unwrap();
+        let delay = (kills < 6).then(|| delays.next_ms(40, 350));
+        let (status, killed) = run_maybe_killed(&args, dir.path(), delay);
+        kills += usize::from(killed);
         if !status.status.success() && status.status.code().is_some() {
             panic!(
                 "servogp {args:?} failed: {}",

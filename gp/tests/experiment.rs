@@ -7,10 +7,9 @@ mod common;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
-use std::time::Duration;
+use std::process::{Command, Output};
 
-use common::Delays;
+use common::{Delays, run_maybe_killed};
 use serde_json::Value;
 
 const ARGS: [&str; 16] = [
@@ -96,22 +95,10 @@ fn killed_and_restarted_experiment_equals_an_uninterrupted_one() {
     loop {
         assert!(starts < 60, "the experiment never finished");
         starts += 1;
-        let mut child = Command::new(env!("CARGO_BIN_EXE_servogp"))
-            .args(ARGS)
-            .args(["--out", "killed"])
-            .current_dir(dir.path())
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
-        if kills < 8 {
-            std::thread::sleep(Duration::from_millis(delays.next_ms(50, 750)));
-            if child.try_wait().unwrap().is_none() {
-                child.kill().unwrap(); // SIGKILL on Unix
-                kills += 1;
-            }
-        }
-        let status = child.wait_with_output().unwrap();
+        let args: Vec<&str> = ARGS.iter().copied().chain(["--out", "killed"]).collect();
+        let delay = (kills < 8).then(|| delays.next_ms(50, 750));
+        let (status, was_killed) = run_maybe_killed(&args, dir.path(), delay);
+        kills += usize::from(was_killed);
         for (path, bytes) in run_files(&killed) {
             let first = seen_finished.entry(path.clone()).or_insert(bytes.clone());
             assert_eq!(

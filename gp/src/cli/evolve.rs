@@ -111,12 +111,7 @@ impl Observer for Progress {
 }
 
 pub fn run(a: EvolveArgs) -> anyhow::Result<ExitCode> {
-    if let Some(t) = a.threads {
-        anyhow::ensure!(t >= 1, "--threads must be at least 1");
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(t)
-            .build_global()?;
-    }
+    super::use_threads(a.threads)?;
     let (record, out_dir, progress) = match &a.resume {
         Some(dir) => {
             let options = RunOptions {

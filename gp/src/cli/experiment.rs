@@ -63,12 +63,7 @@ fn parse_shard(text: &str) -> anyhow::Result<Selection> {
 }
 
 pub fn run(a: ExperimentArgs) -> anyhow::Result<ExitCode> {
-    if let Some(t) = a.threads {
-        anyhow::ensure!(t >= 1, "--threads must be at least 1");
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(t)
-            .build_global()?;
-    }
+    super::use_threads(a.threads)?;
     let selection = match (&a.shard, a.only_index) {
         (Some(s), _) => parse_shard(s)?,
         (None, Some(i)) => Selection::Index(i),

@@ -68,6 +68,17 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
 }
 
 /// Prints a JSON value on one line.
+/// Sizes rayon's global pool for `--threads T` (default: all cores). Results never depend on it.
+fn use_threads(threads: Option<usize>) -> anyhow::Result<()> {
+    if let Some(t) = threads {
+        anyhow::ensure!(t >= 1, "--threads must be at least 1");
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(t)
+            .build_global()?;
+    }
+    Ok(())
+}
+
 fn print_json(value: &serde_json::Value) {
     println!("{value}");
 }

@@ -3,8 +3,8 @@
 #![allow(dead_code, reason = "each test binary uses a different subset")]
 
 use std::path::Path;
-use std::process::{Command, Output};
-use std::time::{SystemTime, UNIX_EPOCH};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use serde_json::Value;
 
@@ -15,6 +15,28 @@ pub fn servogp(args: &[&str], cwd: &Path) -> Output {
         .current_dir(cwd)
         .output()
         .expect("servogp runs")
+}
+
+/// Starts `servogp args` in `cwd` and, given a delay, kills it with SIGKILL
+/// after that many milliseconds unless it has exited. Returns its output
+/// (stdout discarded) and whether it was killed.
+pub fn run_maybe_killed(args: &[&str], cwd: &Path, kill_after_ms: Option<u64>) -> (Output, bool) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_servogp"))
+        .args(args)
+        .current_dir(cwd)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("servogp starts");
+    let mut killed = false;
+    if let Some(ms) = kill_after_ms {
+        std::thread::sleep(Duration::from_millis(ms));
+        if child.try_wait().expect("child status").is_none() {
+            child.kill().expect("SIGKILL"); // SIGKILL on Unix
+            killed = true;
+        }
+    }
+    (child.wait_with_output().expect("servogp ends"), killed)
 }
 
 /// A run directory's run.json without the machine-dependent `timing` object.
