@@ -1,37 +1,45 @@
-//! Writes the fixed tree corpus of `servogp bench` (`gp/bench/corpus.sexp`).
+//! Writes the fixed tree corpora of `servogp bench`.
 //!
-//! The corpus must be committed and never regenerated silently, so that
-//! benchmark figures from different commits measure the same work. It holds
-//! every fifth individual of generations 0 and 100 of the NA02 run with seed 1
-//! (population 1000), one s-expression per line, generation 0 first, so it
-//! mixes the small random trees of the start with the grown trees of a run in
-//! progress. Run: `cargo run --release -p gp --example bench_corpus [OUT]`.
+//! The corpora must be committed and never regenerated silently, so that
+//! benchmark figures from different commits measure the same work. Both come
+//! from the default run (NA02, seed 1, population 1000), one s-expression per
+//! line:
+//!
+//! - `early` (the default), `gp/bench/corpus.sexp`: every fifth individual of
+//!   generations 0 and 100, generation 0 first, so it mixes the small random
+//!   trees of the start with the grown trees of a run in progress;
+//! - `late`, `gp/bench/late.sexp`: every tenth individual of generation 450,
+//!   the large trees where a full run spends most of its time.
+//!
+//! Run: `cargo run --release -p gp --example bench_corpus [early|late] [OUT]`.
 
 use std::io::Write;
 
+use anyhow::bail;
 use gp::config::RunConfig;
 use gp::engine::{Engine, NoObserver};
 use gp::evaluate::{EvalEngine, SimEvaluator};
 use gp::sim::Scenario;
 
-/// Generations whose populations are sampled.
-const GENERATIONS: [usize; 2] = [0, 100];
-/// Every how many individuals one is kept.
-const STRIDE: usize = 5;
-
 fn main() -> anyhow::Result<()> {
-    let out = std::env::args()
-        .nth(1)
-        .unwrap_or_else(|| "gp/bench/corpus.sexp".to_string());
+    let mut args = std::env::args().skip(1);
+    let which = args.next().unwrap_or_else(|| "early".to_string());
+    // (generations sampled, keep one individual in `stride`, default file)
+    let (generations, stride, default_out): (&[usize], usize, &str) = match which.as_str() {
+        "early" => (&[0, 100], 5, "gp/bench/corpus.sexp"),
+        "late" => (&[450], 10, "gp/bench/late.sexp"),
+        other => bail!("unknown corpus {other:?}: expected early or late"),
+    };
+    let out = args.next().unwrap_or_else(|| default_out.to_string());
     let config = RunConfig::default();
     let evaluator = SimEvaluator::new(Scenario::new(&config.servo)?, EvalEngine::Jit);
     let mut engine = Engine::new(config.gp.clone(), 1)?;
     let mut lines = Vec::new();
-    let last = *GENERATIONS.iter().max().expect("non-empty");
+    let last = *generations.iter().max().expect("non-empty");
     for generation in 0..=last {
         engine.step(&evaluator, &mut NoObserver);
-        if GENERATIONS.contains(&generation) {
-            for individual in engine.population().iter().step_by(STRIDE) {
+        if generations.contains(&generation) {
+            for individual in engine.population().iter().step_by(stride) {
                 lines.push(individual.tree.to_string());
             }
             eprintln!("generation {generation}: {} trees so far", lines.len());

@@ -16,7 +16,8 @@
 //!   and simulated alone by the scalar loop [`crate::sim::simulate`].
 //! - [`EvalEngine::Jit`], the default and the fast path: the batch's distinct
 //!   canonical trees not already in the [`FitnessCache`] are compiled by
-//!   Cranelift, [`LANES`] per JIT module (the modules of one batch compile in
+//!   Cranelift, [`LANES`] per JIT module as pair functions (two trees, two
+//!   loops, one `f64x2` function; the modules of one batch compile in
 //!   parallel and are freed as soon as their trees are simulated), and
 //!   simulated [`LANES`] at a time by the lockstep plant of [`crate::lanes`].
 //!   A tree the JIT rejects is interpreted instead (same bits).
@@ -26,13 +27,13 @@ use std::collections::hash_map::Entry;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use codegen::jit::{JitBatch, JitController};
+use codegen::jit::{JitBatch, JitController, PairBatch, PairController};
 use codegen::{Controller, Interpreter, Signals, Tree};
 use rayon::prelude::*;
 
 use crate::cache::{DEFAULT_CACHE_BYTES, FitnessCache, TreeKey};
 use crate::engine::Evaluator;
-use crate::lanes::{LANES, simulate_lanes};
+use crate::lanes::{LANES, LaneControllers, simulate_group, simulate_lanes};
 use crate::sim::{Outcome, Scenario, TraceRow, simulate, simulate_traced};
 
 /// Which controller back end runs the trees.
@@ -327,30 +328,73 @@ pub fn simulate_fastest_parallel<T: std::borrow::Borrow<Tree> + Sync>(
     parts.into_iter().flatten().collect()
 }
 
-/// Compiles up to [`LANES`] trees into one JIT module and simulates them in lockstep.
+/// Compiles up to [`LANES`] trees into one JIT module, as pair functions
+/// (an odd last tree paired with itself, its second root then costing
+/// nothing), and simulates them in lockstep.
 fn simulate_chunk(scn: &Scenario, trees: &[&Tree]) -> Vec<Outcome> {
-    match JitBatch::compile(trees) {
+    // Consecutive trees: pairing by shared subtrees measured no faster.
+    let lanes: Vec<[usize; 2]> = (0..trees.len())
+        .step_by(2)
+        .map(|i| [i, (i + 1).min(trees.len() - 1)])
+        .collect();
+    let pairs: Vec<[&Tree; 2]> = lanes.iter().map(|&[i, j]| [trees[i], trees[j]]).collect();
+    match PairBatch::compile(&pairs) {
         Ok(batch) => {
-            let mut controllers: Vec<LaneController<'_>> = batch
-                .functions()
-                .map(|f| LaneController::Jit(f.controller()))
-                .collect();
-            simulate_lanes(scn, &mut controllers)
+            let mut group = PairedLanes {
+                pairs: (0..batch.len()).map(|p| batch.controller(p)).collect(),
+                lanes,
+                count: trees.len(),
+            };
+            simulate_group(scn, &mut group)
         }
-        Err(_) => {
-            // Some tree is beyond the JIT (e.g. its node limit): interpret the
-            // trees it rejects, compile the others one by one.
-            let singles: Vec<Option<JitBatch>> =
-                trees.iter().map(|t| JitBatch::compile(&[t]).ok()).collect();
-            let mut controllers: Vec<LaneController<'_>> = trees
-                .iter()
-                .zip(&singles)
-                .map(|(t, b)| match b {
-                    Some(batch) => LaneController::Jit(batch.function(0).controller()),
-                    None => LaneController::Interp(Interpreter::new(t)),
-                })
-                .collect();
-            simulate_lanes(scn, &mut controllers)
+        Err(_) => simulate_singles(scn, trees),
+    }
+}
+
+/// Trees beyond the pair JIT (e.g. its node limit): each compiled alone, or
+/// interpreted where the JIT rejects it, and simulated in lockstep.
+fn simulate_singles(scn: &Scenario, trees: &[&Tree]) -> Vec<Outcome> {
+    let singles: Vec<Option<JitBatch>> =
+        trees.iter().map(|t| JitBatch::compile(&[t]).ok()).collect();
+    let mut controllers: Vec<LaneController<'_>> = trees
+        .iter()
+        .zip(&singles)
+        .map(|(t, b)| match b {
+            Some(batch) => LaneController::Jit(batch.function(0).controller()),
+            None => LaneController::Interp(Interpreter::new(t)),
+        })
+        .collect();
+    simulate_lanes(scn, &mut controllers)
+}
+
+/// Lanes run by pair functions: pair `p` drives lanes `lanes[p]` (both the
+/// same lane for a tree paired with itself).
+struct PairedLanes<'a> {
+    pairs: Vec<PairController<'a>>,
+    lanes: Vec<[usize; 2]>,
+    count: usize,
+}
+
+impl LaneControllers for PairedLanes<'_> {
+    fn lanes(&self) -> usize {
+        self.count
+    }
+
+    fn reset(&mut self) {
+        self.pairs.iter_mut().for_each(PairController::reset);
+    }
+
+    #[inline]
+    fn step(&mut self, inputs: &[Signals], done: &[bool], outputs: &mut [f64]) {
+        for (pair, &[i, j]) in self.pairs.iter_mut().zip(&self.lanes) {
+            if done[i] && done[j] {
+                continue;
+            }
+            let [x, y] = pair.step([&inputs[i], &inputs[j]]);
+            outputs[i] = x;
+            if j != i {
+                outputs[j] = y;
+            }
         }
     }
 }

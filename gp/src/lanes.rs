@@ -275,6 +275,38 @@ impl<const L: usize> LanePlant<L> {
     }
 }
 
+/// The controllers of up to [`LANES`] lanes, stepped together once per
+/// control cycle (so that one compiled function can serve several lanes).
+pub trait LaneControllers {
+    /// Number of lanes.
+    fn lanes(&self) -> usize;
+    /// Back to cycle 0 (zero delay state) on every lane.
+    fn reset(&mut self);
+    /// One control cycle: sets `outputs[lane]` from `inputs[lane]` for every
+    /// lane not `done` (a done lane's output may be computed anyway; it is
+    /// ignored, and its inputs are stale).
+    fn step(&mut self, inputs: &[Signals], done: &[bool], outputs: &mut [f64]);
+}
+
+impl<C: Controller> LaneControllers for [C] {
+    fn lanes(&self) -> usize {
+        self.len()
+    }
+
+    fn reset(&mut self) {
+        self.iter_mut().for_each(|c| c.reset());
+    }
+
+    #[inline]
+    fn step(&mut self, inputs: &[Signals], done: &[bool], outputs: &mut [f64]) {
+        for (lane, controller) in self.iter_mut().enumerate() {
+            if !done[lane] {
+                outputs[lane] = controller.step(&inputs[lane]);
+            }
+        }
+    }
+}
+
 /// Simulates every controller on `scn` (resetting each first), [`LANES`] at a
 /// time in lockstep; the outcomes are bit-identical to [`crate::sim::simulate`].
 pub fn simulate_lanes<C: Controller>(scn: &Scenario, controllers: &mut [C]) -> Vec<Outcome> {
@@ -290,9 +322,23 @@ pub fn simulate_lanes_with<C: Controller>(
     let in_window = window_mask(scn);
     let mut outcomes = Vec::with_capacity(controllers.len());
     for chunk in controllers.chunks_mut(LANES) {
-        outcomes.extend(run_chunk::<LANES, C>(scn, &in_window, chunk, kernel));
+        outcomes.extend(run_chunk::<LANES, _>(scn, &in_window, chunk, kernel));
     }
     outcomes
+}
+
+/// Simulates one group of at most [`LANES`] lanes in lockstep (resetting
+/// it first); outcome `i` is lane `i`'s, bit-identical to
+/// [`crate::sim::simulate`] of that lane's controller.
+///
+/// # Panics
+/// If the group has more than [`LANES`] lanes.
+pub fn simulate_group<G: LaneControllers + ?Sized>(scn: &Scenario, group: &mut G) -> Vec<Outcome> {
+    assert!(
+        group.lanes() <= LANES,
+        "a lane group holds at most {LANES} lanes"
+    );
+    run_chunk::<LANES, G>(scn, &window_mask(scn), group, Kernel::detect())
 }
 
 /// Whether sample k counts in the fitness, k = 0..=K.
@@ -305,13 +351,13 @@ fn window_mask(scn: &Scenario) -> Vec<bool> {
 }
 
 /// The closed loop of [`crate::sim`] for up to L controllers at once.
-fn run_chunk<const L: usize, C: Controller>(
+fn run_chunk<const L: usize, G: LaneControllers + ?Sized>(
     scn: &Scenario,
     in_window: &[bool],
-    controllers: &mut [C],
+    controllers: &mut G,
     kernel: Kernel,
 ) -> Vec<Outcome> {
-    let lanes = controllers.len();
+    let lanes = controllers.lanes();
     debug_assert!(lanes <= L);
     let params = scn.params();
     let control_period = params.clock.control_period;
@@ -327,14 +373,17 @@ fn run_chunk<const L: usize, C: Controller>(
     let mut scores = vec![Score::new(); lanes];
     let mut applied = vec![0.0; lanes];
     let mut done: Vec<Option<Outcome>> = vec![None; lanes];
+    let mut stopped = vec![false; lanes];
     let mut active = lanes;
     let mut force = [0.0; L];
-    controllers.iter_mut().for_each(|c| c.reset());
+    let mut inputs = vec![Signals::default(); lanes];
+    let mut raw = vec![0.0; lanes];
+    controllers.reset();
 
     for (k, &r_k) in reference.iter().enumerate().take(scn.cycles()) {
         let windowed = in_window[k];
         for lane in 0..lanes {
-            if done[lane].is_some() {
+            if stopped[lane] {
                 continue;
             }
             let (p, v, a) = (
@@ -346,15 +395,23 @@ fn run_chunk<const L: usize, C: Controller>(
             if windowed {
                 scores[lane].add_error(r_k, p);
             }
-            let raw = controllers[lane].step(&Signals {
+            inputs[lane] = Signals {
                 r: r_k,
                 c: applied[lane],
                 p: reading.p,
                 v: reading.v,
                 a: reading.a,
-            });
+            };
+        }
+        controllers.step(&inputs, &stopped, &mut raw);
+        for lane in 0..lanes {
+            if stopped[lane] {
+                continue;
+            }
+            let raw = raw[lane];
             if !raw.is_finite() {
                 done[lane] = Some(Outcome::invalid(scores[lane].zero_crossings()));
+                stopped[lane] = true;
                 force[lane] = 0.0;
                 active -= 1;
                 continue;

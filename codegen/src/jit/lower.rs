@@ -1,4 +1,5 @@
-//! Translation of one controller tree into a Cranelift function body.
+//! Translation of one controller tree, or of a pair of trees, into a
+//! Cranelift function body.
 //!
 //! The generated code must be bit-identical to the reference interpreter, so
 //! every node becomes exactly the operation `interp.rs` performs, with the
@@ -27,8 +28,14 @@
 //! bitwise) to one already emitted reuses its value: evolved trees repeat
 //! subtrees, often around `sin`, the costliest node. Under strict semantics
 //! such a subtree is a pure function of the cycle's inputs, so the result
-//! bits cannot change; subtrees holding a `U` are always emitted, since each
-//! `U` owns its delay slot.
+//! bits cannot change; in a single tree's function, subtrees holding a `U`
+//! are always emitted, since each `U` owns its (visible) delay slot.
+//!
+//! A pair function (`lower_pair`) runs two trees on two closed loops with
+//! `f64x2` values, lane i for loop i: the two trees are lowered as one DAG,
+//! sharing every repeated subtree, delays included. The vector operations
+//! are the scalar ones lane by lane (same operand order, loads through
+//! `i64x2`), so each lane keeps the interpreter's bits.
 
 use std::collections::HashMap;
 
@@ -184,9 +191,21 @@ fn mix(mut x: u64) -> u64 {
     x ^ (x >> 31)
 }
 
+/// How many closed loops one compiled function serves.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Width {
+    /// One tree on one loop: `f64` values, the public [`super::JitBatch`] ABI.
+    Scalar,
+    /// Two trees on two loops at once: `f64x2` values, lane `i` for loop `i`.
+    Pair,
+}
+
 /// Builds the body of `func` (whose signature is already the controller
 /// ABI) from `tree`. `sin` must be a reference to `ops::sin_extern` imported
 /// into `func`; `target` describes the module's target.
+///
+/// Only delay-free subtrees are shared: the state buffer keeps one slot per
+/// `U` node in prefix order, the interpreter's layout, which callers see.
 pub(super) fn lower_tree(
     tree: &Tree,
     func: &mut Function,
@@ -194,8 +213,62 @@ pub(super) fn lower_tree(
     sin: FuncRef,
     target: TargetFrontendConfig,
 ) {
-    let nodes = tree.nodes();
+    lower_forest(&[tree], Width::Scalar, func, builder_context, sin, target);
+}
+
+/// Builds the body of a pair function (`super::pair`'s ABI) computing both
+/// trees, each on both lanes, as one expression DAG over `f64x2`: lane 0
+/// of the output is the first tree's value for loop 0, lane 1 the second
+/// tree's for loop 1.
+///
+/// Every subtree that occurs more than once in the pair is computed once,
+/// delays included: under strict semantics two identical subtrees see the
+/// same inputs from cycle 0 on, so their `U` nodes hold the same state and
+/// the values are equal bit for bit. A subtree of only one tree is also
+/// computed on the other lane, where its value is unused; that costs no
+/// more than the scalar operation and has no effect, because a node's only
+/// effect is on its own delay slot.
+pub(super) fn lower_pair(
+    trees: [&Tree; 2],
+    func: &mut Function,
+    builder_context: &mut FunctionBuilderContext,
+    sin: FuncRef,
+    target: TargetFrontendConfig,
+) {
+    lower_forest(&trees, Width::Pair, func, builder_context, sin, target);
+}
+
+/// Signals read by any of `trees`, in canonical order.
+fn signals_used(trees: &[&Tree]) -> Vec<Signal> {
+    let mut used: Vec<Signal> = trees.iter().flat_map(|t| t.signals_used()).collect();
+    used.sort();
+    used.dedup();
+    used
+}
+
+/// Lowers the trees of a forest (one for [`Width::Scalar`], two for
+/// [`Width::Pair`]) into `func`.
+fn lower_forest(
+    trees: &[&Tree],
+    width: Width,
+    func: &mut Function,
+    builder_context: &mut FunctionBuilderContext,
+    sin: FuncRef,
+    target: TargetFrontendConfig,
+) {
+    // The trees side by side in one prefix array: tree t starts at roots[t].
+    let mut nodes: Vec<Node> = Vec::with_capacity(trees.iter().map(|t| t.len()).sum());
+    let mut roots = Vec::with_capacity(trees.len());
+    for tree in trees {
+        roots.push(nodes.len());
+        nodes.extend_from_slice(tree.nodes());
+    }
+    let nodes = &nodes[..];
     let layout = Layout::new(nodes);
+    let (value_type, bits_type, slot_bytes) = match width {
+        Width::Scalar => (types::F64, types::I64, SLOT_BYTES),
+        Width::Pair => (types::F64X2, types::I64X2, 2 * SLOT_BYTES),
+    };
 
     let mut b = FunctionBuilder::new(func, builder_context);
     let entry = b.create_block();
@@ -205,22 +278,54 @@ pub(super) fn lower_tree(
     let inputs_ptr = b.block_params(entry)[0];
     let state_ptr = b.block_params(entry)[1];
     let flags = MemFlagsData::trusted();
+    let load = |b: &mut FunctionBuilder, base: Value, offset: i32| {
+        let bits = b.ins().load(bits_type, flags, base, offset);
+        b.ins().bitcast(value_type, MemFlagsData::new(), bits)
+    };
 
-    // Each used input is loaded once, at entry.
+    // Each used input is loaded once, at entry (a pair's inputs are
+    // interleaved: signal s of loop i at index 2s + i).
     let mut input_values: [Option<Value>; 5] = [None; 5];
-    for signal in tree.signals_used() {
-        let offset = (signal.index() * SLOT_BYTES) as i32;
-        let bits = b.ins().load(types::I64, flags, inputs_ptr, offset);
-        input_values[signal.index()] = Some(b.ins().bitcast(types::F64, MemFlagsData::new(), bits));
+    for signal in signals_used(trees) {
+        let offset = (signal.index() * slot_bytes) as i32;
+        input_values[signal.index()] = Some(load(&mut b, inputs_ptr, offset));
     }
 
+    // Constants are kept symbolic and materialized by each consumer.
+    let materialize = |b: &mut FunctionBuilder, c: f64| match width {
+        Width::Scalar => b.ins().f64const(c),
+        Width::Pair => {
+            let bytes: Vec<u8> = [c, c].iter().flat_map(|x| x.to_le_bytes()).collect();
+            let handle = b.func.dfg.constants.insert(bytes.into());
+            b.ins().vconst(types::F64X2, handle)
+        }
+    };
+    // `if mask { x } else { y }`, lane by lane.
+    let choose = |b: &mut FunctionBuilder, mask: Value, x: Value, y: Value| match width {
+        Width::Scalar => b.ins().select(mask, x, y),
+        Width::Pair => {
+            let mask = b.ins().bitcast(types::F64X2, MemFlagsData::new(), mask);
+            b.ins().bitselect(mask, x, y)
+        }
+    };
+
+    // Which loops need each node's value (bit t: tree t holds the subtree),
+    // so that a sine only one tree holds is computed on that lane alone.
+    let lanes_needed = match width {
+        Width::Scalar => Vec::new(),
+        Width::Pair => lanes_needed(nodes, &layout, &roots),
+    };
+
     let mut results: Vec<Operand> = vec![Operand::Const(0.0); nodes.len()];
-    // Emitted delay-free operator subtrees by hash: a later identical one
-    // reuses the value instead of computing it again (strict semantics make
-    // a delay-free subtree a pure function of this cycle's inputs, and the
-    // same operations on the same operands give the same bits).
+    // Emitted operator subtrees by hash: a later identical one reuses the
+    // value instead of computing it again (strict semantics make such a
+    // subtree a pure function of this cycle's inputs and its own delays'
+    // history, and the same operations on the same operands give the same
+    // bits). A single tree shares only delay-free subtrees, so that its
+    // state keeps the interpreter's one slot per `U`.
     let mut emitted: HashMap<u64, Vec<u32>> = HashMap::new();
-    let reusable = |i: usize| nodes[i].arity() > 0 && !layout.has_delay[i];
+    let reusable =
+        |i: usize| nodes[i].arity() > 0 && (width == Width::Pair || !layout.has_delay[i]);
     let mut stack: Vec<Frame> = Vec::new();
     let push = |stack: &mut Vec<Frame>, node: u32| {
         let arity = nodes[node as usize].arity();
@@ -231,93 +336,181 @@ pub(super) fn lower_tree(
             next: 0,
         });
     };
-    push(&mut stack, 0);
-    while let Some(top) = stack.last_mut() {
-        if top.next < top.arity {
-            let child = top.order[top.next as usize];
-            top.next += 1;
-            let c = child as usize;
-            if reusable(c) {
-                let earlier = emitted.get(&layout.hash[c]).and_then(|candidates| {
-                    candidates
-                        .iter()
-                        .find(|&&m| layout.same_subtree(nodes, m as usize, c))
-                });
-                if let Some(&m) = earlier {
-                    results[c] = results[m as usize];
-                    continue;
-                }
-            }
-            push(&mut stack, child);
+    for &root in &roots {
+        if reusable(root)
+            && let Some(m) = find_emitted(&emitted, &layout, nodes, root)
+        {
+            results[root] = results[m];
             continue;
         }
-        let node = top.node as usize;
-        stack.pop();
+        push(&mut stack, root as u32);
+        while let Some(top) = stack.last_mut() {
+            if top.next < top.arity {
+                let child = top.order[top.next as usize];
+                top.next += 1;
+                let c = child as usize;
+                if reusable(c)
+                    && let Some(m) = find_emitted(&emitted, &layout, nodes, c)
+                {
+                    results[c] = results[m];
+                    continue;
+                }
+                push(&mut stack, child);
+                continue;
+            }
+            let node = top.node as usize;
+            stack.pop();
 
-        // Children in their natural (left-to-right) order.
-        let [first, second, third] = layout.children(node, nodes[node].arity());
-        let operand = |b: &mut FunctionBuilder, i: usize| match results[i] {
-            Operand::Value(v) => v,
-            Operand::Const(c) => b.ins().f64const(c),
-        };
-        let result = match nodes[node] {
-            Node::Const(c) => Operand::Const(c),
-            Node::Input(s) => Operand::Value(input_value(&input_values, s)),
-            Node::Add | Node::Sub | Node::Mul | Node::Div => {
-                let x = operand(&mut b, first);
-                let y = operand(&mut b, second);
-                Operand::Value(match nodes[node] {
-                    Node::Add => b.ins().fadd(x, y),
-                    Node::Sub => b.ins().fsub(x, y),
-                    Node::Mul => b.ins().fmul(x, y),
-                    _ => {
-                        // ops::div: `if y == 0 { 0.0 } else { x / y }`.
-                        let quotient = b.ins().fdiv(x, y);
-                        let zero = b.ins().f64const(0.0);
-                        let divisor_is_zero = b.ins().fcmp(FloatCC::Equal, y, zero);
-                        b.ins().select(divisor_is_zero, zero, quotient)
-                    }
-                })
+            // Children in their natural (left-to-right) order.
+            let [first, second, third] = layout.children(node, nodes[node].arity());
+            let operand = |b: &mut FunctionBuilder, i: usize| match results[i] {
+                Operand::Value(v) => v,
+                Operand::Const(c) => materialize(b, c),
+            };
+            let result = match nodes[node] {
+                Node::Const(c) => Operand::Const(c),
+                Node::Input(s) => Operand::Value(input_value(&input_values, s)),
+                Node::Add | Node::Sub | Node::Mul | Node::Div => {
+                    let x = operand(&mut b, first);
+                    let y = operand(&mut b, second);
+                    Operand::Value(match nodes[node] {
+                        Node::Add => b.ins().fadd(x, y),
+                        Node::Sub => b.ins().fsub(x, y),
+                        Node::Mul => b.ins().fmul(x, y),
+                        _ => {
+                            // ops::div: `if y == 0 { 0.0 } else { x / y }`.
+                            let quotient = b.ins().fdiv(x, y);
+                            let zero = materialize(&mut b, 0.0);
+                            let divisor_is_zero = b.ins().fcmp(FloatCC::Equal, y, zero);
+                            choose(&mut b, divisor_is_zero, zero, quotient)
+                        }
+                    })
+                }
+                Node::If => {
+                    // ops::if_positive: `if a > 0 { b } else { c }`, NaN gives c.
+                    let condition = operand(&mut b, first);
+                    let then_value = operand(&mut b, second);
+                    let else_value = operand(&mut b, third);
+                    let zero = materialize(&mut b, 0.0);
+                    let positive = b.ins().fcmp(FloatCC::GreaterThan, condition, zero);
+                    Operand::Value(choose(&mut b, positive, then_value, else_value))
+                }
+                Node::Sin => {
+                    let x = operand(&mut b, first);
+                    Operand::Value(match width {
+                        Width::Scalar => call_sin(&mut b, sin, x),
+                        // Lanes whose loop does not need the value get a
+                        // copy of the other lane's (never used).
+                        Width::Pair => match lanes_needed[node] {
+                            0b01 | 0b10 => {
+                                let lane = lanes_needed[node] >> 1;
+                                let x = b.ins().extractlane(x, lane);
+                                let y = call_sin(&mut b, sin, x);
+                                b.ins().splat(types::F64X2, y)
+                            }
+                            _ => {
+                                let x0 = b.ins().extractlane(x, 0);
+                                let x1 = b.ins().extractlane(x, 1);
+                                let y0 = call_sin(&mut b, sin, x0);
+                                let y1 = call_sin(&mut b, sin, x1);
+                                let y = b.ins().scalar_to_vector(types::F64X2, y0);
+                                b.ins().insertlane(y, y1, 1)
+                            }
+                        },
+                    })
+                }
+                Node::Delay => {
+                    // Output the slot's old value, then store the child's value.
+                    let offset = (layout.slot[node] as usize * slot_bytes) as i32;
+                    let x = operand(&mut b, first);
+                    let old = load(&mut b, state_ptr, offset);
+                    b.ins().store(flags, x, state_ptr, offset);
+                    Operand::Value(old)
+                }
+            };
+            results[node] = result;
+            if reusable(node) {
+                emitted
+                    .entry(layout.hash[node])
+                    .or_default()
+                    .push(node as u32);
             }
-            Node::If => {
-                // ops::if_positive: `if a > 0 { b } else { c }`, NaN gives c.
-                let condition = operand(&mut b, first);
-                let then_value = operand(&mut b, second);
-                let else_value = operand(&mut b, third);
-                let zero = b.ins().f64const(0.0);
-                let positive = b.ins().fcmp(FloatCC::GreaterThan, condition, zero);
-                Operand::Value(b.ins().select(positive, then_value, else_value))
-            }
-            Node::Sin => {
-                let x = operand(&mut b, first);
-                let call = b.ins().call(sin, &[x]);
-                Operand::Value(b.inst_results(call)[0])
-            }
-            Node::Delay => {
-                // Output the slot's old value, then store the child's value.
-                let offset = (layout.slot[node] as usize * SLOT_BYTES) as i32;
-                let x = operand(&mut b, first);
-                let bits = b.ins().load(types::I64, flags, state_ptr, offset);
-                let old = b.ins().bitcast(types::F64, MemFlagsData::new(), bits);
-                b.ins().store(flags, x, state_ptr, offset);
-                Operand::Value(old)
-            }
-        };
-        results[node] = result;
-        if reusable(node) {
-            emitted
-                .entry(layout.hash[node])
-                .or_default()
-                .push(node as u32);
         }
     }
 
-    let output = match results[0] {
-        Operand::Value(v) => v,
-        Operand::Const(c) => b.ins().f64const(c),
-    };
-    b.ins().return_(&[output]);
+    match width {
+        Width::Scalar => {
+            let output = match results[roots[0]] {
+                Operand::Value(v) => v,
+                Operand::Const(c) => b.ins().f64const(c),
+            };
+            b.ins().return_(&[output]);
+        }
+        Width::Pair => {
+            // Lane i of tree i's value goes to out[i].
+            let out_ptr = b.block_params(entry)[2];
+            for (lane, &root) in roots.iter().enumerate() {
+                let value = match results[root] {
+                    Operand::Value(v) => b.ins().extractlane(v, lane as u8),
+                    Operand::Const(c) => b.ins().f64const(c),
+                };
+                b.ins()
+                    .store(flags, value, out_ptr, (lane * SLOT_BYTES) as i32);
+            }
+            b.ins().return_(&[]);
+        }
+    }
     b.finalize(target);
+}
+
+/// For every node of the forest, a bit per tree (bit t for the tree rooted
+/// at `roots[t]`) that holds a subtree identical to the node's.
+fn lanes_needed(nodes: &[Node], layout: &Layout, roots: &[usize]) -> Vec<u8> {
+    let mut first_seen: HashMap<u64, Vec<u32>> = HashMap::new();
+    let mut class = vec![0u32; nodes.len()];
+    let mut needed = vec![0u8; nodes.len()];
+    for (t, &root) in roots.iter().enumerate() {
+        let end = layout.end[root] as usize;
+        for (i, class) in class.iter_mut().enumerate().take(end).skip(root) {
+            let candidates = first_seen.entry(layout.hash[i]).or_default();
+            let representative = match candidates
+                .iter()
+                .find(|&&m| layout.same_subtree(nodes, m as usize, i))
+            {
+                Some(&m) => m,
+                None => {
+                    candidates.push(i as u32);
+                    i as u32
+                }
+            };
+            *class = representative;
+            needed[representative as usize] |= 1 << t;
+        }
+    }
+    (0..nodes.len())
+        .map(|i| needed[class[i] as usize])
+        .collect()
+}
+
+/// An emitted subtree identical to the one at `node`, if any.
+fn find_emitted(
+    emitted: &HashMap<u64, Vec<u32>>,
+    layout: &Layout,
+    nodes: &[Node],
+    node: usize,
+) -> Option<usize> {
+    emitted.get(&layout.hash[node]).and_then(|candidates| {
+        candidates
+            .iter()
+            .map(|&m| m as usize)
+            .find(|&m| layout.same_subtree(nodes, m, node))
+    })
+}
+
+/// A call of the imported sine on `x`.
+fn call_sin(b: &mut FunctionBuilder, sin: FuncRef, x: Value) -> Value {
+    let call = b.ins().call(sin, &[x]);
+    b.inst_results(call)[0]
 }
 
 /// The entry-block value of an input the tree reads.

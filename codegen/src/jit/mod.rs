@@ -15,7 +15,9 @@
 //! ```
 //!
 //! where `state[j]` is the delay slot of the `j`-th `U` node in prefix order,
-//! the same numbering as the interpreter's. Callers never see these
+//! the same numbering as the interpreter's. [`PairBatch`] compiles pairs of
+//! trees into functions that step two closed loops at once (see there).
+//! Callers never see these
 //! pointers: [`CompiledFn`] borrows its batch and is `Send + Sync`, and each
 //! [`JitController`] owns its state buffer, so a batch compiled on one thread
 //! can be simulated from many (rayon) threads at once:
@@ -176,7 +178,9 @@ impl JitBatch {
 
     /// Compiles `trees`; function `i` of the batch is `trees[i]`.
     pub fn compile_with(trees: &[&Tree], options: &JitOptions) -> Result<JitBatch, JitError> {
-        compile_batch(trees, options, false, |_, _| {})
+        let units: Vec<Unit<'_>> = trees.iter().map(|&t| Unit::Single(t)).collect();
+        let code = compile_units(&units, options, false, |_, _| {})?;
+        Ok(JitBatch { code })
     }
 
     /// Number of compiled functions.
@@ -223,7 +227,18 @@ pub fn compile_one(tree: &Tree) -> Result<JitBatch, JitError> {
 /// no fused multiply-add is ever emitted.
 pub fn disassemble(tree: &Tree, options: &JitOptions) -> Result<String, JitError> {
     let mut listing = String::new();
-    compile_batch(&[tree], options, true, |_, ctx| {
+    compile_units(&[Unit::Single(tree)], options, true, |_, ctx| {
+        if let Some(text) = ctx.compiled_code().and_then(|c| c.vcode.as_ref()) {
+            listing.push_str(text);
+        }
+    })?;
+    Ok(listing)
+}
+
+/// Like [`disassemble`], for the pair function of `trees` ([`PairBatch`]).
+pub fn disassemble_pair(trees: [&Tree; 2], options: &JitOptions) -> Result<String, JitError> {
+    let mut listing = String::new();
+    compile_units(&[Unit::Pair(trees)], options, true, |_, ctx| {
         if let Some(text) = ctx.compiled_code().and_then(|c| c.vcode.as_ref()) {
             listing.push_str(text);
         }
@@ -310,38 +325,155 @@ impl Controller for JitController<'_> {
     }
 }
 
-/// Compiles a batch, calling `inspect(i, ctx)` after function `i` is compiled
-/// (while `ctx` still holds its compiled code, with its listing if `listing`).
-fn compile_batch(
-    trees: &[&Tree],
+/// Native code for pairs of trees: each pair is one function that runs both
+/// controllers at once, on two closed loops, with `f64x2` arithmetic.
+///
+/// This is the fitness evaluator's form: subtrees the two trees share are
+/// computed once for both loops (GP trees of one generation share much of
+/// their code), and every other operation costs what its scalar form costs.
+/// Each loop's output is bit-identical to the [`Interpreter`](crate::Interpreter)
+/// running its tree alone (the tests check this). The delay state is
+/// internal: two values per `U` node of the pair, with a `U` subtree that
+/// occurs twice using only the first one's slot.
+pub struct PairBatch {
+    code: native::NativeCode,
+}
+
+impl fmt::Debug for PairBatch {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("PairBatch")
+            .field("pairs", &self.len())
+            .finish()
+    }
+}
+
+impl PairBatch {
+    /// Compiles each pair of trees into one function, all in one module.
+    pub fn compile(pairs: &[[&Tree; 2]]) -> Result<PairBatch, JitError> {
+        let units: Vec<Unit<'_>> = pairs.iter().map(|&p| Unit::Pair(p)).collect();
+        let code = compile_units(&units, &JitOptions::default(), false, |_, _| {})?;
+        Ok(PairBatch { code })
+    }
+
+    /// Number of compiled pairs.
+    pub fn len(&self) -> usize {
+        self.code.len()
+    }
+
+    /// True for a batch of no pairs.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The controllers of pair `i` with zeroed state.
+    ///
+    /// # Panics
+    /// If `i >= self.len()`.
+    pub fn controller(&self, i: usize) -> PairController<'_> {
+        let entry = self.code.entry(i).unwrap_or_else(|| {
+            panic!(
+                "JIT pair index {i} out of range for a batch of {}",
+                self.len()
+            )
+        });
+        PairController {
+            entry,
+            state: vec![0.0; 2 * entry.delay_slots()],
+        }
+    }
+}
+
+/// The two controllers of one compiled pair, with their delay state.
+#[derive(Clone)]
+pub struct PairController<'a> {
+    entry: native::Entry<'a>,
+    state: Vec<f64>,
+}
+
+impl fmt::Debug for PairController<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("PairController")
+            .field("delay_slots", &self.entry.delay_slots())
+            .finish()
+    }
+}
+
+impl PairController<'_> {
+    /// Back to cycle 0: every delay slot 0.
+    pub fn reset(&mut self) {
+        self.state.iter_mut().for_each(|s| *s = 0.0);
+    }
+
+    /// One control cycle of both loops: `inputs[i]` are loop i's signals;
+    /// returns `[first tree's output, second tree's output]`.
+    #[inline]
+    pub fn step(&mut self, inputs: [&Signals; 2]) -> [f64; 2] {
+        let [x, y] = inputs.map(Signals::as_array);
+        let mut interleaved = [0.0; 10];
+        for s in 0..5 {
+            interleaved[2 * s] = x[s];
+            interleaved[2 * s + 1] = y[s];
+        }
+        self.entry.call_pair(&interleaved, &mut self.state)
+    }
+}
+
+/// What one compiled function computes.
+#[derive(Clone, Copy)]
+enum Unit<'t> {
+    /// One tree, [`native::Abi::Single`].
+    Single(&'t Tree),
+    /// Two trees on two loops, [`native::Abi::Pair`].
+    Pair([&'t Tree; 2]),
+}
+
+impl<'t> Unit<'t> {
+    fn trees(&self) -> &[&'t Tree] {
+        match self {
+            Unit::Single(tree) => std::slice::from_ref(tree),
+            Unit::Pair(trees) => trees,
+        }
+    }
+}
+
+/// Compiles one function per unit into one module, calling
+/// `inspect(i, ctx)` after function `i` is compiled (while `ctx` still holds
+/// its compiled code, with its listing if `listing`).
+fn compile_units(
+    units: &[Unit<'_>],
     options: &JitOptions,
     listing: bool,
     mut inspect: impl FnMut(usize, &cranelift_codegen::Context),
-) -> Result<JitBatch, JitError> {
+) -> Result<native::NativeCode, JitError> {
     // Reject oversized trees before any memory is mapped.
-    for (index, tree) in trees.iter().enumerate() {
-        let limit = options.max_nodes.min(u32::MAX as usize);
-        if tree.len() > limit {
+    let limit = options.max_nodes.min(u32::MAX as usize);
+    for (index, unit) in units.iter().enumerate() {
+        let nodes: usize = unit.trees().iter().map(|t| t.len()).sum();
+        if nodes > limit {
             return Err(JitError::TreeTooLarge {
                 index,
-                nodes: tree.len(),
+                nodes,
                 limit,
             });
         }
-        let delays = tree.delay_count();
-        if delays > lower::MAX_DELAY_SLOTS {
+        let delays: usize = unit.trees().iter().map(|t| t.delay_count()).sum();
+        let delay_limit = lower::MAX_DELAY_SLOTS / unit.trees().len();
+        if delays > delay_limit {
             return Err(JitError::TooManyDelays {
                 index,
                 delays,
-                limit: lower::MAX_DELAY_SLOTS,
+                limit: delay_limit,
             });
         }
     }
 
+    let largest = units
+        .iter()
+        .map(|u| u.trees().iter().map(|t| t.len()).sum::<usize>())
+        .max()
+        .unwrap_or(0);
     let regalloc = match options.regalloc {
-        JitRegalloc::Auto if trees.iter().all(|t| t.len() <= SINGLE_PASS_MAX_NODES) => {
-            JitRegalloc::SinglePass
-        }
+        JitRegalloc::Auto if largest <= SINGLE_PASS_MAX_NODES => JitRegalloc::SinglePass,
         JitRegalloc::Auto => JitRegalloc::Backtracking,
         chosen => chosen,
     };
@@ -357,10 +489,14 @@ fn compile_batch(
 
     let target = module.target_config();
     let pointer = target.pointer_type();
-    let mut signature = module.make_signature();
-    signature.params.push(AbiParam::new(pointer));
-    signature.params.push(AbiParam::new(pointer));
-    signature.returns.push(AbiParam::new(types::F64));
+    let mut single_signature = module.make_signature();
+    single_signature.params.push(AbiParam::new(pointer));
+    single_signature.params.push(AbiParam::new(pointer));
+    single_signature.returns.push(AbiParam::new(types::F64));
+    let mut pair_signature = module.make_signature();
+    for _ in 0..3 {
+        pair_signature.params.push(AbiParam::new(pointer));
+    }
     let mut sin_signature = module.make_signature();
     sin_signature.params.push(AbiParam::new(types::F64));
     sin_signature.returns.push(AbiParam::new(types::F64));
@@ -372,15 +508,28 @@ fn compile_batch(
     let mut ctx = module.make_context();
     ctx.set_disasm(listing);
     let mut builder_context = FunctionBuilderContext::new();
-    let mut functions = Vec::with_capacity(trees.len());
-    for (index, tree) in trees.iter().enumerate() {
+    let mut functions = Vec::with_capacity(units.len());
+    for (index, unit) in units.iter().enumerate() {
+        let signature = match unit {
+            Unit::Single(_) => &single_signature,
+            Unit::Pair(_) => &pair_signature,
+        };
         let id = module
-            .declare_anonymous_function(&signature)
+            .declare_anonymous_function(signature)
             .map_err(link_error)?;
         ctx.func.signature = signature.clone();
         ctx.func.name = UserFuncName::user(0, id.as_u32());
         let sin = module.declare_func_in_func(sin_id, &mut ctx.func);
-        lower::lower_tree(tree, &mut ctx.func, &mut builder_context, sin, target);
+        let abi = match *unit {
+            Unit::Single(tree) => {
+                lower::lower_tree(tree, &mut ctx.func, &mut builder_context, sin, target);
+                native::Abi::Single
+            }
+            Unit::Pair(trees) => {
+                lower::lower_pair(trees, &mut ctx.func, &mut builder_context, sin, target);
+                native::Abi::Pair
+            }
+        };
         module
             .define_function(id, &mut ctx)
             .map_err(|e| JitError::Compile {
@@ -389,10 +538,10 @@ fn compile_batch(
             })?;
         inspect(index, &ctx);
         module.clear_context(&mut ctx);
-        functions.push((id, tree.delay_count()));
+        let delays = unit.trees().iter().map(|t| t.delay_count()).sum();
+        functions.push((id, delays, abi));
     }
-    let code = owned.finalize(&functions).map_err(|e| link_error(*e))?;
-    Ok(JitBatch { code })
+    owned.finalize(&functions).map_err(|e| link_error(*e))
 }
 
 /// The Cranelift target for this machine with these settings.

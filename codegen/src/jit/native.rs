@@ -17,10 +17,30 @@ use cranelift_module::{FuncId, ModuleError};
 /// `extern "C" fn(inputs: *const f64 /* [r, c, p, v, a] */, state: *mut f64) -> f64`.
 type RawFn = unsafe extern "C" fn(*const f64, *mut f64) -> f64;
 
+/// The ABI of a compiled pair of controllers (`super::PairBatch`):
+/// `extern "C" fn(inputs: *const f64 /* [r0, r1, c0, c1, …, a1] */, state: *mut f64, out: *mut f64)`.
+type RawPairFn = unsafe extern "C" fn(*const f64, *mut f64, *mut f64);
+
+/// Which ABI a function was built with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Abi {
+    /// [`RawFn`]: one controller; `delay_slots` f64 values of state.
+    Single,
+    /// [`RawPairFn`]: two controllers; `delay_slots` pairs of f64 values of state.
+    Pair,
+}
+
+/// A function's code, typed by its ABI.
+#[derive(Clone, Copy)]
+enum RawCode {
+    Single(RawFn),
+    Pair(RawPairFn),
+}
+
 /// A code address with the number of delay slots its function reads and writes.
 #[derive(Clone, Copy)]
 struct RawEntry {
-    code: RawFn,
+    code: RawCode,
     delay_slots: usize,
 }
 
@@ -50,24 +70,36 @@ impl OwnedModule {
     /// Finalizes the module and takes the entry points of `functions`,
     /// given as (function id, delay slots) in batch order.
     ///
-    /// Every function in `functions` must have been defined by
-    /// `super::lower::lower_tree`, i.e. with the [`RawFn`] signature in the
-    /// host's default calling convention, accessing exactly `delay_slots`
-    /// f64 values of its state argument. On error the memory is freed.
+    /// Every function in `functions`, given with its ABI, must have been
+    /// defined by `super::lower::lower_tree` ([`Abi::Single`]: the [`RawFn`]
+    /// signature, accessing exactly `delay_slots` f64 values of its state
+    /// argument) or `super::lower::lower_pair` ([`Abi::Pair`]: the
+    /// [`RawPairFn`] signature, accessing `2 · delay_slots` state values and
+    /// two outputs), in the host's default calling convention. On error the
+    /// memory is freed.
     pub(super) fn finalize(
         mut self,
-        functions: &[(FuncId, usize)],
+        functions: &[(FuncId, usize, Abi)],
     ) -> Result<NativeCode, Box<ModuleError>> {
         let module = self.module();
         module.finalize_definitions().map_err(Box::new)?;
         let entries = functions
             .iter()
-            .map(|&(id, delay_slots)| {
+            .map(|&(id, delay_slots, abi)| {
                 let address = module.get_finalized_function(id);
                 // SAFETY: `address` is the start of finalized (executable)
-                // code that the lowering built with exactly the `RawFn`
-                // signature in the default (System V / C) calling convention.
-                let code = unsafe { std::mem::transmute::<*const u8, RawFn>(address) };
+                // code that the lowering built with exactly the signature of
+                // `abi` in the default (System V / C) calling convention.
+                let code = unsafe {
+                    match abi {
+                        Abi::Single => {
+                            RawCode::Single(std::mem::transmute::<*const u8, RawFn>(address))
+                        }
+                        Abi::Pair => {
+                            RawCode::Pair(std::mem::transmute::<*const u8, RawPairFn>(address))
+                        }
+                    }
+                };
                 RawEntry { code, delay_slots }
             })
             .collect();
@@ -138,6 +170,7 @@ impl Entry<'_> {
     ///
     /// Panics if `state` does not hold exactly [`Self::delay_slots`] values
     /// (a programming error: callers size the buffer from `delay_slots`).
+    /// Panics also if the function was built for the pair ABI.
     #[inline]
     pub(super) fn call(&self, inputs: &[f64; 5], state: &mut [f64]) -> f64 {
         assert_eq!(
@@ -145,9 +178,36 @@ impl Entry<'_> {
             self.raw.delay_slots,
             "JIT state buffer has the wrong length"
         );
+        let RawCode::Single(code) = self.raw.code else {
+            panic!("a pair function called as a single controller");
+        };
         // SAFETY: the code is alive for `'a` (the borrow of `NativeCode`);
         // it reads the 5 inputs and reads/writes exactly `delay_slots`
         // values of `state`, whose lengths were just checked.
-        unsafe { (self.raw.code)(inputs.as_ptr(), state.as_mut_ptr()) }
+        unsafe { code(inputs.as_ptr(), state.as_mut_ptr()) }
+    }
+
+    /// Runs one control cycle of a pair function: `inputs` interleaved
+    /// (signal s of loop i at `2s + i`), `state` two values per delay slot;
+    /// returns the two outputs.
+    ///
+    /// Panics if `state` does not hold exactly `2 ·` [`Self::delay_slots`]
+    /// values, or if the function was built for the single ABI.
+    #[inline]
+    pub(super) fn call_pair(&self, inputs: &[f64; 10], state: &mut [f64]) -> [f64; 2] {
+        assert_eq!(
+            state.len(),
+            2 * self.raw.delay_slots,
+            "JIT pair state buffer has the wrong length"
+        );
+        let RawCode::Pair(code) = self.raw.code else {
+            panic!("a single controller called as a pair function");
+        };
+        let mut out = [0.0; 2];
+        // SAFETY: the code is alive for `'a`; it reads the 10 inputs,
+        // reads/writes exactly `2 · delay_slots` values of `state`, whose
+        // length was just checked, and writes the 2 outputs.
+        unsafe { code(inputs.as_ptr(), state.as_mut_ptr(), out.as_mut_ptr()) };
+        out
     }
 }
