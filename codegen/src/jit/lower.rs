@@ -81,6 +81,8 @@ struct Layout {
     hash: Vec<u64>,
     /// Whether each subtree holds a `U` node.
     has_delay: Vec<bool>,
+    /// Whether each subtree holds an `S` node (a call).
+    has_sin: Vec<bool>,
 }
 
 impl Layout {
@@ -101,21 +103,25 @@ impl Layout {
         let mut finished: Vec<u32> = Vec::new();
         let mut hash = vec![0u64; n];
         let mut has_delay = vec![false; n];
+        let mut has_sin = vec![false; n];
         for i in (0..n).rev() {
             let arity = nodes[i].arity();
             let mut child_needs = [0u32; 3];
             let mut last_child = i as u32;
             let mut h = node_hash(&nodes[i]);
             let mut delay = matches!(nodes[i], Node::Delay);
+            let mut sin = matches!(nodes[i], Node::Sin);
             for need_slot in child_needs.iter_mut().take(arity) {
                 let child = finished.pop().expect("complete prefix tree");
                 *need_slot = need[child as usize];
                 last_child = child;
                 h = mix(h ^ hash[child as usize]);
                 delay |= has_delay[child as usize];
+                sin |= has_sin[child as usize];
             }
             hash[i] = h;
             has_delay[i] = delay;
+            has_sin[i] = sin;
             end[i] = if arity == 0 {
                 i as u32 + 1
             } else {
@@ -144,6 +150,7 @@ impl Layout {
             slot,
             hash,
             has_delay,
+            has_sin,
         }
     }
 
@@ -164,11 +171,14 @@ impl Layout {
         children
     }
 
-    /// The children of `node` in the order they are emitted: higher need
-    /// first, left to right among equals.
+    /// The children of `node` in the order they are emitted: those holding a
+    /// sine first (every value live across a call is spilled, as the ABI
+    /// saves no float register, so calls go before their siblings' values
+    /// exist), then higher need first, left to right among equals.
     fn emission_order(&self, node: usize, arity: usize) -> [u32; 3] {
         let mut order = self.children(node, arity).map(|c| c as u32);
-        order[..arity].sort_by(|&a, &b| self.need[b as usize].cmp(&self.need[a as usize]));
+        let key = |c: u32| (self.has_sin[c as usize], self.need[c as usize]);
+        order[..arity].sort_by_key(|&c| std::cmp::Reverse(key(c)));
         order
     }
 }
