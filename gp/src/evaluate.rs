@@ -420,6 +420,24 @@ mod tests {
     }
 
     #[test]
+    fn pairs_and_singles_give_the_reference_outcomes() {
+        let scn = Scenario::new(&ServoParams::default()).unwrap();
+        let trees = trees();
+        let refs: Vec<&Tree> = trees.iter().collect();
+        let reference = simulate_reference(&scn, &refs);
+        let bits = |o: &Outcome| (o.j.to_bits(), o.mse.to_bits(), o.zero_crossings);
+        for (name, outcomes) in [
+            ("pairs", simulate_chunk(&scn, &refs)),
+            ("singles", simulate_singles(&scn, &refs)),
+        ] {
+            assert_eq!(outcomes.len(), trees.len());
+            for (i, (got, want)) in outcomes.iter().zip(&reference).enumerate() {
+                assert_eq!(bits(got), bits(want), "{name}, tree {i}");
+            }
+        }
+    }
+
+    #[test]
     fn engines_agree_and_cache_counts_hits() {
         let scn = Scenario::new(&ServoParams::default()).unwrap();
         let trees = trees();

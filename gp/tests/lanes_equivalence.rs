@@ -141,3 +141,22 @@ fn jit_lanes_match_interpreted_scalar() {
         assert_eq!(bits(&lanes[i]), bits(&reference), "tree {i}: {t}");
     }
 }
+
+#[test]
+fn paired_jit_lanes_match_interpreted_scalar() {
+    // 71 trees: two full chunks of 16 pairs and a last chunk with a tree paired with itself.
+    let trees = random_trees(71, 23);
+    let scn = Scenario::new(&ServoParams::default()).unwrap();
+    let reference = gp::evaluate::simulate_reference(&scn, &trees);
+    for (name, fast) in [
+        ("one thread", gp::evaluate::simulate_fastest(&scn, &trees)),
+        (
+            "all threads",
+            gp::evaluate::simulate_fastest_parallel(&scn, &trees),
+        ),
+    ] {
+        for (i, t) in trees.iter().enumerate() {
+            assert_eq!(bits(&fast[i]), bits(&reference[i]), "{name}, tree {i}: {t}");
+        }
+    }
+}
