@@ -372,7 +372,7 @@ fn run_chunk<const L: usize, G: LaneControllers + ?Sized>(
         .collect();
     let mut scores = vec![Score::new(); lanes];
     let mut applied = vec![0.0; lanes];
-    let mut done: Vec<Option<Outcome>> = vec![None; lanes];
+    // A stopped lane's scores are frozen at its stop, which fixes its outcome.
     let mut stopped = vec![false; lanes];
     let mut active = lanes;
     let mut force = [0.0; L];
@@ -410,7 +410,6 @@ fn run_chunk<const L: usize, G: LaneControllers + ?Sized>(
             }
             let raw = raw[lane];
             if !raw.is_finite() {
-                done[lane] = Some(Outcome::invalid(scores[lane].zero_crossings()));
                 stopped[lane] = true;
                 force[lane] = 0.0;
                 active -= 1;
@@ -429,14 +428,14 @@ fn run_chunk<const L: usize, G: LaneControllers + ?Sized>(
 
     let k = scn.cycles();
     (0..lanes)
-        .map(|lane| match done[lane] {
-            Some(outcome) => outcome,
-            None => {
-                if in_window[k] {
-                    scores[lane].add_error(reference[k], plant.state.p[lane]);
-                }
-                scores[lane].finish(scn.window_len(), &params.fitness)
+        .map(|lane| {
+            if stopped[lane] {
+                return Outcome::invalid(scores[lane].zero_crossings());
             }
+            if in_window[k] {
+                scores[lane].add_error(reference[k], plant.state.p[lane]);
+            }
+            scores[lane].finish(scn.window_len(), &params.fitness)
         })
         .collect()
 }

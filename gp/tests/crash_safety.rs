@@ -9,7 +9,7 @@ mod common;
 use std::path::Path;
 use std::process::{Command, Stdio};
 
-use common::{Delays, deterministic_part, run_maybe_killed, servogp};
+use common::{Delays, deterministic_part, run_maybe_killed, servogp, servogp_ok};
 
 const RUN_ARGS: [&str; 10] = [
     "--pop",
@@ -29,12 +29,7 @@ fn sigkill_at_random_moments_then_resume_gives_the_uninterrupted_result() {
     let dir = tempfile::tempdir().unwrap();
     let mut fresh: Vec<&str> = vec!["evolve", "--out", "plain"];
     fresh.extend(RUN_ARGS);
-    let out = servogp(&fresh, dir.path());
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    servogp_ok(&fresh, dir.path());
     let plain = dir.path().join("plain");
     assert!(
         !plain.join("checkpoint.ckpt").exists(),
@@ -141,12 +136,7 @@ fn a_full_disk_is_an_error_that_keeps_the_earlier_result() {
             eprintln!("testing on a full 256 KiB tmpfs");
             let mut first = vec!["evolve", "--out", "mnt/r"];
             first.extend(run_args);
-            let out = servogp(&first, dir.path());
-            assert!(
-                out.status.success(),
-                "{}",
-                String::from_utf8_lossy(&out.stderr)
-            );
+            servogp_ok(&first, dir.path());
             let before = std::fs::read(mnt.join("r/run.json")).unwrap();
             let champion = std::fs::read(mnt.join("r/best.sexp")).unwrap();
             fill(&mnt);

@@ -10,7 +10,7 @@
 
 mod common;
 
-use common::servogp;
+use common::{servogp, servogp_ok};
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -199,7 +199,7 @@ fn rs_case(name: &'static str, text: impl Into<Vec<u8>>, expect: &[&'static str]
 /// An emitted module for `(I (- R P) (S (U (* 3 V))) (/ C 2))`, as the export command writes it.
 fn emitted() -> String {
     let dir = tempfile::tempdir().unwrap();
-    let out = servogp(
+    servogp_ok(
         &[
             "export",
             "--expr",
@@ -211,7 +211,6 @@ fn emitted() -> String {
         ],
         dir.path(),
     );
-    assert!(out.status.success());
     std::fs::read_to_string(dir.path().join("t.rs")).unwrap()
 }
 
@@ -813,12 +812,7 @@ fn a_million_levels_pass_every_stage() {
     write(d, "deep-export.sexp", deep(levels / 10).as_bytes());
     // Ten control cycles: the stages are what is tested, not the servo.
     write(d, "short.csv", b"t,p\n0,0\n0.01,0.001\n");
-    let ok = |args: &[&str]| {
-        let out = servogp(args, d);
-        let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-        assert!(out.status.success(), "{args:?}: {stderr}");
-        String::from_utf8(out.stdout).unwrap()
-    };
+    let ok = |args: &[&str]| String::from_utf8(servogp_ok(args, d).stdout).unwrap();
     let raw: serde_json::Value = serde_json::from_str(&ok(&[
         "eval",
         "--raw",

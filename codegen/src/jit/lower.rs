@@ -226,7 +226,7 @@ pub(super) fn lower_tree(
     lower_forest(&[tree], Width::Scalar, func, builder_context, sin, target);
 }
 
-/// Builds the body of a pair function (`super::pair`'s ABI) computing both
+/// Builds the body of a pair function ([`super::PairBatch`]'s ABI) computing both
 /// trees, each on both lanes, as one expression DAG over `f64x2`: lane 0
 /// of the output is the first tree's value for loop 0, lane 1 the second
 /// tree's for loop 1.
@@ -319,11 +319,11 @@ fn lower_forest(
         }
     };
 
-    // Which loops need each node's value (bit t: tree t holds the subtree),
-    // so that a sine only one tree holds is computed on that lane alone.
-    let lanes_needed = match width {
+    // Which loops need each sine (bit t: tree t holds it), so that a sine
+    // only one tree holds is computed on that lane alone.
+    let sine_lanes = match width {
         Width::Scalar => Vec::new(),
-        Width::Pair => lanes_needed(nodes, &layout, &roots),
+        Width::Pair => sine_lanes(nodes, &layout, &roots),
     };
 
     let mut results: Vec<Operand> = vec![Operand::Const(0.0); nodes.len()];
@@ -346,11 +346,18 @@ fn lower_forest(
             next: 0,
         });
     };
+    // Takes the value of an identical subtree already emitted, if allowed and any.
+    let reuse = |results: &mut [Operand], emitted: &HashMap<u64, Vec<u32>>, i: usize| {
+        let earlier = reusable(i)
+            .then(|| find_emitted(emitted, &layout, nodes, i))
+            .flatten();
+        if let Some(m) = earlier {
+            results[i] = results[m];
+        }
+        earlier.is_some()
+    };
     for &root in &roots {
-        if reusable(root)
-            && let Some(m) = find_emitted(&emitted, &layout, nodes, root)
-        {
-            results[root] = results[m];
+        if reuse(&mut results, &emitted, root) {
             continue;
         }
         push(&mut stack, root as u32);
@@ -358,11 +365,7 @@ fn lower_forest(
             if top.next < top.arity {
                 let child = top.order[top.next as usize];
                 top.next += 1;
-                let c = child as usize;
-                if reusable(c)
-                    && let Some(m) = find_emitted(&emitted, &layout, nodes, c)
-                {
-                    results[c] = results[m];
+                if reuse(&mut results, &emitted, child as usize) {
                     continue;
                 }
                 push(&mut stack, child);
@@ -411,9 +414,9 @@ fn lower_forest(
                         Width::Scalar => call_sin(&mut b, sin, x),
                         // Lanes whose loop does not need the value get a
                         // copy of the other lane's (never used).
-                        Width::Pair => match lanes_needed[node] {
+                        Width::Pair => match sine_lanes[node] {
                             0b01 | 0b10 => {
-                                let lane = lanes_needed[node] >> 1;
+                                let lane = sine_lanes[node] >> 1;
                                 let x = b.ins().extractlane(x, lane);
                                 let y = call_sin(&mut b, sin, x);
                                 b.ins().splat(types::F64X2, y)
@@ -473,36 +476,34 @@ fn lower_forest(
     b.finalize(target);
 }
 
-/// For every node of the forest, a bit per tree (bit t for the tree rooted
-/// at `roots[t]`) that holds a subtree identical to the node's.
-fn lanes_needed(nodes: &[Node], layout: &Layout, roots: &[usize]) -> Vec<u8> {
+/// For every `S` node of the forest, a bit per tree (bit t for the tree
+/// rooted at `roots[t]`) that holds an identical sine; 0 for other nodes.
+fn sine_lanes(nodes: &[Node], layout: &Layout, roots: &[usize]) -> Vec<u8> {
+    // First occurrences of each distinct sine, and the trees holding it.
     let mut first_seen: HashMap<u64, Vec<u32>> = HashMap::new();
-    let mut class = vec![0u32; nodes.len()];
-    let mut needed = vec![0u8; nodes.len()];
+    let mut class = vec![0usize; nodes.len()];
+    let mut holders = vec![0u8; nodes.len()];
+    let mut sines = Vec::new();
     for (t, &root) in roots.iter().enumerate() {
-        let end = layout.end[root] as usize;
-        for (i, class) in class.iter_mut().enumerate().take(end).skip(root) {
-            let candidates = first_seen.entry(layout.hash[i]).or_default();
-            let representative = match candidates
-                .iter()
-                .find(|&&m| layout.same_subtree(nodes, m as usize, i))
-            {
-                Some(&m) => m,
-                None => {
-                    candidates.push(i as u32);
-                    i as u32
-                }
-            };
-            *class = representative;
-            needed[representative as usize] |= 1 << t;
+        let subtree = root..layout.end[root] as usize;
+        for i in subtree.filter(|&i| matches!(nodes[i], Node::Sin)) {
+            let first = find_emitted(&first_seen, layout, nodes, i).unwrap_or_else(|| {
+                first_seen.entry(layout.hash[i]).or_default().push(i as u32);
+                i
+            });
+            class[i] = first;
+            holders[first] |= 1 << t;
+            sines.push(i);
         }
     }
-    (0..nodes.len())
-        .map(|i| needed[class[i] as usize])
-        .collect()
+    let mut lanes = vec![0u8; nodes.len()];
+    for i in sines {
+        lanes[i] = holders[class[i]];
+    }
+    lanes
 }
 
-/// An emitted subtree identical to the one at `node`, if any.
+/// An emitted (or otherwise recorded) subtree identical to the one at `node`, if any.
 fn find_emitted(
     emitted: &HashMap<u64, Vec<u32>>,
     layout: &Layout,

@@ -226,19 +226,18 @@ pub fn compile_one(tree: &Tree) -> Result<JitBatch, JitError> {
 /// (the lowered instructions after register allocation), e.g. to check that
 /// no fused multiply-add is ever emitted.
 pub fn disassemble(tree: &Tree, options: &JitOptions) -> Result<String, JitError> {
-    let mut listing = String::new();
-    compile_units(&[Unit::Single(tree)], options, true, |_, ctx| {
-        if let Some(text) = ctx.compiled_code().and_then(|c| c.vcode.as_ref()) {
-            listing.push_str(text);
-        }
-    })?;
-    Ok(listing)
+    listing(Unit::Single(tree), options)
 }
 
 /// Like [`disassemble`], for the pair function of `trees` ([`PairBatch`]).
 pub fn disassemble_pair(trees: [&Tree; 2], options: &JitOptions) -> Result<String, JitError> {
+    listing(Unit::Pair(trees), options)
+}
+
+/// Cranelift's listing of the machine code of one unit.
+fn listing(unit: Unit<'_>, options: &JitOptions) -> Result<String, JitError> {
     let mut listing = String::new();
-    compile_units(&[Unit::Pair(trees)], options, true, |_, ctx| {
+    compile_units(&[unit], options, true, |_, ctx| {
         if let Some(text) = ctx.compiled_code().and_then(|c| c.vcode.as_ref()) {
             listing.push_str(text);
         }

@@ -17,6 +17,17 @@ pub fn servogp(args: &[&str], cwd: &Path) -> Output {
         .expect("servogp runs")
 }
 
+/// [`servogp`], asserting that it succeeds (the failure shows its arguments and stderr).
+pub fn servogp_ok(args: &[&str], cwd: &Path) -> Output {
+    let out = servogp(args, cwd);
+    assert!(
+        out.status.success(),
+        "servogp {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
 /// Starts `servogp args` in `cwd` and, given a delay, kills it with SIGKILL
 /// after that many milliseconds unless it has exited. Returns its output
 /// (stdout discarded) and whether it was killed.
