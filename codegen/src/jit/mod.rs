@@ -348,6 +348,8 @@ impl fmt::Debug for PairBatch {
 
 impl PairBatch {
     /// Compiles each pair of trees into one function, all in one module.
+    /// The limits of [`JitOptions`] apply to a pair as a whole: an error's
+    /// `index` is the pair's, and its node and delay counts are the pair's sums.
     pub fn compile(pairs: &[[&Tree; 2]]) -> Result<PairBatch, JitError> {
         let units: Vec<Unit<'_>> = pairs.iter().map(|&p| Unit::Pair(p)).collect();
         let code = compile_units(&units, &JitOptions::default(), false, |_, _| {})?;
