@@ -17,6 +17,7 @@ pub mod pretty;
 pub mod read;
 pub mod sexpr;
 pub mod simplify;
+pub mod trace;
 pub mod tree;
 
 pub use controller::Controller;

@@ -6,7 +6,8 @@
 mod jit_support;
 
 use codegen::jit::{PairBatch, PairController};
-use codegen::{Controller, Interpreter, Signals, Tree, print};
+use codegen::trace::{reference_subtrees, reference_trace};
+use codegen::{Controller, Interpreter, Node, Signal, Signals, Tree, print};
 use jit_support::{TestRng, random_trace, random_tree};
 use rand::{RngExt, SeedableRng};
 
@@ -25,17 +26,25 @@ fn partner(rng: &mut TestRng, a: &Tree, max_nodes: usize) -> Tree {
     }
 }
 
-/// Steps `pair` (compiled from `a` and `b`) and two interpreters over the
-/// two loops' traces, twice with a reset between, comparing bits.
+/// Steps `pair` (compiled from `a` and `b`, reading `traced` from its trace
+/// rows) and two interpreters over the two loops' traces, twice with a reset
+/// between, comparing bits. With traces, both loops must share their R.
 fn assert_pair_matches(
     pair: &mut PairController<'_>,
     trees: [&Tree; 2],
     traces: &[Vec<Signals>; 2],
+    traced: &[&Tree],
 ) {
+    let reference: Vec<f64> = traces[0].iter().map(|s| s.r).collect();
+    let columns: Vec<Vec<f64>> = traced
+        .iter()
+        .map(|t| reference_trace(t, &reference))
+        .collect();
     let mut interps = trees.map(Interpreter::new);
     for round in 0..2 {
         for (k, (s0, s1)) in traces[0].iter().zip(&traces[1]).enumerate() {
-            let got = pair.step([s0, s1]);
+            let row: Vec<f64> = columns.iter().map(|c| c[k]).collect();
+            let got = pair.step([s0, s1], &row);
             for (lane, signals) in [s0, s1].into_iter().enumerate() {
                 let want = interps[lane].step(signals);
                 assert_eq!(
@@ -69,8 +78,71 @@ fn check_pairs(seed: u64, pairs: usize, max_nodes: usize, cycles: usize) {
             random_trace(&mut rng, cycles),
             random_trace(&mut rng, cycles),
         ];
-        assert_pair_matches(&mut batch.controller(i), *pair_trees, &traces);
+        assert_pair_matches(&mut batch.controller(i), *pair_trees, &traces, &[]);
     }
+}
+
+/// `tree` with each signal turned into R with probability `p`, so that it
+/// holds subtrees of R alone.
+fn mostly_reference(rng: &mut TestRng, tree: &Tree, p: f64) -> Tree {
+    let nodes = tree
+        .nodes()
+        .iter()
+        .map(|n| match n {
+            Node::Input(_) if rng.random_bool(p) => Node::Input(Signal::R),
+            n => *n,
+        })
+        .collect();
+    Tree::from_prefix(nodes).unwrap()
+}
+
+#[test]
+fn traced_subtrees_match_interpreter() {
+    let mut rng = TestRng::seed_from_u64(42);
+    let mut traced_total = 0;
+    for _ in 0..60 {
+        let a = random_tree(&mut rng, 80);
+        let a = mostly_reference(&mut rng, &a, 0.7);
+        let b = partner(&mut rng, &a, 80);
+        let b = mostly_reference(&mut rng, &b, 0.7);
+        // The traces of both trees, each distinct subtree once.
+        let mut traced: Vec<Tree> = Vec::new();
+        for tree in [&a, &b] {
+            for range in reference_subtrees(tree) {
+                let subtree = Tree::from_prefix(tree.nodes()[range].to_vec()).unwrap();
+                if !traced.iter().any(|t| {
+                    t.nodes()
+                        .iter()
+                        .zip(subtree.nodes())
+                        .all(|(x, y)| x.same(y))
+                        && t.len() == subtree.len()
+                }) {
+                    traced.push(subtree);
+                }
+            }
+        }
+        traced_total += traced.len();
+        let traced_refs: Vec<&Tree> = traced.iter().collect();
+        let batch = PairBatch::compile_traced(&[[&a, &b]], &traced_refs).unwrap();
+        assert_eq!(batch.trace_count(), traced.len());
+        let mut traces = [random_trace(&mut rng, 30), random_trace(&mut rng, 30)];
+        let [first, second] = &mut traces;
+        for (s0, s1) in first.iter().zip(second.iter_mut()) {
+            s1.r = s0.r;
+        }
+        assert_pair_matches(&mut batch.controller(0), [&a, &b], &traces, &traced_refs);
+    }
+    assert!(traced_total > 50, "only {traced_total} traced subtrees");
+}
+
+#[test]
+#[should_panic(expected = "trace row")]
+fn a_short_trace_row_is_refused() {
+    let a = codegen::parse("(+ (S R) P)").unwrap();
+    let traced = codegen::parse("(S R)").unwrap();
+    let batch = PairBatch::compile_traced(&[[&a, &a]], &[&traced]).unwrap();
+    let signals = Signals::default();
+    batch.controller(0).step([&signals, &signals], &[]);
 }
 
 #[test]
@@ -93,7 +165,7 @@ fn shared_delays_keep_their_own_history() {
     let batch = PairBatch::compile(&[[&a, &b]]).unwrap();
     let mut rng = TestRng::seed_from_u64(7);
     let traces = [random_trace(&mut rng, 50), random_trace(&mut rng, 50)];
-    assert_pair_matches(&mut batch.controller(0), [&a, &b], &traces);
+    assert_pair_matches(&mut batch.controller(0), [&a, &b], &traces, &[]);
 }
 
 /// `call` instructions (sine calls) in the pair function of `a` and `b`.
@@ -123,4 +195,20 @@ fn sines_are_called_once_per_lane_that_needs_them() {
     assert_eq!(sine_calls("(S (S V))", "(S (S V))"), 4);
     // A subtree of the other tree.
     assert_eq!(sine_calls("(S (S V))", "(S V)"), 3);
+}
+
+#[test]
+fn traced_values_come_from_the_row() {
+    // The row, not the subtree, gives the value: (S R) read as 5 and as −1.
+    let a = codegen::parse("(+ (S R) P)").unwrap();
+    let b = codegen::parse("(* (S R) (U (S R)))").unwrap();
+    let traced = codegen::parse("(S R)").unwrap();
+    let batch = PairBatch::compile_traced(&[[&a, &b]], &[&traced]).unwrap();
+    let mut pair = batch.controller(0);
+    let signals = Signals {
+        p: 2.0,
+        ..Signals::default()
+    };
+    assert_eq!(pair.step([&signals, &signals], &[5.0]), [7.0, 0.0]);
+    assert_eq!(pair.step([&signals, &signals], &[-1.0]), [1.0, -5.0]);
 }

@@ -1,4 +1,6 @@
 //! The fitness cache: J per canonical tree, keyed exactly, bounded in bytes.
+//! The same bounded map ([`BoundedCache`]) keeps the fast path's reference
+//! traces ([`crate::traces`]).
 //!
 //! Different GP trees often simplify to the same canonical form (crossover
 //! and mutation rebuild what the population already holds), and the J of a
@@ -9,7 +11,7 @@
 //! chooses the bucket; equality compares the whole sequence, so no collision
 //! can ever hand one tree another's J.
 //!
-//! Memory: entries are charged their key's bytes plus a fixed overhead, and
+//! Memory: entries are charged their key's and value's bytes plus a fixed overhead, and
 //! the cache holds at most its byte budget in two halves: when the current
 //! half is full, it becomes the previous half and the old previous half is
 //! dropped. A hit in the previous half is carried into the current one, so
@@ -17,6 +19,7 @@
 //! cache holds, never a result.
 
 use std::collections::HashMap;
+use std::sync::Arc;
 
 use codegen::{Node, Tree};
 
@@ -63,20 +66,60 @@ const ENTRY_OVERHEAD: usize = 64;
 /// The default byte budget of a run's cache (64 MiB).
 pub const DEFAULT_CACHE_BYTES: usize = 64 << 20;
 
+/// A value a [`BoundedCache`] can hold.
+pub trait CachedValue: Clone {
+    /// Bytes the value owns beyond the entry itself (charged to the budget).
+    fn owned_bytes(&self) -> usize;
+    /// Whether two values are the same bit for bit.
+    fn same(&self, other: &Self) -> bool;
+}
+
+impl CachedValue for f64 {
+    fn owned_bytes(&self) -> usize {
+        0
+    }
+
+    fn same(&self, other: &Self) -> bool {
+        self.to_bits() == other.to_bits()
+    }
+}
+
+impl CachedValue for Arc<[f64]> {
+    fn owned_bytes(&self) -> usize {
+        std::mem::size_of_val(&**self)
+    }
+
+    fn same(&self, other: &Self) -> bool {
+        self.len() == other.len()
+            && self
+                .iter()
+                .zip(other.iter())
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+    }
+}
+
 /// J per canonical tree, at most `budget` bytes (see the module docs).
+pub type FitnessCache = BoundedCache<f64>;
+
+/// A value per canonical tree, at most `budget` bytes (see the module docs).
 #[derive(Debug)]
-pub struct FitnessCache {
-    current: HashMap<TreeKey, f64>,
-    previous: HashMap<TreeKey, f64>,
+pub struct BoundedCache<V> {
+    current: HashMap<TreeKey, V>,
+    previous: HashMap<TreeKey, V>,
     current_bytes: usize,
     previous_bytes: usize,
     budget: usize,
 }
 
-impl FitnessCache {
+/// Bytes an entry is charged.
+fn entry_cost<V: CachedValue>(key: &TreeKey, value: &V) -> usize {
+    key.cost() + value.owned_bytes()
+}
+
+impl<V: CachedValue> BoundedCache<V> {
     /// An empty cache holding at most `budget` bytes of entries.
-    pub fn new(budget: usize) -> FitnessCache {
-        FitnessCache {
+    pub fn new(budget: usize) -> BoundedCache<V> {
+        BoundedCache {
             current: HashMap::new(),
             previous: HashMap::new(),
             current_bytes: 0,
@@ -85,20 +128,20 @@ impl FitnessCache {
         }
     }
 
-    /// The J remembered for `key`; a hit in the older half is carried into the current one.
-    pub fn get(&mut self, key: &TreeKey) -> Option<f64> {
-        if let Some(&j) = self.current.get(key) {
-            return Some(j);
+    /// The value remembered for `key`; a hit in the older half is carried into the current one.
+    pub fn get(&mut self, key: &TreeKey) -> Option<V> {
+        if let Some(value) = self.current.get(key) {
+            return Some(value.clone());
         }
-        let (key, j) = self.previous.remove_entry(key)?;
-        self.previous_bytes -= key.cost();
-        self.insert(key, j);
-        Some(j)
+        let (key, value) = self.previous.remove_entry(key)?;
+        self.previous_bytes -= entry_cost(&key, &value);
+        self.insert(key, value.clone());
+        Some(value)
     }
 
-    /// Remembers the J of `key` (an entry larger than half the budget is not kept).
-    pub fn insert(&mut self, key: TreeKey, j: f64) {
-        let cost = key.cost();
+    /// Remembers the value of `key` (an entry larger than half the budget is not kept).
+    pub fn insert(&mut self, key: TreeKey, value: V) {
+        let cost = entry_cost(&key, &value);
         let half = self.budget / 2;
         if cost > half {
             return;
@@ -108,11 +151,10 @@ impl FitnessCache {
             self.previous_bytes = self.current_bytes;
             self.current_bytes = 0;
         }
-        if let Some(old) = self.current.insert(key, j) {
-            debug_assert_eq!(
-                old.to_bits(),
-                j.to_bits(),
-                "a tree's J is a pure function of it"
+        if let Some(old) = self.current.insert(key, value.clone()) {
+            debug_assert!(
+                old.same(&value),
+                "a cached value is a pure function of its tree"
             );
         } else {
             self.current_bytes += cost;

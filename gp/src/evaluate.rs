@@ -18,7 +18,8 @@
 //!   canonical trees not already in the [`FitnessCache`] are compiled by
 //!   Cranelift, [`LANES`] per JIT module as pair functions (two trees, two
 //!   loops, one `f64x2` function; the modules of one batch compile in
-//!   parallel and are freed as soon as their trees are simulated), and
+//!   parallel and are freed as soon as their trees are simulated) that read
+//!   their subtrees of R alone from traces ([`crate::traces`]), and
 //!   simulated [`LANES`] at a time by the lockstep plant of [`crate::lanes`].
 //!   A tree the JIT rejects is interpreted instead (same bits).
 
@@ -35,6 +36,7 @@ use crate::cache::{DEFAULT_CACHE_BYTES, FitnessCache, TreeKey};
 use crate::engine::Evaluator;
 use crate::lanes::{LANES, LaneControllers, simulate_group, simulate_lanes};
 use crate::sim::{Outcome, Scenario, TraceRow, simulate, simulate_traced};
+use crate::traces::{ChunkTraces, TraceStore};
 
 /// Which controller back end runs the trees.
 #[derive(
@@ -102,6 +104,8 @@ pub struct SimEvaluator {
     scenario: Scenario,
     engine: EvalEngine,
     cache: Mutex<FitnessCache>,
+    /// Traces of subtrees of R alone, kept across generations.
+    traces: TraceStore,
     lookups: AtomicU64,
     cache_hits: AtomicU64,
     duplicates: AtomicU64,
@@ -115,6 +119,7 @@ impl SimEvaluator {
             scenario,
             engine,
             cache: Mutex::new(FitnessCache::new(DEFAULT_CACHE_BYTES)),
+            traces: TraceStore::default(),
             lookups: AtomicU64::new(0),
             cache_hits: AtomicU64::new(0),
             duplicates: AtomicU64::new(0),
@@ -181,7 +186,7 @@ impl SimEvaluator {
                 .collect()
         };
         let batch: Vec<&Tree> = to_simulate.iter().map(|&i| &canonical[i]).collect();
-        let outcomes = simulate_fastest_parallel(&self.scenario, &batch);
+        let outcomes = simulate_parallel_with(&self.scenario, &batch, &self.traces);
         {
             let mut cache = self.cache.lock().unwrap_or_else(|e| e.into_inner());
             for (&i, outcome) in to_simulate.iter().zip(&outcomes) {
@@ -303,11 +308,14 @@ pub fn simulate_jit_scalar<T: std::borrow::Borrow<Tree>>(
     }
 }
 
-/// The fastest path on the current thread: [`LANES`] trees per JIT module, simulated in lockstep.
+/// The fastest path on the current thread: [`LANES`] trees per JIT module,
+/// simulated in lockstep, the traces of their subtrees of R alone computed
+/// once for the call.
 pub fn simulate_fastest<T: std::borrow::Borrow<Tree>>(scn: &Scenario, trees: &[T]) -> Vec<Outcome> {
     let refs: Vec<&Tree> = trees.iter().map(|t| t.borrow()).collect();
+    let store = TraceStore::default();
     refs.chunks(LANES)
-        .flat_map(|chunk| simulate_chunk(scn, chunk))
+        .flat_map(|chunk| simulate_chunk(scn, chunk, &store))
         .collect()
 }
 
@@ -316,6 +324,15 @@ pub fn simulate_fastest_parallel<T: std::borrow::Borrow<Tree> + Sync>(
     scn: &Scenario,
     trees: &[T],
 ) -> Vec<Outcome> {
+    simulate_parallel_with(scn, trees, &TraceStore::default())
+}
+
+/// [`simulate_fastest_parallel`] with the traces kept in `store` (one per scenario).
+fn simulate_parallel_with<T: std::borrow::Borrow<Tree> + Sync>(
+    scn: &Scenario,
+    trees: &[T],
+    store: &TraceStore,
+) -> Vec<Outcome> {
     let refs: Vec<&Tree> = trees.iter().map(|t| t.borrow()).collect();
     // Smaller chunks when the batch is small, so both threads get work.
     let threads = rayon::current_num_threads().max(1);
@@ -323,27 +340,30 @@ pub fn simulate_fastest_parallel<T: std::borrow::Borrow<Tree> + Sync>(
     let parts: Vec<Vec<Outcome>> = refs
         .par_chunks(chunk)
         .with_max_len(1)
-        .map(|c| simulate_chunk(scn, c))
+        .map(|c| simulate_chunk(scn, c, store))
         .collect();
     parts.into_iter().flatten().collect()
 }
 
 /// Compiles up to [`LANES`] trees into one JIT module, as pair functions
 /// (an odd last tree paired with itself, its second root then costing
-/// nothing), and simulates them in lockstep.
-fn simulate_chunk(scn: &Scenario, trees: &[&Tree]) -> Vec<Outcome> {
+/// nothing) that read the chunk's subtrees of R alone from their traces,
+/// and simulates them in lockstep.
+fn simulate_chunk(scn: &Scenario, trees: &[&Tree], store: &TraceStore) -> Vec<Outcome> {
     // Consecutive trees: pairing by shared subtrees measured no faster.
     let lanes: Vec<[usize; 2]> = (0..trees.len())
         .step_by(2)
         .map(|i| [i, (i + 1).min(trees.len() - 1)])
         .collect();
     let pairs: Vec<[&Tree; 2]> = lanes.iter().map(|&[i, j]| [trees[i], trees[j]]).collect();
-    match PairBatch::compile(&pairs) {
+    let traces = ChunkTraces::of(scn, trees, store);
+    match PairBatch::compile_traced(&pairs, &traces.subtrees()) {
         Ok(batch) => {
             let mut group = PairedLanes {
                 pairs: (0..batch.len()).map(|p| batch.controller(p)).collect(),
                 lanes,
                 count: trees.len(),
+                traces: &traces,
             };
             simulate_group(scn, &mut group)
         }
@@ -368,11 +388,12 @@ fn simulate_singles(scn: &Scenario, trees: &[&Tree]) -> Vec<Outcome> {
 }
 
 /// Lanes run by pair functions: pair `p` drives lanes `lanes[p]` (both the
-/// same lane for a tree paired with itself).
+/// same lane for a tree paired with itself), reading the rows of `traces`.
 struct PairedLanes<'a> {
     pairs: Vec<PairController<'a>>,
     lanes: Vec<[usize; 2]>,
     count: usize,
+    traces: &'a ChunkTraces,
 }
 
 impl LaneControllers for PairedLanes<'_> {
@@ -385,12 +406,13 @@ impl LaneControllers for PairedLanes<'_> {
     }
 
     #[inline]
-    fn step(&mut self, inputs: &[Signals], done: &[bool], outputs: &mut [f64]) {
+    fn step(&mut self, cycle: usize, inputs: &[Signals], done: &[bool], outputs: &mut [f64]) {
+        let row = self.traces.row(cycle);
         for (pair, &[i, j]) in self.pairs.iter_mut().zip(&self.lanes) {
             if done[i] && done[j] {
                 continue;
             }
-            let [x, y] = pair.step([&inputs[i], &inputs[j]]);
+            let [x, y] = pair.step([&inputs[i], &inputs[j]], row);
             outputs[i] = x;
             if j != i {
                 outputs[j] = y;
@@ -422,12 +444,23 @@ mod tests {
     #[test]
     fn pairs_and_singles_give_the_reference_outcomes() {
         let scn = Scenario::new(&ServoParams::default()).unwrap();
-        let trees = trees();
+        // The usual trees, and some with subtrees of R alone (read from traces).
+        let mut trees = trees();
+        trees.extend(
+            [
+                "(+ (* 20 (- (S (* 3 R)) P)) (* (U (S R)) (- R V)))",
+                "(- (* 500 (- (U (U R)) P)) (/ V (S (+ R 1))))",
+                "(* (S (* 3 R)) (I (- (U R) P) 8 (- 0 8)))",
+            ]
+            .iter()
+            .map(|s| codegen::parse(s).unwrap()),
+        );
         let refs: Vec<&Tree> = trees.iter().collect();
         let reference = simulate_reference(&scn, &refs);
         let bits = |o: &Outcome| (o.j.to_bits(), o.mse.to_bits(), o.zero_crossings);
+        let store = TraceStore::default();
         for (name, outcomes) in [
-            ("pairs", simulate_chunk(&scn, &refs)),
+            ("pairs", simulate_chunk(&scn, &refs, &store)),
             ("singles", simulate_singles(&scn, &refs)),
         ] {
             assert_eq!(outcomes.len(), trees.len());

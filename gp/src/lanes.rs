@@ -282,10 +282,10 @@ pub trait LaneControllers {
     fn lanes(&self) -> usize;
     /// Back to cycle 0 (zero delay state) on every lane.
     fn reset(&mut self);
-    /// One control cycle: sets `outputs[lane]` from `inputs[lane]` for every
-    /// lane not `done` (a done lane's output may be computed anyway; it is
-    /// ignored, and its inputs are stale).
-    fn step(&mut self, inputs: &[Signals], done: &[bool], outputs: &mut [f64]);
+    /// Control cycle `cycle` (0, 1, … after a reset): sets `outputs[lane]`
+    /// from `inputs[lane]` for every lane not `done` (a done lane's output
+    /// may be computed anyway; it is ignored, and its inputs are stale).
+    fn step(&mut self, cycle: usize, inputs: &[Signals], done: &[bool], outputs: &mut [f64]);
 }
 
 impl<C: Controller> LaneControllers for [C] {
@@ -298,7 +298,7 @@ impl<C: Controller> LaneControllers for [C] {
     }
 
     #[inline]
-    fn step(&mut self, inputs: &[Signals], done: &[bool], outputs: &mut [f64]) {
+    fn step(&mut self, _cycle: usize, inputs: &[Signals], done: &[bool], outputs: &mut [f64]) {
         for (lane, controller) in self.iter_mut().enumerate() {
             if !done[lane] {
                 outputs[lane] = controller.step(&inputs[lane]);
@@ -403,7 +403,7 @@ fn run_chunk<const L: usize, G: LaneControllers + ?Sized>(
                 a: reading.a,
             };
         }
-        controllers.step(&inputs, &stopped, &mut raw);
+        controllers.step(k, &inputs, &stopped, &mut raw);
         for lane in 0..lanes {
             if stopped[lane] {
                 continue;

@@ -3,8 +3,8 @@
 //! The closed loop of SPEC §1–6 ([`sim`] over [`plant`], [`sensor`],
 //! [`trajectory`] and [`fitness`]), the [`pid`] baseline, the GP [`engine`]
 //! (which sees fitness only through its `Evaluator` trait), and the layer that
-//! joins them: [`config`] presets, the [`evaluate`] bridge (with its [`cache`]
-//! and the lockstep [`lanes`]) and single [`run`]s.
+//! joins them: [`config`] presets, the [`evaluate`] bridge (with its [`cache`],
+//! the lockstep [`lanes`] and the reference [`traces`]) and single [`run`]s.
 //! The `servogp` binary is a thin command line over this library.
 
 pub mod atomic_file;
@@ -24,4 +24,5 @@ pub mod plant;
 pub mod run;
 pub mod sensor;
 pub mod sim;
+pub mod traces;
 pub mod trajectory;

@@ -81,12 +81,59 @@ struct Layout {
     hash: Vec<u64>,
     /// Whether each subtree holds a `U` node.
     has_delay: Vec<bool>,
-    /// Whether each subtree holds an `S` node (a call).
+    /// Whether each subtree holds an `S` node (a call) that is emitted.
     has_sin: Vec<bool>,
+    /// The reference trace each node's subtree is read from, if any ([`NOT_TRACED`] otherwise).
+    trace: Vec<u32>,
+}
+
+/// [`Layout::trace`] of a node computed in the function itself.
+const NOT_TRACED: u32 = u32::MAX;
+
+/// The subtrees a pair function reads from its trace row instead of
+/// computing them: trace j is `trees[j]`, found by structural hash.
+pub(super) struct Traced<'a> {
+    trees: &'a [&'a Tree],
+    by_hash: HashMap<u64, Vec<u32>>,
+}
+
+impl<'a> Traced<'a> {
+    /// No traces: everything is computed.
+    pub(super) fn none() -> Traced<'static> {
+        Traced {
+            trees: &[],
+            by_hash: HashMap::new(),
+        }
+    }
+
+    pub(super) fn new(trees: &'a [&'a Tree]) -> Traced<'a> {
+        let mut by_hash: HashMap<u64, Vec<u32>> = HashMap::new();
+        for (j, tree) in trees.iter().enumerate() {
+            let hash = Layout::new(tree.nodes(), &Traced::none()).hash[0];
+            by_hash.entry(hash).or_default().push(j as u32);
+        }
+        Traced { trees, by_hash }
+    }
+
+    /// Number of traces (the length of the row the function may read).
+    pub(super) fn len(&self) -> usize {
+        self.trees.len()
+    }
+
+    /// The trace identical to the subtree `nodes[range]` (structural hash `hash`), if any.
+    fn find(&self, nodes: &[Node], range: std::ops::Range<usize>, hash: u64) -> Option<u32> {
+        let subtree = &nodes[range];
+        self.by_hash.get(&hash)?.iter().copied().find(|&j| {
+            let trace = self.trees[j as usize].nodes();
+            trace.len() == subtree.len() && trace.iter().zip(subtree).all(|(x, y)| x.same(y))
+        })
+    }
 }
 
 impl Layout {
-    fn new(nodes: &[Node]) -> Layout {
+    /// The layout of `nodes`; a subtree found in `traced` counts as a leaf
+    /// that needs no register and calls nothing.
+    fn new(nodes: &[Node], traced: &Traced<'_>) -> Layout {
         let n = nodes.len();
         let mut end = vec![0u32; n];
         let mut need = vec![0u32; n];
@@ -104,6 +151,7 @@ impl Layout {
         let mut hash = vec![0u64; n];
         let mut has_delay = vec![false; n];
         let mut has_sin = vec![false; n];
+        let mut trace = vec![NOT_TRACED; n];
         for i in (0..n).rev() {
             let arity = nodes[i].arity();
             let mut child_needs = [0u32; 3];
@@ -121,14 +169,20 @@ impl Layout {
             }
             hash[i] = h;
             has_delay[i] = delay;
-            has_sin[i] = sin;
             end[i] = if arity == 0 {
                 i as u32 + 1
             } else {
                 end[last_child as usize]
             };
+            if arity > 0 {
+                trace[i] = traced
+                    .find(nodes, i..end[i] as usize, h)
+                    .unwrap_or(NOT_TRACED);
+            }
+            has_sin[i] = sin && trace[i] == NOT_TRACED;
             need[i] = match nodes[i] {
-                // Constants and inputs occupy no register of their own.
+                // Constants, inputs and traces occupy no register of their own.
+                _ if trace[i] != NOT_TRACED => 0,
                 Node::Const(_) | Node::Input(_) => 0,
                 _ => {
                     let needs = &mut child_needs[..arity];
@@ -151,6 +205,7 @@ impl Layout {
             hash,
             has_delay,
             has_sin,
+            trace,
         }
     }
 
@@ -223,7 +278,15 @@ pub(super) fn lower_tree(
     sin: FuncRef,
     target: TargetFrontendConfig,
 ) {
-    lower_forest(&[tree], Width::Scalar, func, builder_context, sin, target);
+    lower_forest(
+        &[tree],
+        &Traced::none(),
+        Width::Scalar,
+        func,
+        builder_context,
+        sin,
+        target,
+    );
 }
 
 /// Builds the body of a pair function ([`super::PairBatch`]'s ABI) computing both
@@ -238,14 +301,27 @@ pub(super) fn lower_tree(
 /// computed on the other lane, where its value is unused; that costs no
 /// more than the scalar operation and has no effect, because a node's only
 /// effect is on its own delay slot.
+///
+/// A subtree identical to trace j of `traced` is not computed: its value
+/// for this cycle is `traces[j]` (the fourth parameter), the same on both
+/// lanes.
 pub(super) fn lower_pair(
     trees: [&Tree; 2],
+    traced: &Traced<'_>,
     func: &mut Function,
     builder_context: &mut FunctionBuilderContext,
     sin: FuncRef,
     target: TargetFrontendConfig,
 ) {
-    lower_forest(&trees, Width::Pair, func, builder_context, sin, target);
+    lower_forest(
+        &trees,
+        traced,
+        Width::Pair,
+        func,
+        builder_context,
+        sin,
+        target,
+    );
 }
 
 /// Signals read by any of `trees`, in canonical order.
@@ -260,6 +336,7 @@ fn signals_used(trees: &[&Tree]) -> Vec<Signal> {
 /// [`Width::Pair`]) into `func`.
 fn lower_forest(
     trees: &[&Tree],
+    traced: &Traced<'_>,
     width: Width,
     func: &mut Function,
     builder_context: &mut FunctionBuilderContext,
@@ -274,7 +351,7 @@ fn lower_forest(
         nodes.extend_from_slice(tree.nodes());
     }
     let nodes = &nodes[..];
-    let layout = Layout::new(nodes);
+    let layout = Layout::new(nodes, traced);
     let (value_type, bits_type, slot_bytes) = match width {
         Width::Scalar => (types::F64, types::I64, SLOT_BYTES),
         Width::Pair => (types::F64X2, types::I64X2, 2 * SLOT_BYTES),
@@ -291,6 +368,18 @@ fn lower_forest(
     let load = |b: &mut FunctionBuilder, base: Value, offset: i32| {
         let bits = b.ins().load(bits_type, flags, base, offset);
         b.ins().bitcast(value_type, MemFlagsData::new(), bits)
+    };
+
+    // A traced subtree's value: the scalar of this cycle's trace row, on both lanes.
+    let trace_value = |b: &mut FunctionBuilder, i: usize| {
+        let j = layout.trace[i];
+        (j != NOT_TRACED).then(|| {
+            let traces_ptr = b.block_params(entry)[3];
+            let offset = (j as usize * SLOT_BYTES) as i32;
+            let bits = b.ins().load(types::I64, flags, traces_ptr, offset);
+            let x = b.ins().bitcast(types::F64, MemFlagsData::new(), bits);
+            Operand::Value(b.ins().splat(types::F64X2, x))
+        })
     };
 
     // Each used input is loaded once, at entry (a pair's inputs are
@@ -360,12 +449,20 @@ fn lower_forest(
         if reuse(&mut results, &emitted, root) {
             continue;
         }
+        if let Some(value) = trace_value(&mut b, root) {
+            results[root] = value;
+            continue;
+        }
         push(&mut stack, root as u32);
         while let Some(top) = stack.last_mut() {
             if top.next < top.arity {
                 let child = top.order[top.next as usize];
                 top.next += 1;
                 if reuse(&mut results, &emitted, child as usize) {
+                    continue;
+                }
+                if let Some(value) = trace_value(&mut b, child as usize) {
+                    results[child as usize] = value;
                     continue;
                 }
                 push(&mut stack, child);

@@ -179,7 +179,7 @@ impl JitBatch {
     /// Compiles `trees`; function `i` of the batch is `trees[i]`.
     pub fn compile_with(trees: &[&Tree], options: &JitOptions) -> Result<JitBatch, JitError> {
         let units: Vec<Unit<'_>> = trees.iter().map(|&t| Unit::Single(t)).collect();
-        let code = compile_units(&units, options, false, |_, _| {})?;
+        let code = compile_units(&units, &[], options, false, |_, _| {})?;
         Ok(JitBatch { code })
     }
 
@@ -226,18 +226,18 @@ pub fn compile_one(tree: &Tree) -> Result<JitBatch, JitError> {
 /// (the lowered instructions after register allocation), e.g. to check that
 /// no fused multiply-add is ever emitted.
 pub fn disassemble(tree: &Tree, options: &JitOptions) -> Result<String, JitError> {
-    listing(Unit::Single(tree), options)
+    listing(Unit::Single(tree), &[], options)
 }
 
 /// Like [`disassemble`], for the pair function of `trees` ([`PairBatch`]).
 pub fn disassemble_pair(trees: [&Tree; 2], options: &JitOptions) -> Result<String, JitError> {
-    listing(Unit::Pair(trees), options)
+    listing(Unit::Pair(trees), &[], options)
 }
 
 /// Cranelift's listing of the machine code of one unit.
-fn listing(unit: Unit<'_>, options: &JitOptions) -> Result<String, JitError> {
+fn listing(unit: Unit<'_>, traced: &[&Tree], options: &JitOptions) -> Result<String, JitError> {
     let mut listing = String::new();
-    compile_units(&[unit], options, true, |_, ctx| {
+    compile_units(&[unit], traced, options, true, |_, ctx| {
         if let Some(text) = ctx.compiled_code().and_then(|c| c.vcode.as_ref()) {
             listing.push_str(text);
         }
@@ -334,8 +334,13 @@ impl Controller for JitController<'_> {
 /// running its tree alone (the tests check this). The delay state is
 /// internal: two values per `U` node of the pair, with a `U` subtree that
 /// occurs twice using only the first one's slot.
+///
+/// Compiled with [`PairBatch::compile_traced`], the functions do not compute
+/// the given subtrees of R alone (see [`crate::trace`]) but read their
+/// values for the cycle from a *trace row* passed to each step.
 pub struct PairBatch {
     code: native::NativeCode,
+    traces: usize,
 }
 
 impl fmt::Debug for PairBatch {
@@ -351,9 +356,28 @@ impl PairBatch {
     /// The limits of [`JitOptions`] apply to a pair as a whole: an error's
     /// `index` is the pair's, and its node and delay counts are the pair's sums.
     pub fn compile(pairs: &[[&Tree; 2]]) -> Result<PairBatch, JitError> {
+        PairBatch::compile_traced(pairs, &[])
+    }
+
+    /// Like [`PairBatch::compile`], with every subtree identical to
+    /// `traced[j]` read from entry j of the step's trace row instead of
+    /// computed. `traced[j]` must read no signal but R (as
+    /// [`crate::trace::reference_subtrees`] finds them), and the row of cycle k
+    /// must hold [`crate::trace::reference_trace`]`(traced[j], …)[k]` at j for
+    /// the outputs to be the interpreter's.
+    pub fn compile_traced(pairs: &[[&Tree; 2]], traced: &[&Tree]) -> Result<PairBatch, JitError> {
         let units: Vec<Unit<'_>> = pairs.iter().map(|&p| Unit::Pair(p)).collect();
-        let code = compile_units(&units, &JitOptions::default(), false, |_, _| {})?;
-        Ok(PairBatch { code })
+        let options = JitOptions::default();
+        let code = compile_units(&units, traced, &options, false, |_, _| {})?;
+        Ok(PairBatch {
+            code,
+            traces: traced.len(),
+        })
+    }
+
+    /// Length of the trace row each step reads (0 unless compiled with traces).
+    pub fn trace_count(&self) -> usize {
+        self.traces
     }
 
     /// Number of compiled pairs.
@@ -405,17 +429,21 @@ impl PairController<'_> {
         self.state.iter_mut().for_each(|s| *s = 0.0);
     }
 
-    /// One control cycle of both loops: `inputs[i]` are loop i's signals;
-    /// returns `[first tree's output, second tree's output]`.
+    /// One control cycle of both loops: `inputs[i]` are loop i's signals
+    /// and `traces` the cycle's trace row (empty for a batch compiled
+    /// without traces); returns `[first tree's output, second tree's output]`.
+    ///
+    /// # Panics
+    /// If `traces` is shorter than the batch's [`PairBatch::trace_count`].
     #[inline]
-    pub fn step(&mut self, inputs: [&Signals; 2]) -> [f64; 2] {
+    pub fn step(&mut self, inputs: [&Signals; 2], traces: &[f64]) -> [f64; 2] {
         let [x, y] = inputs.map(Signals::as_array);
         let mut interleaved = [0.0; 10];
         for s in 0..5 {
             interleaved[2 * s] = x[s];
             interleaved[2 * s + 1] = y[s];
         }
-        self.entry.call_pair(&interleaved, &mut self.state)
+        self.entry.call_pair(&interleaved, &mut self.state, traces)
     }
 }
 
@@ -437,11 +465,13 @@ impl<'t> Unit<'t> {
     }
 }
 
-/// Compiles one function per unit into one module, calling
-/// `inspect(i, ctx)` after function `i` is compiled (while `ctx` still holds
-/// its compiled code, with its listing if `listing`).
+/// Compiles one function per unit into one module, pair units reading
+/// `traced` from their trace row, calling `inspect(i, ctx)` after function
+/// `i` is compiled (while `ctx` still holds its compiled code, with its
+/// listing if `listing`).
 fn compile_units(
     units: &[Unit<'_>],
+    traced: &[&Tree],
     options: &JitOptions,
     listing: bool,
     mut inspect: impl FnMut(usize, &cranelift_codegen::Context),
@@ -495,7 +525,7 @@ fn compile_units(
     single_signature.params.push(AbiParam::new(pointer));
     single_signature.returns.push(AbiParam::new(types::F64));
     let mut pair_signature = module.make_signature();
-    for _ in 0..3 {
+    for _ in 0..4 {
         pair_signature.params.push(AbiParam::new(pointer));
     }
     let mut sin_signature = module.make_signature();
@@ -509,6 +539,7 @@ fn compile_units(
     let mut ctx = module.make_context();
     ctx.set_disasm(listing);
     let mut builder_context = FunctionBuilderContext::new();
+    let traced = lower::Traced::new(traced);
     let mut functions = Vec::with_capacity(units.len());
     for (index, unit) in units.iter().enumerate() {
         let signature = match unit {
@@ -527,8 +558,17 @@ fn compile_units(
                 native::Abi::Single
             }
             Unit::Pair(trees) => {
-                lower::lower_pair(trees, &mut ctx.func, &mut builder_context, sin, target);
-                native::Abi::Pair
+                lower::lower_pair(
+                    trees,
+                    &traced,
+                    &mut ctx.func,
+                    &mut builder_context,
+                    sin,
+                    target,
+                );
+                native::Abi::Pair {
+                    traces: traced.len(),
+                }
             }
         };
         module

@@ -1,0 +1,222 @@
+//! Reference traces: subtrees that are functions of the cycle alone.
+//!
+//! A subtree whose only signal is the reference R (constants and delays
+//! allowed) has the same value at cycle k in every closed loop that runs on
+//! the same trajectory, whatever the plant does: R_k is fixed in advance and,
+//! under strict semantics, its `U` nodes start from 0 and see the same
+//! inputs every cycle. Evolved trees hold many such subtrees, often under
+//! `sin` (about 40 % of the sine calls of late-generation trees), so the
+//! fitness evaluator computes each distinct one once per trajectory, as a
+//! *trace* of K values, and the pair JIT loads the value of cycle k instead
+//! of recomputing it in every loop.
+//!
+//! [`reference_trace`] evaluates a subtree a whole column at a time, with
+//! the operations of [`crate::ops`] in the interpreter's operand order, so
+//! each value is the interpreter's bit for bit (the tests check it).
+
+use std::ops::Range;
+
+use crate::ops;
+use crate::tree::{Node, Signal, Tree};
+
+/// The maximal subtrees of `tree` that read no signal but R and are not
+/// leaves, as prefix ranges in order; none contains another.
+pub fn reference_subtrees(tree: &Tree) -> Vec<Range<usize>> {
+    let nodes = tree.nodes();
+    let n = nodes.len();
+    // One reverse pass: each subtree's end and whether it reads only R.
+    let mut end = vec![0usize; n];
+    let mut only_r = vec![false; n];
+    let mut finished: Vec<usize> = Vec::new();
+    for i in (0..n).rev() {
+        let mut reads_only_r = match nodes[i] {
+            Node::Input(s) => s == Signal::R,
+            _ => true,
+        };
+        end[i] = i + 1;
+        for _ in 0..nodes[i].arity() {
+            let child = finished.pop().expect("complete prefix tree");
+            reads_only_r &= only_r[child];
+            end[i] = end[child];
+        }
+        only_r[i] = reads_only_r;
+        finished.push(i);
+    }
+    let mut found = Vec::new();
+    let mut i = 0;
+    while i < n {
+        if only_r[i] && nodes[i].arity() > 0 {
+            found.push(i..end[i]);
+            i = end[i];
+        } else {
+            i += 1;
+        }
+    }
+    found
+}
+
+/// A column of values over the cycles; a constant stays symbolic.
+enum Column {
+    Const(f64),
+    Values(Vec<f64>),
+}
+
+impl Column {
+    fn at(&self, k: usize) -> f64 {
+        match self {
+            Column::Const(c) => *c,
+            Column::Values(v) => v[k],
+        }
+    }
+}
+
+/// The values of `subtree` at cycles `0..reference.len()` of a closed loop
+/// whose reference signal is `reference` (R_k = `reference[k]`, delays 0 at
+/// cycle 0): the interpreter's outputs, bit for bit.
+///
+/// # Panics
+/// If `subtree` reads a signal other than R (a caller's error: pass only
+/// what [`reference_subtrees`] returns).
+pub fn reference_trace(subtree: &Tree, reference: &[f64]) -> Vec<f64> {
+    let cycles = reference.len();
+    // Postfix from reversed prefix: the first child ends up on top.
+    let mut stack: Vec<Column> = Vec::new();
+    for node in subtree.nodes().iter().rev() {
+        let column = match *node {
+            Node::Const(c) => Column::Const(c),
+            Node::Input(Signal::R) => Column::Values(reference.to_vec()),
+            Node::Input(s) => panic!("a reference trace reads only R, not {}", s.name()),
+            Node::Sin => {
+                let x = stack.pop().expect("operand");
+                map(cycles, &[&x], |v| ops::sin(v[0]))
+            }
+            Node::Delay => {
+                // U: 0 at cycle 0, then the child's value one cycle late.
+                let x = stack.pop().expect("operand");
+                let mut delayed = Vec::with_capacity(cycles);
+                delayed.extend((0..cycles).map(|k| if k == 0 { 0.0 } else { x.at(k - 1) }));
+                Column::Values(delayed)
+            }
+            Node::If => {
+                let a = stack.pop().expect("operand");
+                let b = stack.pop().expect("operand");
+                let c = stack.pop().expect("operand");
+                map(cycles, &[&a, &b, &c], |v| {
+                    ops::if_positive(v[0], v[1], v[2])
+                })
+            }
+            Node::Add | Node::Sub | Node::Mul | Node::Div => {
+                let a = stack.pop().expect("operand");
+                let b = stack.pop().expect("operand");
+                let f = match *node {
+                    Node::Add => |x: f64, y: f64| x + y,
+                    Node::Sub => |x, y| x - y,
+                    Node::Mul => |x, y| x * y,
+                    _ => ops::div,
+                };
+                map(cycles, &[&a, &b], |v| f(v[0], v[1]))
+            }
+        };
+        stack.push(column);
+    }
+    match stack.pop().expect("result") {
+        Column::Const(c) => vec![c; cycles],
+        Column::Values(v) => v,
+    }
+}
+
+/// `f` of the operands cycle by cycle; constant operands give a constant.
+fn map(cycles: usize, operands: &[&Column], f: impl Fn(&[f64]) -> f64) -> Column {
+    let mut args = [0.0; 3];
+    if operands.iter().all(|c| matches!(c, Column::Const(_))) {
+        for (arg, c) in args.iter_mut().zip(operands) {
+            *arg = c.at(0);
+        }
+        return Column::Const(f(&args[..operands.len()]));
+    }
+    let values = (0..cycles)
+        .map(|k| {
+            for (arg, c) in args.iter_mut().zip(operands) {
+                *arg = c.at(k);
+            }
+            f(&args[..operands.len()])
+        })
+        .collect();
+    Column::Values(values)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::controller::Controller;
+    use crate::interp::Interpreter;
+    use crate::sexpr::parse;
+    use crate::tree::Signals;
+
+    fn subtrees(expr: &str) -> Vec<String> {
+        let tree = parse(expr).unwrap();
+        reference_subtrees(&tree)
+            .into_iter()
+            .map(|r| crate::sexpr::print(&Tree::from_prefix(tree.nodes()[r].to_vec()).unwrap()))
+            .collect()
+    }
+
+    #[test]
+    fn finds_the_maximal_non_leaf_subtrees_of_r_alone() {
+        assert_eq!(
+            subtrees("(+ (S (* 2 R)) (- P (U (S R))))"),
+            ["(S (* 2 R))", "(U (S R))"]
+        );
+        assert_eq!(subtrees("(* (+ R 1) (U 3))"), ["(* (+ R 1) (U 3))"]);
+        assert!(subtrees("(+ R P)").is_empty());
+        assert!(subtrees("R").is_empty());
+        assert_eq!(subtrees("(I P (S R) R)"), ["(S R)"]);
+    }
+
+    #[test]
+    fn traces_are_the_interpreters_values() {
+        let reference: Vec<f64> = (0..200)
+            .map(|k| match k {
+                17 => f64::NAN,
+                40 => 0.0,
+                41 => -0.0,
+                _ => 0.013 * k as f64 - 0.7,
+            })
+            .collect();
+        for expr in [
+            "(S (* 2 R))",
+            "(U (U (S R)))",
+            "(/ 1 (U R))",
+            "(/ R (- R R))",
+            "(I (- R 0.5) (S R) (U (* R R)))",
+            "(+ (U 3) (S 4))",
+            "(* (S 2) 3)",
+            "(I R 1 (/ R 0))",
+        ] {
+            let tree = parse(expr).unwrap();
+            let trace = reference_trace(&tree, &reference);
+            let mut interpreter = Interpreter::new(&tree);
+            for (k, &r) in reference.iter().enumerate() {
+                let inputs = Signals {
+                    r,
+                    c: 9.0,
+                    p: -3.0,
+                    v: 1.0,
+                    a: 2.0,
+                };
+                let expected = interpreter.step(&inputs);
+                assert_eq!(
+                    trace[k].to_bits(),
+                    expected.to_bits(),
+                    "{expr} at cycle {k}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    #[should_panic(expected = "reads only R")]
+    fn another_signal_is_a_callers_error() {
+        reference_trace(&parse("(+ R P)").unwrap(), &[0.0]);
+    }
+}

@@ -1,0 +1,147 @@
+//! Reference traces for the fast path: what every loop of a chunk shares.
+//!
+//! All the loops of one evaluation run on the same trajectory, so a subtree
+//! of R alone (see [`codegen::trace`]) has, at cycle k, the same value in
+//! every loop. A chunk's pair functions are compiled to read such subtrees
+//! from a table with one row per cycle ([`ChunkTraces`]) instead of
+//! computing them in each loop; a [`TraceStore`] keeps the traces across
+//! chunks and generations, since evolved trees pass the same subtrees on.
+//! The values are the interpreter's bit for bit, so this changes only speed.
+
+use std::sync::{Arc, Mutex};
+
+use codegen::Tree;
+use codegen::trace::{reference_subtrees, reference_trace};
+
+use crate::cache::{BoundedCache, TreeKey};
+use crate::sim::Scenario;
+
+/// The default byte budget of a [`TraceStore`] (64 MiB, about 800 traces of 10 000 cycles).
+pub const DEFAULT_TRACE_BYTES: usize = 64 << 20;
+
+/// Traces of subtrees of R alone on one scenario, bounded in bytes; safe to
+/// share between threads. What it holds changes only speed, never a value.
+#[derive(Debug)]
+pub struct TraceStore {
+    cache: Mutex<BoundedCache<Arc<[f64]>>>,
+}
+
+impl Default for TraceStore {
+    fn default() -> Self {
+        TraceStore::new(DEFAULT_TRACE_BYTES)
+    }
+}
+
+impl TraceStore {
+    /// An empty store of at most `budget` bytes.
+    pub fn new(budget: usize) -> TraceStore {
+        TraceStore {
+            cache: Mutex::new(BoundedCache::new(budget)),
+        }
+    }
+
+    /// The trace of `subtree` (keyed `key`) over the cycles of `scn`,
+    /// computed unless held. The store must only ever see one scenario.
+    fn trace(&self, scn: &Scenario, key: &TreeKey, subtree: &Tree) -> Arc<[f64]> {
+        let held = self.lock().get(key);
+        held.unwrap_or_else(|| {
+            let trace: Arc<[f64]> =
+                reference_trace(subtree, &scn.reference()[..scn.cycles()]).into();
+            self.lock().insert(key.clone(), trace.clone());
+            trace
+        })
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, BoundedCache<Arc<[f64]>>> {
+        self.cache.lock().unwrap_or_else(|e| e.into_inner())
+    }
+}
+
+/// The traced subtrees of a chunk of trees and their values, one row per cycle.
+#[derive(Debug)]
+pub struct ChunkTraces {
+    subtrees: Vec<Tree>,
+    /// Row-major: the value of subtree j at cycle k is `table[k · len + j]`.
+    table: Vec<f64>,
+}
+
+impl ChunkTraces {
+    /// Every distinct maximal subtree of R alone in `trees`, with its trace
+    /// on `scn` (from `store` where it holds it).
+    pub fn of(scn: &Scenario, trees: &[&Tree], store: &TraceStore) -> ChunkTraces {
+        let mut keys: Vec<TreeKey> = Vec::new();
+        let mut subtrees: Vec<Tree> = Vec::new();
+        for tree in trees {
+            for range in reference_subtrees(tree) {
+                let subtree = Tree::from_prefix(tree.nodes()[range].to_vec())
+                    .expect("a subtree of a valid tree is a valid tree");
+                let key = TreeKey::of(&subtree);
+                if !keys.contains(&key) {
+                    keys.push(key);
+                    subtrees.push(subtree);
+                }
+            }
+        }
+        let columns: Vec<Arc<[f64]>> = keys
+            .iter()
+            .zip(&subtrees)
+            .map(|(key, subtree)| store.trace(scn, key, subtree))
+            .collect();
+        let count = columns.len();
+        let mut table = vec![0.0; scn.cycles() * count];
+        for (j, column) in columns.iter().enumerate() {
+            for (k, &value) in column.iter().enumerate() {
+                table[k * count + j] = value;
+            }
+        }
+        ChunkTraces { subtrees, table }
+    }
+
+    /// The traced subtrees, in row order.
+    pub fn subtrees(&self) -> Vec<&Tree> {
+        self.subtrees.iter().collect()
+    }
+
+    /// The values of every traced subtree at cycle `k`.
+    #[inline]
+    pub fn row(&self, k: usize) -> &[f64] {
+        let count = self.subtrees.len();
+        &self.table[k * count..(k + 1) * count]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::ServoParams;
+
+    #[test]
+    fn rows_hold_each_distinct_subtree_once_and_the_store_keeps_them() {
+        let scn = Scenario::new(&ServoParams::default()).unwrap();
+        let parse = |s: &str| codegen::parse(s).unwrap();
+        let trees = [
+            parse("(+ (S (* 2 R)) (- P (U R)))"),
+            parse("(* (S (* 2 R)) V)"),
+            parse("(+ P V)"),
+        ];
+        let refs: Vec<&Tree> = trees.iter().collect();
+        let store = TraceStore::default();
+        let traces = ChunkTraces::of(&scn, &refs, &store);
+        let printed: Vec<String> = traces
+            .subtrees()
+            .iter()
+            .map(|t| codegen::print(t))
+            .collect();
+        assert_eq!(printed, ["(S (* 2 R))", "(U R)"]);
+        let r = scn.reference();
+        for k in [0, 1, 500, scn.cycles() - 1] {
+            let delayed = if k == 0 { 0.0 } else { r[k - 1] };
+            assert_eq!(traces.row(k), [codegen::ops::sin(2.0 * r[k]), delayed]);
+        }
+        assert_eq!(store.lock().len(), 2);
+        // A second chunk finds them in the store (same values, no new entry).
+        let again = ChunkTraces::of(&scn, &refs[1..], &store);
+        assert_eq!(again.row(7), &traces.row(7)[..1]);
+        assert_eq!(store.lock().len(), 2);
+    }
+}
