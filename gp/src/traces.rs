@@ -16,8 +16,12 @@ use codegen::trace::{reference_subtrees, reference_trace};
 use crate::cache::{BoundedCache, TreeKey};
 use crate::sim::Scenario;
 
-/// The default byte budget of a [`TraceStore`] (64 MiB, about 800 traces of 10 000 cycles).
-pub const DEFAULT_TRACE_BYTES: usize = 64 << 20;
+/// The default byte budget of a [`TraceStore`] (32 MiB, about 400 traces of 10 000 cycles).
+pub const DEFAULT_TRACE_BYTES: usize = 32 << 20;
+
+/// At most this many subtrees are traced per chunk, which bounds its table
+/// (10 MiB at 10 000 cycles); any further ones are computed in the loops.
+pub const MAX_CHUNK_TRACES: usize = 128;
 
 /// Traces of subtrees of R alone on one scenario, bounded in bytes; safe to
 /// share between threads. What it holds changes only speed, never a value.
@@ -66,8 +70,9 @@ pub struct ChunkTraces {
 }
 
 impl ChunkTraces {
-    /// Every distinct maximal subtree of R alone in `trees`, with its trace
-    /// on `scn` (from `store` where it holds it).
+    /// Every distinct maximal subtree of R alone in `trees` (the first
+    /// [`MAX_CHUNK_TRACES`]), with its trace on `scn` (from `store` where it
+    /// holds it).
     pub fn of(scn: &Scenario, trees: &[&Tree], store: &TraceStore) -> ChunkTraces {
         let mut keys: Vec<TreeKey> = Vec::new();
         let mut subtrees: Vec<Tree> = Vec::new();
@@ -76,7 +81,7 @@ impl ChunkTraces {
                 let subtree = Tree::from_prefix(tree.nodes()[range].to_vec())
                     .expect("a subtree of a valid tree is a valid tree");
                 let key = TreeKey::of(&subtree);
-                if !keys.contains(&key) {
+                if keys.len() < MAX_CHUNK_TRACES && !keys.contains(&key) {
                     keys.push(key);
                     subtrees.push(subtree);
                 }

@@ -49,8 +49,8 @@ use crate::tree::{Node, Signal, Tree};
 /// Bytes per f64 slot in the input and state buffers.
 const SLOT_BYTES: usize = std::mem::size_of::<f64>();
 
-/// The largest number of delay slots whose byte offsets fit Cranelift's
-/// 32-bit load/store offsets.
+/// The largest number of delay slots (or trace-row entries) whose byte
+/// offsets fit Cranelift's 32-bit load/store offsets.
 pub(super) const MAX_DELAY_SLOTS: usize = i32::MAX as usize / SLOT_BYTES;
 
 /// The value of an evaluated node: a constant is kept symbolic and only

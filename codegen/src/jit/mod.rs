@@ -78,6 +78,9 @@ pub enum JitError {
         delays: usize,
         limit: usize,
     },
+    /// More traced subtrees than 32-bit trace-row offsets can address.
+    #[error("{count} traced subtrees, more than the JIT limit of {limit}")]
+    TooManyTraces { count: usize, limit: usize },
     /// Cranelift failed to compile tree `index` (e.g. the code is too large).
     #[error("Cranelift failed to compile tree {index} of the batch: {message}")]
     Compile { index: usize, message: String },
@@ -366,6 +369,13 @@ impl PairBatch {
     /// must hold [`crate::trace::reference_trace`]`(traced[j], …)[k]` at j for
     /// the outputs to be the interpreter's.
     pub fn compile_traced(pairs: &[[&Tree; 2]], traced: &[&Tree]) -> Result<PairBatch, JitError> {
+        let limit = lower::MAX_DELAY_SLOTS;
+        if traced.len() > limit {
+            return Err(JitError::TooManyTraces {
+                count: traced.len(),
+                limit,
+            });
+        }
         let units: Vec<Unit<'_>> = pairs.iter().map(|&p| Unit::Pair(p)).collect();
         let options = JitOptions::default();
         let code = compile_units(&units, traced, &options, false, |_, _| {})?;
