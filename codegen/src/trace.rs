@@ -19,14 +19,23 @@ use std::ops::Range;
 use crate::ops;
 use crate::tree::{Node, Signal, Tree};
 
-/// The maximal subtrees of `tree` that read no signal but R and are not
-/// leaves, as prefix ranges in order; none contains another.
+/// The most columns [`reference_trace`] may hold at once for a subtree
+/// [`reference_subtrees`] returns (each is a whole trace, e.g. 80 kB for
+/// 10 000 cycles), so that no tree shape can make it allocate without bound.
+pub const MAX_TRACE_COLUMNS: u32 = 16;
+
+/// The maximal subtrees of `tree` that read no signal but R, are not leaves
+/// and evaluate within [`MAX_TRACE_COLUMNS`], as prefix ranges in order;
+/// none contains another.
 pub fn reference_subtrees(tree: &Tree) -> Vec<Range<usize>> {
     let nodes = tree.nodes();
     let n = nodes.len();
-    // One reverse pass: each subtree's end and whether it reads only R.
+    // One reverse pass: each subtree's end, whether it reads only R, and
+    // the columns `reference_trace` holds at most while evaluating it
+    // (children are finished last first, each on top of its later siblings).
     let mut end = vec![0usize; n];
     let mut only_r = vec![false; n];
+    let mut columns = vec![0u32; n];
     let mut finished: Vec<usize> = Vec::new();
     for i in (0..n).rev() {
         let mut reads_only_r = match nodes[i] {
@@ -34,18 +43,23 @@ pub fn reference_subtrees(tree: &Tree) -> Vec<Range<usize>> {
             _ => true,
         };
         end[i] = i + 1;
-        for _ in 0..nodes[i].arity() {
+        let arity = nodes[i].arity();
+        let mut peak = 1u32;
+        for j in 0..arity {
             let child = finished.pop().expect("complete prefix tree");
             reads_only_r &= only_r[child];
             end[i] = end[child];
+            // Child j (0 = first) is evaluated above the arity − 1 − j later ones.
+            peak = peak.max(columns[child].saturating_add((arity - 1 - j) as u32));
         }
         only_r[i] = reads_only_r;
+        columns[i] = peak;
         finished.push(i);
     }
     let mut found = Vec::new();
     let mut i = 0;
     while i < n {
-        if only_r[i] && nodes[i].arity() > 0 {
+        if only_r[i] && nodes[i].arity() > 0 && columns[i] <= MAX_TRACE_COLUMNS {
             found.push(i..end[i]);
             i = end[i];
         } else {
@@ -171,6 +185,45 @@ mod tests {
         assert!(subtrees("(+ R P)").is_empty());
         assert!(subtrees("R").is_empty());
         assert_eq!(subtrees("(I P (S R) R)"), ["(S R)"]);
+    }
+
+    /// `depth` additions nested in the first operand, each adding `leaf`.
+    fn left_chain(depth: usize, leaf: &str) -> String {
+        let mut expr = leaf.to_string();
+        for _ in 0..depth {
+            expr = format!("(+ {expr} {leaf})");
+        }
+        expr
+    }
+
+    #[test]
+    fn the_columns_a_trace_holds_are_bounded() {
+        // A chain growing to the left holds one column per level; growing to
+        // the right, two at most.
+        let deep = left_chain(40, "(S R)");
+        let found = subtrees(&deep);
+        assert!(!found.is_empty() && found.iter().all(|s| s.len() < deep.len()));
+        for s in &found {
+            assert!(s.matches('+').count() <= MAX_TRACE_COLUMNS as usize);
+        }
+        let mut right = "R".to_string();
+        for _ in 0..40 {
+            right = format!("(+ (S R) {right})");
+        }
+        assert_eq!(subtrees(&right), [right.clone()]);
+        let reference: Vec<f64> = (0..50).map(|k| k as f64 * 0.01).collect();
+        let tree = parse(&found[0]).unwrap();
+        let mut interpreter = Interpreter::new(&tree);
+        for (k, &r) in reference.iter().enumerate() {
+            let want = interpreter.step(&Signals {
+                r,
+                ..Signals::default()
+            });
+            assert_eq!(
+                reference_trace(&tree, &reference)[k].to_bits(),
+                want.to_bits()
+            );
+        }
     }
 
     #[test]
