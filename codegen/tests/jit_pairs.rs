@@ -5,10 +5,12 @@
 
 mod jit_support;
 
-use codegen::jit::{PairBatch, PairController};
-use codegen::trace::{reference_subtrees, reference_trace};
-use codegen::{Controller, Interpreter, Node, Signal, Signals, Tree, print};
-use jit_support::{TestRng, random_trace, random_tree};
+use codegen::jit::PairBatch;
+use codegen::{Signals, Tree};
+use jit_support::{
+    TestRng, assert_pair_matches, mostly_reference, random_trace, random_tree,
+    reference_subtrees_of,
+};
 use rand::{RngExt, SeedableRng};
 
 /// A second tree for `a`: unrelated, equal, one of its subtrees, or `a`
@@ -23,42 +25,6 @@ fn partner(rng: &mut TestRng, a: &Tree, max_nodes: usize) -> Tree {
             let graft = random_tree(rng, 12);
             a.replace_subtree(at, graft.nodes())
         }
-    }
-}
-
-/// Steps `pair` (compiled from `a` and `b`, reading `traced` from its trace
-/// rows) and two interpreters over the two loops' traces, twice with a reset
-/// between, comparing bits. With traces, both loops must share their R.
-fn assert_pair_matches(
-    pair: &mut PairController<'_>,
-    trees: [&Tree; 2],
-    traces: &[Vec<Signals>; 2],
-    traced: &[&Tree],
-) {
-    let reference: Vec<f64> = traces[0].iter().map(|s| s.r).collect();
-    let columns: Vec<Vec<f64>> = traced
-        .iter()
-        .map(|t| reference_trace(t, &reference))
-        .collect();
-    let mut interps = trees.map(Interpreter::new);
-    for round in 0..2 {
-        for (k, (s0, s1)) in traces[0].iter().zip(&traces[1]).enumerate() {
-            let row: Vec<f64> = columns.iter().map(|c| c[k]).collect();
-            let got = pair.step([s0, s1], &row);
-            for (lane, signals) in [s0, s1].into_iter().enumerate() {
-                let want = interps[lane].step(signals);
-                assert_eq!(
-                    got[lane].to_bits(),
-                    want.to_bits(),
-                    "lane {lane}, round {round}, k = {k}: {:e} vs interpreter {want:e}\n a {}\n b {}",
-                    got[lane],
-                    print(trees[0]),
-                    print(trees[1]),
-                );
-            }
-        }
-        pair.reset();
-        interps.iter_mut().for_each(|it| it.reset());
     }
 }
 
@@ -82,20 +48,6 @@ fn check_pairs(seed: u64, pairs: usize, max_nodes: usize, cycles: usize) {
     }
 }
 
-/// `tree` with each signal turned into R with probability `p`, so that it
-/// holds subtrees of R alone.
-fn mostly_reference(rng: &mut TestRng, tree: &Tree, p: f64) -> Tree {
-    let nodes = tree
-        .nodes()
-        .iter()
-        .map(|n| match n {
-            Node::Input(_) if rng.random_bool(p) => Node::Input(Signal::R),
-            n => *n,
-        })
-        .collect();
-    Tree::from_prefix(nodes).unwrap()
-}
-
 #[test]
 fn traced_subtrees_match_interpreter() {
     let mut rng = TestRng::seed_from_u64(42);
@@ -105,22 +57,7 @@ fn traced_subtrees_match_interpreter() {
         let a = mostly_reference(&mut rng, &a, 0.7);
         let b = partner(&mut rng, &a, 80);
         let b = mostly_reference(&mut rng, &b, 0.7);
-        // The traces of both trees, each distinct subtree once.
-        let mut traced: Vec<Tree> = Vec::new();
-        for tree in [&a, &b] {
-            for range in reference_subtrees(tree) {
-                let subtree = Tree::from_prefix(tree.nodes()[range].to_vec()).unwrap();
-                if !traced.iter().any(|t| {
-                    t.nodes()
-                        .iter()
-                        .zip(subtree.nodes())
-                        .all(|(x, y)| x.same(y))
-                        && t.len() == subtree.len()
-                }) {
-                    traced.push(subtree);
-                }
-            }
-        }
+        let traced = reference_subtrees_of(&[&a, &b]);
         traced_total += traced.len();
         let traced_refs: Vec<&Tree> = traced.iter().collect();
         let batch = PairBatch::compile_traced(&[[&a, &b]], &traced_refs).unwrap();

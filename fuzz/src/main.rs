@@ -10,7 +10,8 @@
 //! `codegen/tests/emitted/`; checkpoints are built in-process, so they never
 //! go stale) with byte and token mutations drawn from a seeded RNG; any panic
 //! or failed round trip is a finding. Target `differential` draws random trees and
-//! traces and requires the JIT to match the interpreter bit for bit and the
+//! traces and requires the JIT (single trees, and pairs reading subtrees of R
+//! alone from traces) to match the interpreter bit for bit and the
 //! simplified form to match within rounding, as the simplifier's corpus test
 //! classifies differences. Each target runs for `--seconds` or `--execs`,
 //! whichever ends first; the sequence of inputs depends only on `--seed`. Exit code 1 when something was found.
@@ -30,7 +31,7 @@ use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 use codegen::emit::{EmitOptions, Provenance, emit};
-use codegen::jit::JitBatch;
+use codegen::jit::{JitBatch, PairBatch};
 use codegen::{Node, Tree};
 use gp::config::RunConfig;
 use gp::engine::{Engine, Evaluator, NoObserver};
@@ -345,6 +346,13 @@ fn differential(case_seed: u64) -> Result<(), String> {
     // Bit for bit, IEEE corner cases included (panics with the details on a mismatch).
     let corners = jit_support::random_trace(&mut rng, 48);
     jit_support::assert_same_as_interpreter(&tree, &mut jit, &corners);
+    // The evaluator's form, for one case in 16 (a pair compile costs more
+    // than the rest of a case, and CI runs a fixed number of cases in a
+    // bounded time): the tree paired with a variant that reads mostly R,
+    // their subtrees of R alone read from traces (both loops share R).
+    if case_seed.is_multiple_of(16) {
+        differential_pair(&mut rng, &tree, corners)?;
+    }
     // The simplifier is held to rounding on the trees the GP builds: integer
     // constants 1 … 100 (extreme constants such as 5e-324 make its exact
     // rewrites underflow differently; see README, "Fuzzing").
@@ -365,4 +373,30 @@ fn differential(case_seed: u64) -> Result<(), String> {
         )),
         _ => Ok(()),
     }
+}
+
+/// The pair JIT with traces against the interpreter, on `tree` paired with a
+/// variant of it, over `corners` and a second trace sharing its R.
+fn differential_pair(
+    rng: &mut Rng,
+    tree: &Tree,
+    corners: Vec<codegen::Signals>,
+) -> Result<(), String> {
+    let partner = jit_support::mostly_reference(rng, tree, 0.7);
+    let traced = jit_support::reference_subtrees_of(&[tree, &partner]);
+    let traced_refs: Vec<&Tree> = traced.iter().collect();
+    let pairs = PairBatch::compile_traced(&[[tree, &partner]], &traced_refs)
+        .map_err(|e| format!("pair JIT refused {tree} with {partner}: {e}"))?;
+    let mut loops = [corners, jit_support::random_trace(rng, 48)];
+    let [first, second] = &mut loops;
+    for (s0, s1) in first.iter().zip(second.iter_mut()) {
+        s1.r = s0.r;
+    }
+    jit_support::assert_pair_matches(
+        &mut pairs.controller(0),
+        [tree, &partner],
+        &loops,
+        &traced_refs,
+    );
+    Ok(())
 }

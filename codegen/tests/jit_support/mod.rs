@@ -4,7 +4,8 @@
 
 #![allow(dead_code, reason = "each test binary uses a different subset")]
 
-use codegen::jit::{JitController, JitOptLevel, JitOptions, JitRegalloc};
+use codegen::jit::{JitController, JitOptLevel, JitOptions, JitRegalloc, PairController};
+use codegen::trace::{reference_subtrees, reference_trace};
 use codegen::{Controller, Interpreter, Node, Signal, Signals, Tree, print};
 use rand::RngExt;
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -157,6 +158,77 @@ pub fn assert_same_as_interpreter(tree: &Tree, jit: &mut JitController<'_>, trac
     for (k, s) in trace.iter().take(3).enumerate() {
         check(&mut interp, jit, k, s);
     }
+}
+
+/// Steps `pair` (compiled from `a` and `b`, reading `traced` from its trace
+/// rows) and two interpreters over the two loops' traces, twice with a reset
+/// between, comparing bits. With traces, both loops must share their R.
+pub fn assert_pair_matches(
+    pair: &mut PairController<'_>,
+    trees: [&Tree; 2],
+    traces: &[Vec<Signals>; 2],
+    traced: &[&Tree],
+) {
+    let reference: Vec<f64> = traces[0].iter().map(|s| s.r).collect();
+    let columns: Vec<Vec<f64>> = traced
+        .iter()
+        .map(|t| reference_trace(t, &reference))
+        .collect();
+    let mut interps = trees.map(Interpreter::new);
+    for round in 0..2 {
+        for (k, (s0, s1)) in traces[0].iter().zip(&traces[1]).enumerate() {
+            let row: Vec<f64> = columns.iter().map(|c| c[k]).collect();
+            let got = pair.step([s0, s1], &row);
+            for (lane, signals) in [s0, s1].into_iter().enumerate() {
+                let want = interps[lane].step(signals);
+                assert_eq!(
+                    got[lane].to_bits(),
+                    want.to_bits(),
+                    "lane {lane}, round {round}, k = {k}: {:e} vs interpreter {want:e}\n a {}\n b {}",
+                    got[lane],
+                    print(trees[0]),
+                    print(trees[1]),
+                );
+            }
+        }
+        pair.reset();
+        interps.iter_mut().for_each(|it| it.reset());
+    }
+}
+
+/// `tree` with each signal turned into R with probability `p`, so that it
+/// holds subtrees of R alone.
+pub fn mostly_reference(rng: &mut TestRng, tree: &Tree, p: f64) -> Tree {
+    let nodes = tree
+        .nodes()
+        .iter()
+        .map(|n| match n {
+            Node::Input(_) if rng.random_bool(p) => Node::Input(Signal::R),
+            n => *n,
+        })
+        .collect();
+    Tree::from_prefix(nodes).unwrap()
+}
+
+/// The distinct subtrees of R alone of `trees`, each once, in order of appearance.
+pub fn reference_subtrees_of(trees: &[&Tree]) -> Vec<Tree> {
+    let mut found: Vec<Tree> = Vec::new();
+    for tree in trees {
+        for range in reference_subtrees(tree) {
+            let subtree = Tree::from_prefix(tree.nodes()[range].to_vec()).unwrap();
+            let same = |t: &Tree| {
+                t.len() == subtree.len()
+                    && t.nodes()
+                        .iter()
+                        .zip(subtree.nodes())
+                        .all(|(x, y)| x.same(y))
+            };
+            if !found.iter().any(same) {
+                found.push(subtree);
+            }
+        }
+    }
+    found
 }
 
 /// Every optimization level with every register allocator.
