@@ -38,6 +38,7 @@
 //! `i64x2`), so each lane keeps the interpreter's bits.
 
 use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
 
 use cranelift_codegen::ir::condcodes::FloatCC;
 use cranelift_codegen::ir::{FuncRef, Function, InstBuilder, MemFlagsData, Value, types};
@@ -52,6 +53,29 @@ const SLOT_BYTES: usize = std::mem::size_of::<f64>();
 /// The largest number of delay slots (or trace-row entries) whose byte
 /// offsets fit Cranelift's 32-bit load/store offsets.
 pub(super) const MAX_DELAY_SLOTS: usize = i32::MAX as usize / SLOT_BYTES;
+
+/// Maps keyed by [`Layout::hash`] values, which are already well mixed
+/// (SplitMix64), so the key itself is the bucket hash.
+type ByHash<V> = HashMap<u64, V, BuildHasherDefault<PreHashed>>;
+
+/// The identity hasher of [`ByHash`].
+#[derive(Default)]
+struct PreHashed(u64);
+
+impl Hasher for PreHashed {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        // Only `u64` keys are hashed; fold anything else in for completeness.
+        for &b in bytes {
+            self.0 = mix(self.0 ^ u64::from(b));
+        }
+    }
+    fn write_u64(&mut self, n: u64) {
+        self.0 = n;
+    }
+}
 
 /// The value of an evaluated node: a constant is kept symbolic and only
 /// materialized by its consumer, so leaves cost no live register.
@@ -94,7 +118,7 @@ const NOT_TRACED: u32 = u32::MAX;
 /// computing them: trace j is `trees[j]`, found by structural hash.
 pub(super) struct Traced<'a> {
     trees: &'a [&'a Tree],
-    by_hash: HashMap<u64, Vec<u32>>,
+    by_hash: ByHash<Vec<u32>>,
 }
 
 impl<'a> Traced<'a> {
@@ -102,12 +126,12 @@ impl<'a> Traced<'a> {
     pub(super) fn none() -> Traced<'static> {
         Traced {
             trees: &[],
-            by_hash: HashMap::new(),
+            by_hash: ByHash::default(),
         }
     }
 
     pub(super) fn new(trees: &'a [&'a Tree]) -> Traced<'a> {
-        let mut by_hash: HashMap<u64, Vec<u32>> = HashMap::new();
+        let mut by_hash: ByHash<Vec<u32>> = ByHash::default();
         for (j, tree) in trees.iter().enumerate() {
             let hash = Layout::new(tree.nodes(), &Traced::none()).hash[0];
             by_hash.entry(hash).or_default().push(j as u32);
@@ -422,7 +446,7 @@ fn lower_forest(
     // history, and the same operations on the same operands give the same
     // bits). A single tree shares only delay-free subtrees, so that its
     // state keeps the interpreter's one slot per `U`.
-    let mut emitted: HashMap<u64, Vec<u32>> = HashMap::new();
+    let mut emitted: ByHash<Vec<u32>> = ByHash::default();
     let reusable =
         |i: usize| nodes[i].arity() > 0 && (width == Width::Pair || !layout.has_delay[i]);
     let mut stack: Vec<Frame> = Vec::new();
@@ -436,7 +460,7 @@ fn lower_forest(
         });
     };
     // Takes the value of an identical subtree already emitted, if allowed and any.
-    let reuse = |results: &mut [Operand], emitted: &HashMap<u64, Vec<u32>>, i: usize| {
+    let reuse = |results: &mut [Operand], emitted: &ByHash<Vec<u32>>, i: usize| {
         let earlier = reusable(i)
             .then(|| find_emitted(emitted, &layout, nodes, i))
             .flatten();
@@ -577,7 +601,7 @@ fn lower_forest(
 /// rooted at `roots[t]`) that holds an identical sine; 0 for other nodes.
 fn sine_lanes(nodes: &[Node], layout: &Layout, roots: &[usize]) -> Vec<u8> {
     // First occurrences of each distinct sine, and the trees holding it.
-    let mut first_seen: HashMap<u64, Vec<u32>> = HashMap::new();
+    let mut first_seen: ByHash<Vec<u32>> = ByHash::default();
     let mut class = vec![0usize; nodes.len()];
     let mut holders = vec![0u8; nodes.len()];
     let mut sines = Vec::new();
@@ -602,7 +626,7 @@ fn sine_lanes(nodes: &[Node], layout: &Layout, roots: &[usize]) -> Vec<u8> {
 
 /// An emitted (or otherwise recorded) subtree identical to the one at `node`, if any.
 fn find_emitted(
-    emitted: &HashMap<u64, Vec<u32>>,
+    emitted: &ByHash<Vec<u32>>,
     layout: &Layout,
     nodes: &[Node],
     node: usize,

@@ -49,8 +49,11 @@ impl Hasher for KeyHasher {
         mix(self.0)
     }
     fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.write_u64(u64::from(b));
+        // Eight bytes at a time: the children `[Id; 3]` arrive here as one slice.
+        for chunk in bytes.chunks(8) {
+            let mut word = [0u8; 8];
+            word[..chunk.len()].copy_from_slice(chunk);
+            self.write_u64(u64::from_le_bytes(word));
         }
     }
     fn write_u8(&mut self, n: u8) {
