@@ -5,8 +5,9 @@
 //! the same trajectory, whatever the plant does: R_k is fixed in advance and,
 //! under strict semantics, its `U` nodes start from 0 and see the same
 //! inputs every cycle. Evolved trees hold many such subtrees, often under
-//! `sin` (about 40 % of the sine calls of late-generation trees), so the
-//! fitness evaluator computes each distinct one once per trajectory, as a
+//! `sin` (16 % of the sine calls the pair functions of late-generation
+//! trees make), so the fitness evaluator computes each distinct one once
+//! per trajectory, as a
 //! *trace* of K values, and the pair JIT loads the value of cycle k instead
 //! of recomputing it in every loop.
 //!
@@ -171,7 +172,7 @@ mod tests {
         let tree = parse(expr).unwrap();
         reference_subtrees(&tree)
             .into_iter()
-            .map(|r| crate::sexpr::print(&Tree::from_prefix(tree.nodes()[r].to_vec()).unwrap()))
+            .map(|r| crate::sexpr::print(&tree.subtree_tree(r.start)))
             .collect()
     }
 

@@ -188,9 +188,14 @@ pub struct Tree {
 
 impl PartialEq for Tree {
     fn eq(&self, other: &Self) -> bool {
-        self.nodes.len() == other.nodes.len()
-            && self.nodes.iter().zip(&other.nodes).all(|(a, b)| a.same(b))
+        same_nodes(&self.nodes, &other.nodes)
     }
+}
+
+/// Whether two node sequences are node for node the same, constants
+/// bitwise ([`Node::same`]); `Tree`'s equality.
+pub fn same_nodes(a: &[Node], b: &[Node]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.same(y))
 }
 
 impl Eq for Tree {}

@@ -116,10 +116,10 @@ impl SimEvaluator {
     /// An evaluator for `scenario` using `engine`.
     pub fn new(scenario: Scenario, engine: EvalEngine) -> SimEvaluator {
         SimEvaluator {
+            traces: TraceStore::for_scenario(&scenario),
             scenario,
             engine,
             cache: Mutex::new(FitnessCache::new(DEFAULT_CACHE_BYTES)),
-            traces: TraceStore::default(),
             lookups: AtomicU64::new(0),
             cache_hits: AtomicU64::new(0),
             duplicates: AtomicU64::new(0),
@@ -313,7 +313,7 @@ pub fn simulate_jit_scalar<T: std::borrow::Borrow<Tree>>(
 /// once for the call.
 pub fn simulate_fastest<T: std::borrow::Borrow<Tree>>(scn: &Scenario, trees: &[T]) -> Vec<Outcome> {
     let refs: Vec<&Tree> = trees.iter().map(|t| t.borrow()).collect();
-    let store = TraceStore::default();
+    let store = TraceStore::for_scenario(scn);
     refs.chunks(LANES)
         .flat_map(|chunk| simulate_chunk(scn, chunk, &store))
         .collect()
@@ -324,10 +324,10 @@ pub fn simulate_fastest_parallel<T: std::borrow::Borrow<Tree> + Sync>(
     scn: &Scenario,
     trees: &[T],
 ) -> Vec<Outcome> {
-    simulate_parallel_with(scn, trees, &TraceStore::default())
+    simulate_parallel_with(scn, trees, &TraceStore::for_scenario(scn))
 }
 
-/// [`simulate_fastest_parallel`] with the traces kept in `store` (one per scenario).
+/// [`simulate_fastest_parallel`] with the traces kept in `store` (made for `scn`).
 fn simulate_parallel_with<T: std::borrow::Borrow<Tree> + Sync>(
     scn: &Scenario,
     trees: &[T],
@@ -356,7 +356,7 @@ fn simulate_chunk(scn: &Scenario, trees: &[&Tree], store: &TraceStore) -> Vec<Ou
         .map(|i| [i, (i + 1).min(trees.len() - 1)])
         .collect();
     let pairs: Vec<[&Tree; 2]> = lanes.iter().map(|&[i, j]| [trees[i], trees[j]]).collect();
-    let traces = ChunkTraces::of(scn, trees, store);
+    let traces = ChunkTraces::of(trees, store);
     match PairBatch::compile_traced(&pairs, &traces.subtrees()) {
         Ok(batch) => {
             let mut group = PairedLanes {
@@ -458,7 +458,7 @@ mod tests {
         let refs: Vec<&Tree> = trees.iter().collect();
         let reference = simulate_reference(&scn, &refs);
         let bits = |o: &Outcome| (o.j.to_bits(), o.mse.to_bits(), o.zero_crossings);
-        let store = TraceStore::default();
+        let store = TraceStore::for_scenario(&scn);
         for (name, outcomes) in [
             ("pairs", simulate_chunk(&scn, &refs, &store)),
             ("singles", simulate_singles(&scn, &refs)),

@@ -23,34 +23,41 @@ pub const DEFAULT_TRACE_BYTES: usize = 32 << 20;
 /// (10 MiB at 10 000 cycles); any further ones are computed in the loops.
 pub const MAX_CHUNK_TRACES: usize = 128;
 
-/// Traces of subtrees of R alone on one scenario, bounded in bytes; safe to
-/// share between threads. What it holds changes only speed, never a value.
+/// Traces of subtrees of R alone over one scenario's reference signal
+/// (which the store keeps, so its traces cannot be mixed with another
+/// scenario's), bounded in bytes; safe to share between threads. What it
+/// holds changes only speed, never a value.
 #[derive(Debug)]
 pub struct TraceStore {
+    /// R_k for the cycles k = 0 … K−1.
+    reference: Vec<f64>,
     cache: Mutex<BoundedCache<Arc<[f64]>>>,
 }
 
-impl Default for TraceStore {
-    fn default() -> Self {
-        TraceStore::new(DEFAULT_TRACE_BYTES)
-    }
-}
-
 impl TraceStore {
-    /// An empty store of at most `budget` bytes.
-    pub fn new(budget: usize) -> TraceStore {
+    /// An empty store for the cycles of `scn`, of at most [`DEFAULT_TRACE_BYTES`].
+    pub fn for_scenario(scn: &Scenario) -> TraceStore {
+        TraceStore::new(scn, DEFAULT_TRACE_BYTES)
+    }
+
+    /// An empty store for the cycles of `scn`, of at most `budget` bytes.
+    pub fn new(scn: &Scenario, budget: usize) -> TraceStore {
         TraceStore {
+            reference: scn.reference()[..scn.cycles()].to_vec(),
             cache: Mutex::new(BoundedCache::new(budget)),
         }
     }
 
-    /// The trace of `subtree` (keyed `key`) over the cycles of `scn`,
-    /// computed unless held. The store must only ever see one scenario.
-    fn trace(&self, scn: &Scenario, key: &TreeKey, subtree: &Tree) -> Arc<[f64]> {
+    /// Number of cycles (values per trace).
+    fn cycles(&self) -> usize {
+        self.reference.len()
+    }
+
+    /// The trace of `subtree` (keyed `key`), computed unless held.
+    fn trace(&self, key: &TreeKey, subtree: &Tree) -> Arc<[f64]> {
         let held = self.lock().get(key);
         held.unwrap_or_else(|| {
-            let trace: Arc<[f64]> =
-                reference_trace(subtree, &scn.reference()[..scn.cycles()]).into();
+            let trace: Arc<[f64]> = reference_trace(subtree, &self.reference).into();
             self.lock().insert(key.clone(), trace.clone());
             trace
         })
@@ -71,15 +78,14 @@ pub struct ChunkTraces {
 
 impl ChunkTraces {
     /// Every distinct maximal subtree of R alone in `trees` (the first
-    /// [`MAX_CHUNK_TRACES`]), with its trace on `scn` (from `store` where it
-    /// holds it).
-    pub fn of(scn: &Scenario, trees: &[&Tree], store: &TraceStore) -> ChunkTraces {
+    /// [`MAX_CHUNK_TRACES`]), with its trace over the store's scenario (from
+    /// `store` where it holds it).
+    pub fn of(trees: &[&Tree], store: &TraceStore) -> ChunkTraces {
         let mut keys: Vec<TreeKey> = Vec::new();
         let mut subtrees: Vec<Tree> = Vec::new();
         for tree in trees {
             for range in reference_subtrees(tree) {
-                let subtree = Tree::from_prefix(tree.nodes()[range].to_vec())
-                    .expect("a subtree of a valid tree is a valid tree");
+                let subtree = tree.subtree_tree(range.start);
                 let key = TreeKey::of(&subtree);
                 if keys.len() < MAX_CHUNK_TRACES && !keys.contains(&key) {
                     keys.push(key);
@@ -90,10 +96,10 @@ impl ChunkTraces {
         let columns: Vec<Arc<[f64]>> = keys
             .iter()
             .zip(&subtrees)
-            .map(|(key, subtree)| store.trace(scn, key, subtree))
+            .map(|(key, subtree)| store.trace(key, subtree))
             .collect();
         let count = columns.len();
-        let mut table = vec![0.0; scn.cycles() * count];
+        let mut table = vec![0.0; store.cycles() * count];
         for (j, column) in columns.iter().enumerate() {
             for (k, &value) in column.iter().enumerate() {
                 table[k * count + j] = value;
@@ -130,8 +136,8 @@ mod tests {
             parse("(+ P V)"),
         ];
         let refs: Vec<&Tree> = trees.iter().collect();
-        let store = TraceStore::default();
-        let traces = ChunkTraces::of(&scn, &refs, &store);
+        let store = TraceStore::for_scenario(&scn);
+        let traces = ChunkTraces::of(&refs, &store);
         let printed: Vec<String> = traces
             .subtrees()
             .iter()
@@ -145,7 +151,7 @@ mod tests {
         }
         assert_eq!(store.lock().len(), 2);
         // A second chunk finds them in the store (same values, no new entry).
-        let again = ChunkTraces::of(&scn, &refs[1..], &store);
+        let again = ChunkTraces::of(&refs[1..], &store);
         assert_eq!(again.row(7), &traces.row(7)[..1]);
         assert_eq!(store.lock().len(), 2);
     }

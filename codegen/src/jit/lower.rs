@@ -45,7 +45,7 @@ use cranelift_codegen::ir::{FuncRef, Function, InstBuilder, MemFlagsData, Value,
 use cranelift_codegen::isa::TargetFrontendConfig;
 use cranelift_frontend::{FunctionBuilder, FunctionBuilderContext};
 
-use crate::tree::{Node, Signal, Tree};
+use crate::tree::{Node, Signal, Tree, same_nodes};
 
 /// Bytes per f64 slot in the input and state buffers.
 const SLOT_BYTES: usize = std::mem::size_of::<f64>();
@@ -147,10 +147,11 @@ impl<'a> Traced<'a> {
     /// The trace identical to the subtree `nodes[range]` (structural hash `hash`), if any.
     fn find(&self, nodes: &[Node], range: std::ops::Range<usize>, hash: u64) -> Option<u32> {
         let subtree = &nodes[range];
-        self.by_hash.get(&hash)?.iter().copied().find(|&j| {
-            let trace = self.trees[j as usize].nodes();
-            trace.len() == subtree.len() && trace.iter().zip(subtree).all(|(x, y)| x.same(y))
-        })
+        self.by_hash
+            .get(&hash)?
+            .iter()
+            .copied()
+            .find(|&j| same_nodes(self.trees[j as usize].nodes(), subtree))
     }
 }
 
@@ -235,8 +236,10 @@ impl Layout {
 
     /// Whether the subtrees at `a` and `b` are node for node the same (constants bitwise).
     fn same_subtree(&self, nodes: &[Node], a: usize, b: usize) -> bool {
-        let (ra, rb) = (a..self.end[a] as usize, b..self.end[b] as usize);
-        ra.len() == rb.len() && nodes[ra].iter().zip(&nodes[rb]).all(|(x, y)| x.same(y))
+        same_nodes(
+            &nodes[a..self.end[a] as usize],
+            &nodes[b..self.end[b] as usize],
+        )
     }
 
     /// The children of `node`, left to right (unused entries are 0).

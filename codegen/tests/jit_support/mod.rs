@@ -215,15 +215,8 @@ pub fn reference_subtrees_of(trees: &[&Tree]) -> Vec<Tree> {
     let mut found: Vec<Tree> = Vec::new();
     for tree in trees {
         for range in reference_subtrees(tree) {
-            let subtree = Tree::from_prefix(tree.nodes()[range].to_vec()).unwrap();
-            let same = |t: &Tree| {
-                t.len() == subtree.len()
-                    && t.nodes()
-                        .iter()
-                        .zip(subtree.nodes())
-                        .all(|(x, y)| x.same(y))
-            };
-            if !found.iter().any(same) {
+            let subtree = tree.subtree_tree(range.start);
+            if !found.contains(&subtree) {
                 found.push(subtree);
             }
         }
