@@ -14,7 +14,11 @@
 //! alone from traces) to match the interpreter bit for bit and the
 //! simplified form to match within rounding, as the simplifier's corpus test
 //! classifies differences. Each target runs for `--seconds` or `--execs`,
-//! whichever ends first; the sequence of inputs depends only on `--seed`. Exit code 1 when something was found.
+//! whichever ends first; the sequence of inputs depends only on `--seed`.
+//! With `--exact` the time is only a guard: a target must complete its
+//! `--execs`, so the inputs tried do not depend on the machine's speed
+//! (CI runs this way). Exit code 1 when something was found, 2 when an
+//! `--exact` target ran out of time (or on bad arguments).
 
 #[path = "../../codegen/tests/jit_support/mod.rs"]
 mod jit_support;
@@ -92,6 +96,10 @@ struct Args {
     /// bounded run finds the same things on a fast machine as on a slow one.
     #[arg(long, value_name = "N")]
     execs: Option<u64>,
+    /// Require every target to complete its `--execs`: running out of
+    /// `--seconds` first is an error (exit code 2), not a shorter run.
+    #[arg(long, requires = "execs")]
+    exact: bool,
     /// The seed of the input sequence.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -126,14 +134,23 @@ fn main() -> ExitCode {
     // Panics are findings, reported below; the default hook would flood stderr.
     std::panic::set_hook(Box::new(|_| {}));
     let corpus_root = Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus");
-    let mut found = 0;
+    let (mut found, mut cut_short) = (0, false);
     for t in targets {
         let (execs, findings) = run_target(t, &corpus_root, seed, budget);
         println!("{t:<12} seed {seed}  {execs} executions  {findings} findings");
+        if execs < budget.execs && args.exact {
+            println!(
+                "TIME {t}: {} s ran out after {execs} of {} executions (--exact)",
+                args.seconds, budget.execs
+            );
+            cut_short = true;
+        }
         found += findings;
     }
     if found > 0 {
         ExitCode::from(1)
+    } else if cut_short {
+        ExitCode::from(2)
     } else {
         ExitCode::SUCCESS
     }
