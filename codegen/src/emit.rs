@@ -102,7 +102,7 @@ pub fn emit(tree: &Tree, opts: &EmitOptions) -> Result<String, EmitError> {
     let inner_attrs = preamble(tree, opts, uses_sin)
         .into_iter()
         .map(|line| quote!(#![doc = #line]));
-    let allows = lint_allows(uses_sin);
+    let allows = lint_allows();
     let name = opts.name.as_str();
     let min = constants.get(opts.control_min)?;
     let max = constants.get(opts.control_max)?;
@@ -111,7 +111,7 @@ pub fn emit(tree: &Tree, opts: &EmitOptions) -> Result<String, EmitError> {
     let reset_fn = reset_fn();
     let accessors = accessors();
     let default_impl = default_impl();
-    let sin_hooks = if uses_sin { sin_hooks() } else { quote!() };
+    let sin_hook = if uses_sin { sin_hook() } else { quote!() };
     let step_fn = step_fn(tree, body);
 
     let tokens = quote! {
@@ -136,7 +136,7 @@ pub fn emit(tree: &Tree, opts: &EmitOptions) -> Result<String, EmitError> {
 
         #default_impl
 
-        #sin_hooks
+        #sin_hook
     };
     let file: syn::File =
         syn::parse2(tokens).map_err(|e| EmitError::Internal(format!("generated tokens: {e}")))?;
@@ -470,20 +470,11 @@ pub(crate) fn default_impl() -> TokenStream {
     }
 }
 
-/// The two implementations of `sin`, chosen by the including crate's `libm` feature.
-pub(crate) fn sin_hooks() -> TokenStream {
+/// The `sin` hook: the `libm` crate's sine, which servogp uses everywhere.
+pub(crate) fn sin_hook() -> TokenStream {
     quote! {
-        /// `S(x)`: std's `f64::sin`, the function the reference interpreter
-        /// uses, so the results are bit-identical to it.
-        #[cfg(not(feature = "libm"))]
-        #[inline]
-        fn sin(x: f64) -> f64 {
-            x.sin()
-        }
-
-        /// `S(x)` for `#![no_std]` crates: `libm::sin`; the last bit may
-        /// differ from std's `sin`.
-        #[cfg(feature = "libm")]
+        /// `S(x)`: `libm::sin`, the sine of servogp's interpreter, so the
+        /// results are bit-identical to it on every platform.
         #[inline]
         fn sin(x: f64) -> f64 {
             libm::sin(x)
@@ -492,17 +483,10 @@ pub(crate) fn sin_hooks() -> TokenStream {
 }
 
 /// Lints that generated arithmetic trips on purpose (`R - R`, exact float
-/// comparisons, constants close to π, ...), and the `libm` feature that the
-/// including crate may not declare.
-fn lint_allows(uses_sin: bool) -> TokenStream {
-    let cfgs = if uses_sin {
-        quote!(unexpected_cfgs,)
-    } else {
-        quote!()
-    };
+/// comparisons, constants close to π, ...).
+fn lint_allows() -> TokenStream {
     quote! {
         #![allow(
-            #cfgs
             clippy::approx_constant,
             clippy::eq_op,
             clippy::erasing_op,
@@ -590,10 +574,10 @@ fn preamble(tree: &Tree, opts: &EmitOptions, uses_sin: bool) -> Vec<String> {
     if uses_sin {
         push("# `sin`");
         push("");
-        push("The tree uses `S`. By default `sin` is std's `f64::sin`, the function the");
-        push("interpreter uses, so this module then needs `std`. For a `#![no_std]` crate,");
-        push("declare a cargo feature `libm` with a dependency on the `libm` crate and enable");
-        push("it: `sin` becomes `libm::sin`, whose last bit may differ from std's.");
+        push("The tree uses `S`: `sin` is `libm::sin`, the pure-Rust sine servogp uses in");
+        push("every back end, so the including crate needs the `libm` crate (version 0.2,");
+        push("which also works in `#![no_std]` crates). std's `f64::sin` would not do: its");
+        push("last bit depends on the platform's libm, and a controller's J can depend on it.");
     } else {
         push("The module uses only `core`, so it also builds in `#![no_std]` crates.");
     }

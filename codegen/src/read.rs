@@ -249,7 +249,7 @@ pub fn read_module(src: &str) -> Result<ReadModule, ReadError> {
         check_same(item, expected, what)?;
     }
     let uses_sin = tree.nodes().iter().any(|n| matches!(n, Node::Sin));
-    match (uses_sin, items.sin_hooks.first()) {
+    match (uses_sin, &items.sin_hook) {
         (false, Some(hook)) => {
             return Err(unsupported(
                 hook.line,
@@ -263,14 +263,7 @@ pub fn read_module(src: &str) -> Result<ReadModule, ReadError> {
                 what: "the `sin` hook (`fn sin`), which `step` calls".to_string(),
             });
         }
-        (true, Some(first)) => {
-            let found: TokenStream = items.sin_hooks.iter().map(|h| h.tokens.clone()).collect();
-            let found = ItemTokens {
-                line: first.line,
-                tokens: found,
-            };
-            check_same(&found, emit::sin_hooks(), "the `sin` hook")?;
-        }
+        (true, Some(hook)) => check_same(hook, emit::sin_hook(), "the `sin` hook")?,
         (false, None) => {}
     }
     let control_min = items.control_min.ok_or_else(|| ReadError::Missing {
@@ -372,7 +365,7 @@ struct ItemsSeen<'f> {
     step: Option<&'f syn::ImplItemFn>,
     step_line: Option<usize>,
     default_impl: Option<ItemTokens>,
-    sin_hooks: Vec<ItemTokens>,
+    sin_hook: Option<ItemTokens>,
 }
 
 /// Fails if `first_line` is already set, else records `line`.
@@ -499,14 +492,14 @@ impl<'f> ItemsSeen<'f> {
                 }
             }
             Item::Fn(f) if f.sig.ident == "sin" => {
-                if self.sin_hooks.len() == 2 {
+                if let Some(first) = &self.sin_hook {
                     return Err(ReadError::Duplicate {
                         line,
-                        first_line: self.sin_hooks[0].line,
-                        what: "a third `fn sin`".to_string(),
+                        first_line: first.line,
+                        what: "a second `fn sin`".to_string(),
                     });
                 }
-                self.sin_hooks.push(ItemTokens {
+                self.sin_hook = Some(ItemTokens {
                     line,
                     tokens: item.to_token_stream(),
                 });

@@ -244,7 +244,7 @@ fn constant_and_input_roots() {
     assert_eq!(run("V", &inputs), vec![(-0.0f64).to_bits()]);
     assert_eq!(run("A", &inputs), vec![NANS[3]]);
     assert_eq!(run("(S 0)", &inputs), bits(&[0.0]));
-    assert_eq!(run("(S R)", &inputs), bits(&[1.5f64.sin()]));
+    assert_eq!(run("(S R)", &inputs), bits(&[libm::sin(1.5)]));
 }
 
 /// `op(op(op(... leaf ...)))` nested `depth` levels deep, with the chain on

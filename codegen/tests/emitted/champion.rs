@@ -39,13 +39,12 @@
 //!
 //! # `sin`
 //!
-//! The tree uses `S`. By default `sin` is std's `f64::sin`, the function the
-//! interpreter uses, so this module then needs `std`. For a `#![no_std]` crate,
-//! declare a cargo feature `libm` with a dependency on the `libm` crate and enable
-//! it: `sin` becomes `libm::sin`, whose last bit may differ from std's.
+//! The tree uses `S`: `sin` is `libm::sin`, the pure-Rust sine servogp uses in
+//! every back end, so the including crate needs the `libm` crate (version 0.2,
+//! which also works in `#![no_std]` crates). std's `f64::sin` would not do: its
+//! last bit depends on the platform's libm, and a controller's J can depend on it.
 
 #![allow(
-    unexpected_cfgs,
     clippy::approx_constant,
     clippy::eq_op,
     clippy::erasing_op,
@@ -128,17 +127,8 @@ impl Default for Controller {
     }
 }
 
-/// `S(x)`: std's `f64::sin`, the function the reference interpreter
-/// uses, so the results are bit-identical to it.
-#[cfg(not(feature = "libm"))]
-#[inline]
-fn sin(x: f64) -> f64 {
-    x.sin()
-}
-
-/// `S(x)` for `#![no_std]` crates: `libm::sin`; the last bit may
-/// differ from std's `sin`.
-#[cfg(feature = "libm")]
+/// `S(x)`: `libm::sin`, the sine of servogp's interpreter, so the
+/// results are bit-identical to it on every platform.
 #[inline]
 fn sin(x: f64) -> f64 {
     libm::sin(x)
