@@ -157,6 +157,29 @@ fn an_extra_item_is_rejected() {
 }
 
 #[test]
+fn the_sin_hook_must_be_the_emitted_one_and_only_once() {
+    // std's sine is not the interpreter's: the reader refuses it.
+    let text = edit("libm::sin(x)", "x.sin()");
+    rejects(
+        &text,
+        "fn sin",
+        &["the `sin` hook", "differs from the emitted form"],
+    );
+    let text = format!(
+        "{}\nfn sin(x: f64) -> f64 {{\n    libm::sin(x)\n}}\n",
+        base()
+    );
+    let second = text.rfind("fn sin").unwrap();
+    let line = text[..second].matches('\n').count() + 1;
+    let err = read_module(&text).expect_err("a second hook").to_string();
+    assert!(
+        err.starts_with(&format!("line {line}")),
+        "line {line}: {err}"
+    );
+    assert!(err.contains("a second `fn sin`"), "{err}");
+}
+
+#[test]
 fn a_use_declaration_is_rejected() {
     let text = edit(
         "/// The controller's name.",
