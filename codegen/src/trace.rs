@@ -15,6 +15,7 @@
 //! the operations of [`crate::ops`] in the interpreter's operand order, so
 //! each value is the interpreter's bit for bit (the tests check it).
 
+use std::collections::HashSet;
 use std::ops::Range;
 
 use crate::ops;
@@ -65,6 +66,23 @@ pub fn reference_subtrees(tree: &Tree) -> Vec<Range<usize>> {
             i = end[i];
         } else {
             i += 1;
+        }
+    }
+    found
+}
+
+/// The subtrees [`reference_subtrees`] finds in `trees`, each distinct one
+/// once (constants compared bitwise), in order of first appearance.
+pub fn distinct_reference_subtrees(trees: &[&Tree]) -> Vec<Tree> {
+    let mut seen: HashSet<Tree> = HashSet::new();
+    let mut found = Vec::new();
+    for tree in trees {
+        for range in reference_subtrees(tree) {
+            let subtree = tree.subtree_tree(range.start);
+            if !seen.contains(&subtree) {
+                seen.insert(subtree.clone());
+                found.push(subtree);
+            }
         }
     }
     found

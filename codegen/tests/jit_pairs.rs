@@ -6,11 +6,9 @@
 mod jit_support;
 
 use codegen::jit::PairBatch;
+use codegen::trace::distinct_reference_subtrees;
 use codegen::{Signals, Tree};
-use jit_support::{
-    TestRng, assert_pair_matches, mostly_reference, random_trace, random_tree,
-    reference_subtrees_of,
-};
+use jit_support::{TestRng, assert_pair_matches, mostly_reference, random_trace, random_tree};
 use rand::{RngExt, SeedableRng};
 
 /// A second tree for `a`: unrelated, equal, one of its subtrees, or `a`
@@ -57,7 +55,7 @@ fn traced_subtrees_match_interpreter() {
         let a = mostly_reference(&mut rng, &a, 0.7);
         let b = partner(&mut rng, &a, 80);
         let b = mostly_reference(&mut rng, &b, 0.7);
-        let traced = reference_subtrees_of(&[&a, &b]);
+        let traced = distinct_reference_subtrees(&[&a, &b]);
         traced_total += traced.len();
         let traced_refs: Vec<&Tree> = traced.iter().collect();
         let batch = PairBatch::compile_traced(&[[&a, &b]], &traced_refs).unwrap();

@@ -400,7 +400,7 @@ fn differential_pair(
     corners: Vec<codegen::Signals>,
 ) -> Result<(), String> {
     let partner = jit_support::mostly_reference(rng, tree, 0.7);
-    let traced = jit_support::reference_subtrees_of(&[tree, &partner]);
+    let traced = codegen::trace::distinct_reference_subtrees(&[tree, &partner]);
     let traced_refs: Vec<&Tree> = traced.iter().collect();
     let pairs = PairBatch::compile_traced(&[[tree, &partner]], &traced_refs)
         .map_err(|e| format!("pair JIT refused {tree} with {partner}: {e}"))?;

@@ -19,6 +19,7 @@
 //! cache holds, never a result.
 
 use std::collections::HashMap;
+use std::collections::hash_map::Entry;
 use std::sync::Arc;
 
 use codegen::{Node, Tree};
@@ -151,13 +152,15 @@ impl<V: CachedValue> BoundedCache<V> {
             self.previous_bytes = self.current_bytes;
             self.current_bytes = 0;
         }
-        if let Some(old) = self.current.insert(key, value.clone()) {
-            debug_assert!(
-                old.same(&value),
+        match self.current.entry(key) {
+            Entry::Occupied(held) => debug_assert!(
+                held.get().same(&value),
                 "a cached value is a pure function of its tree"
-            );
-        } else {
-            self.current_bytes += cost;
+            ),
+            Entry::Vacant(slot) => {
+                slot.insert(value);
+                self.current_bytes += cost;
+            }
         }
     }
 

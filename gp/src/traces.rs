@@ -11,7 +11,7 @@
 use std::sync::{Arc, Mutex};
 
 use codegen::Tree;
-use codegen::trace::{reference_subtrees, reference_trace};
+use codegen::trace::{distinct_reference_subtrees, reference_trace};
 
 use crate::cache::{BoundedCache, TreeKey};
 use crate::sim::Scenario;
@@ -81,22 +81,11 @@ impl ChunkTraces {
     /// [`MAX_CHUNK_TRACES`]), with its trace over the store's scenario (from
     /// `store` where it holds it).
     pub fn of(trees: &[&Tree], store: &TraceStore) -> ChunkTraces {
-        let mut keys: Vec<TreeKey> = Vec::new();
-        let mut subtrees: Vec<Tree> = Vec::new();
-        for tree in trees {
-            for range in reference_subtrees(tree) {
-                let subtree = tree.subtree_tree(range.start);
-                let key = TreeKey::of(&subtree);
-                if keys.len() < MAX_CHUNK_TRACES && !keys.contains(&key) {
-                    keys.push(key);
-                    subtrees.push(subtree);
-                }
-            }
-        }
-        let columns: Vec<Arc<[f64]>> = keys
+        let mut subtrees = distinct_reference_subtrees(trees);
+        subtrees.truncate(MAX_CHUNK_TRACES);
+        let columns: Vec<Arc<[f64]>> = subtrees
             .iter()
-            .zip(&subtrees)
-            .map(|(key, subtree)| store.trace(key, subtree))
+            .map(|subtree| store.trace(&TreeKey::of(subtree), subtree))
             .collect();
         let count = columns.len();
         let mut table = vec![0.0; store.cycles() * count];

@@ -462,22 +462,24 @@ fn lower_forest(
             next: 0,
         });
     };
-    // Takes the value of an identical subtree already emitted, if allowed and any.
-    let reuse = |results: &mut [Operand], emitted: &ByHash<Vec<u32>>, i: usize| {
-        let earlier = reusable(i)
-            .then(|| find_emitted(emitted, &layout, nodes, i))
-            .flatten();
-        if let Some(m) = earlier {
-            results[i] = results[m];
-        }
-        earlier.is_some()
-    };
+    // Sets the value of subtree i without emitting it, if it can: that of an
+    // identical subtree already emitted (where allowed), or its trace.
+    let known =
+        |b: &mut FunctionBuilder, results: &mut [Operand], emitted: &ByHash<Vec<u32>>, i: usize| {
+            let earlier = reusable(i)
+                .then(|| find_emitted(emitted, &layout, nodes, i))
+                .flatten();
+            let value = match earlier {
+                Some(m) => Some(results[m]),
+                None => trace_value(b, i),
+            };
+            if let Some(value) = value {
+                results[i] = value;
+            }
+            value.is_some()
+        };
     for &root in &roots {
-        if reuse(&mut results, &emitted, root) {
-            continue;
-        }
-        if let Some(value) = trace_value(&mut b, root) {
-            results[root] = value;
+        if known(&mut b, &mut results, &emitted, root) {
             continue;
         }
         push(&mut stack, root as u32);
@@ -485,11 +487,7 @@ fn lower_forest(
             if top.next < top.arity {
                 let child = top.order[top.next as usize];
                 top.next += 1;
-                if reuse(&mut results, &emitted, child as usize) {
-                    continue;
-                }
-                if let Some(value) = trace_value(&mut b, child as usize) {
-                    results[child as usize] = value;
+                if known(&mut b, &mut results, &emitted, child as usize) {
                     continue;
                 }
                 push(&mut stack, child);

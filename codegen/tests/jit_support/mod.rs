@@ -5,7 +5,7 @@
 #![allow(dead_code, reason = "each test binary uses a different subset")]
 
 use codegen::jit::{JitController, JitOptLevel, JitOptions, JitRegalloc, PairController};
-use codegen::trace::{reference_subtrees, reference_trace};
+use codegen::trace::reference_trace;
 use codegen::{Controller, Interpreter, Node, Signal, Signals, Tree, print};
 use rand::RngExt;
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -208,20 +208,6 @@ pub fn mostly_reference(rng: &mut TestRng, tree: &Tree, p: f64) -> Tree {
         })
         .collect();
     Tree::from_prefix(nodes).unwrap()
-}
-
-/// The distinct subtrees of R alone of `trees`, each once, in order of appearance.
-pub fn reference_subtrees_of(trees: &[&Tree]) -> Vec<Tree> {
-    let mut found: Vec<Tree> = Vec::new();
-    for tree in trees {
-        for range in reference_subtrees(tree) {
-            let subtree = tree.subtree_tree(range.start);
-            if !found.contains(&subtree) {
-                found.push(subtree);
-            }
-        }
-    }
-    found
 }
 
 /// Every optimization level with every register allocator.
