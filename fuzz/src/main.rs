@@ -37,7 +37,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use codegen::emit::{EmitOptions, Provenance, emit};
 use codegen::jit::{JitBatch, PairBatch};
 use codegen::{Node, Tree};
-use gp::config::RunConfig;
+use gp::runs::config::RunConfig;
 use gp::engine::{Engine, Evaluator, NoObserver};
 
 type Rng = Xoshiro256PlusPlus;
@@ -307,14 +307,14 @@ fn checkpoint_seeds() -> Vec<Vec<u8>> {
             let config = RunConfig::load(name, None, &overrides).expect("a valid configuration");
             let mut engine = Engine::new(config.gp.clone(), seed).expect("valid parameters");
             engine.step(&SizeFitness, &mut NoObserver);
-            gp::checkpoint::encode(&config, seed, &engine, 1.0).expect("encodes")
+            gp::runs::checkpoint::encode(&config, seed, &engine, 1.0).expect("encodes")
         })
         .collect()
 }
 
 fn checkpoint(input: &[u8]) -> Result<(), String> {
     let path = Path::new("fuzz.ckpt");
-    let _ = gp::checkpoint::decode(input, path);
+    let _ = gp::runs::checkpoint::decode(input, path);
     // With a repaired header the damage reaches the payload decoder.
     let Some(nl) = input.iter().position(|&b| b == b'\n') else {
         return Ok(());
@@ -322,13 +322,13 @@ fn checkpoint(input: &[u8]) -> Result<(), String> {
     let body = &input[nl + 1..];
     let mut repaired = format!(
         "servogp-checkpoint {} {} {:016x}\n",
-        gp::checkpoint::CHECKPOINT_FORMAT,
+        gp::runs::checkpoint::CHECKPOINT_FORMAT,
         body.len(),
-        gp::checkpoint::fnv1a64(body)
+        gp::runs::checkpoint::fnv1a64(body)
     )
     .into_bytes();
     repaired.extend_from_slice(body);
-    if let Ok(mut c) = gp::checkpoint::decode(&repaired, path) {
+    if let Ok(mut c) = gp::runs::checkpoint::decode(&repaired, path) {
         // A snapshot that decodes must be a usable engine.
         if !c.engine.is_finished() {
             c.engine.step(&SizeFitness, &mut NoObserver);

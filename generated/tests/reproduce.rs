@@ -6,7 +6,7 @@ use std::path::Path;
 use codegen::{Controller, Interpreter, Signals};
 use generated::Step;
 use gp::export::{Manifest, render_crate};
-use gp::pid::{Pid, PidGains};
+use gp::sim::pid::{Pid, PidGains};
 use gp::sim::{Scenario, simulate};
 
 fn manifest() -> Manifest {
@@ -92,7 +92,7 @@ fn every_champion_reproduces_its_recorded_j_bit_for_bit() {
             c.j
         );
         // And the reference interpreter on the same (canonical) tree agrees.
-        let tree = gp::evaluate::fitness_tree(&codegen::parse(&c.expr).unwrap());
+        let tree = gp::eval::evaluator::fitness_tree(&codegen::parse(&c.expr).unwrap());
         let interpreted = simulate(&scenario, &mut Interpreter::new(&tree));
         assert_eq!(interpreted, compiled, "{}", c.name);
     }
@@ -101,7 +101,7 @@ fn every_champion_reproduces_its_recorded_j_bit_for_bit() {
 #[test]
 fn the_pid_module_reproduces_the_simulators_pid() {
     for p in manifest().pid {
-        let config = gp::config::preset(&p.config).unwrap();
+        let config = gp::runs::config::preset(&p.config).unwrap();
         let scenario = Scenario::new(&config.servo).unwrap();
         let gains = PidGains::from_settling_time(p.settling_time, &config.servo.plant);
         let reference = simulate(

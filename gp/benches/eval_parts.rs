@@ -17,10 +17,10 @@ use std::hint::black_box;
 use codegen::jit::JitBatch;
 use codegen::{Controller, Interpreter, Signals, Tree};
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
-use gp::evaluate::fitness_tree;
-use gp::lanes::{Kernel, LANES, LanePlant};
-use gp::params::ServoParams;
-use gp::plant::Plant;
+use gp::eval::evaluator::fitness_tree;
+use gp::sim::lanes::{Kernel, LANES, LanePlant};
+use gp::sim::params::ServoParams;
+use gp::sim::plant::Plant;
 
 const CORPUS: &str = include_str!("../bench/corpus.sexp");
 

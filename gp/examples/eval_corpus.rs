@@ -14,9 +14,9 @@
 //! not change when only speed changes).
 
 use anyhow::Context;
-use gp::config::RunConfig;
+use gp::runs::config::RunConfig;
 use gp::engine::Evaluator;
-use gp::evaluate::{EvalEngine, SimEvaluator};
+use gp::eval::evaluator::{EvalEngine, SimEvaluator};
 use gp::sim::Scenario;
 
 fn main() -> anyhow::Result<()> {

@@ -13,10 +13,10 @@ use codegen::Tree;
 use codegen::emit::{EmitOptions, Provenance, emit};
 use codegen::emit_pid::{PidModule, emit_pid};
 
-use crate::config::RunConfig;
-use crate::params::PlantParams;
-use crate::pid::PidGains;
-use crate::run::{RunRecord, tool_version};
+use crate::runs::config::RunConfig;
+use crate::sim::params::PlantParams;
+use crate::sim::pid::PidGains;
+use crate::runs::run::{RunRecord, tool_version};
 
 /// Why a module or the crate could not be rendered.
 #[derive(Debug, thiserror::Error)]
@@ -31,7 +31,7 @@ pub enum ExportError {
     #[error("controller `{name}`: {source}")]
     Config {
         name: String,
-        source: crate::config::ConfigError,
+        source: crate::runs::config::ConfigError,
     },
     /// The emitter rejected a name or limit.
     #[error("controller `{name}`: {source}")]
@@ -120,7 +120,7 @@ pub struct ChampionEntry {
 
 impl ChampionEntry {
     /// The run configuration the champion was evolved and scored with.
-    pub fn run_config(&self) -> Result<RunConfig, crate::config::ConfigError> {
+    pub fn run_config(&self) -> Result<RunConfig, crate::runs::config::ConfigError> {
         RunConfig::load(&self.config, None, &self.overrides)
     }
 }

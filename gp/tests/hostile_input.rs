@@ -16,9 +16,9 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use codegen::Tree;
-use gp::config::{RunConfig, repetition_seed};
+use gp::runs::config::{RunConfig, repetition_seed};
 use gp::engine::{Engine, Evaluator, NoObserver};
-use gp::experiment::{Definition, Experiment};
+use gp::runs::experiment::{Definition, Experiment};
 
 /// One hostile case: files to create, the command, and what stderr must say.
 struct Case {
@@ -92,7 +92,7 @@ fn small(name: &str) -> RunConfig {
 fn checkpoint(config: &RunConfig, seed: u64) -> Vec<u8> {
     let mut engine = Engine::new(config.gp.clone(), seed).unwrap();
     engine.step(&SizeFitness, &mut NoObserver);
-    gp::checkpoint::encode(config, seed, &engine, 0.0).unwrap()
+    gp::runs::checkpoint::encode(config, seed, &engine, 0.0).unwrap()
 }
 
 fn write(dir: &Path, path: &str, bytes: &[u8]) {
@@ -577,7 +577,7 @@ fn cases() -> Vec<Case> {
             let mut c = format!(
                 "servogp-checkpoint 1 {} {:016x}\n",
                 body.len(),
-                gp::checkpoint::fnv1a64(body)
+                gp::runs::checkpoint::fnv1a64(body)
             )
             .into_bytes();
             c.extend_from_slice(body);

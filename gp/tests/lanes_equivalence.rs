@@ -6,9 +6,9 @@ use codegen::jit::JitBatch;
 use codegen::{Controller, Interpreter, Signal, Signals, Tree};
 use gp::engine::EngineRng;
 use gp::engine::build::{BuildMethod, Primitives};
-use gp::lanes::{Kernel, simulate_lanes, simulate_lanes_with};
-use gp::params::{SensorKind, ServoParams, TrajectoryKind};
-use gp::pid::{Pid, PidGains};
+use gp::sim::lanes::{Kernel, simulate_lanes, simulate_lanes_with};
+use gp::sim::params::{SensorKind, ServoParams, TrajectoryKind};
+use gp::sim::pid::{Pid, PidGains};
 use gp::sim::{Outcome, Scenario, simulate};
 use rand::SeedableRng;
 
@@ -147,12 +147,12 @@ fn paired_jit_lanes_match_interpreted_scalar() {
     // 71 trees: two full chunks of 16 pairs and a last chunk with a tree paired with itself.
     let trees = random_trees(71, 23);
     let scn = Scenario::new(&ServoParams::default()).unwrap();
-    let reference = gp::evaluate::simulate_reference(&scn, &trees);
+    let reference = gp::eval::evaluator::simulate_reference(&scn, &trees);
     for (name, fast) in [
-        ("one thread", gp::evaluate::simulate_fastest(&scn, &trees)),
+        ("one thread", gp::eval::evaluator::simulate_fastest(&scn, &trees)),
         (
             "all threads",
-            gp::evaluate::simulate_fastest_parallel(&scn, &trees),
+            gp::eval::evaluator::simulate_fastest_parallel(&scn, &trees),
         ),
     ] {
         for (i, t) in trees.iter().enumerate() {

@@ -4,8 +4,8 @@
 
 use codegen::Tree;
 use gp::engine::{Engine, Evaluator, GpParams, NoObserver};
-use gp::evaluate::{EvalEngine, SimEvaluator};
-use gp::params::ServoParams;
+use gp::eval::evaluator::{EvalEngine, SimEvaluator};
+use gp::sim::params::ServoParams;
 use gp::sim::Scenario;
 
 fn evaluator() -> SimEvaluator {

@@ -3,11 +3,11 @@
 //! re-derivation of SPEC §2–4 and §7 to compare against bit for bit.
 
 use codegen::{Controller, Interpreter, Signals};
-use gp::params::{SensorKind, ServoParams, TrajectoryKind};
-use gp::pid::{Pid, PidGains, best, settling_time_grid, sweep};
-use gp::plant::{Plant, stribeck};
+use gp::sim::params::{SensorKind, ServoParams, TrajectoryKind};
+use gp::sim::pid::{Pid, PidGains, best, settling_time_grid, sweep};
+use gp::sim::plant::{Plant, stribeck};
 use gp::sim::{Scenario, SimError, simulate, simulate_traced, write_trace_csv};
-use gp::trajectory::Trajectory;
+use gp::sim::trajectory::Trajectory;
 
 /// Plays back a fixed list of outputs (then repeats the last) and records its inputs.
 struct Script {

@@ -13,7 +13,7 @@
 use codegen::{Interpreter, Node, Tree};
 use gp::engine::EngineRng;
 use gp::engine::build::Primitives;
-use gp::params::ServoParams;
+use gp::sim::params::ServoParams;
 use gp::sim::{Scenario, simulate};
 use rand::{RngExt, SeedableRng};
 use rayon::prelude::*;
@@ -37,7 +37,7 @@ fn close(a: f64, b: f64) -> bool {
 
 fn verdict(scenario: &Scenario, probes: &[Scenario], tree: &Tree) -> Verdict {
     let raw = j_of(scenario, tree);
-    let simplified = j_of(scenario, &gp::evaluate::fitness_tree(tree));
+    let simplified = j_of(scenario, &gp::eval::evaluator::fitness_tree(tree));
     if close(raw, simplified) {
         return Verdict::Same;
     }

@@ -24,13 +24,13 @@ use clap::Args;
 use serde_json::json;
 
 use codegen::Tree;
-use gp::evaluate::{
+use gp::eval::evaluator::{
     fitness_tree, simulate_fastest, simulate_fastest_parallel, simulate_jit_scalar,
     simulate_reference,
 };
-use gp::lanes::{Kernel, LANES, LanePlant};
-use gp::params::ServoParams;
-use gp::plant::Plant;
+use gp::sim::lanes::{Kernel, LANES, LanePlant};
+use gp::sim::params::ServoParams;
+use gp::sim::plant::Plant;
 use gp::sim::{Outcome, Scenario};
 
 use super::{bench_controllers, num, print_json};

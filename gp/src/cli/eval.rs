@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use clap::Args;
 use serde_json::json;
 
-use gp::evaluate::{EvalEngine, simulate_traced_with, simulate_with};
+use gp::eval::evaluator::{EvalEngine, simulate_traced_with, simulate_with};
 use gp::sim::write_trace_csv;
 
 use super::servo_args::ServoArgs;
@@ -43,14 +43,14 @@ pub fn run(a: EvalArgs) -> anyhow::Result<ExitCode> {
     let simulated = if a.raw {
         tree.clone()
     } else {
-        gp::evaluate::fitness_tree(&tree)
+        gp::eval::evaluator::fitness_tree(&tree)
     };
     let outcome = match &a.trace {
         Some(path) => {
             let (outcome, rows) = simulate_traced_with(&scenario, &simulated, a.engine);
             let mut buf = Vec::new();
             write_trace_csv(&rows, &mut buf)?;
-            gp::atomic_file::write_atomic(path, &buf)?;
+            gp::runs::atomic_file::write_atomic(path, &buf)?;
             outcome
         }
         None => simulate_with(&scenario, &simulated, a.engine),

@@ -8,10 +8,10 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 
-use gp::config::{DEFAULT_PRESET, preset_names};
+use gp::runs::config::{DEFAULT_PRESET, preset_names};
 use gp::engine::{GenerationStats, Individual, Observer};
-use gp::evaluate::EvalEngine;
-use gp::run::{DEFAULT_CHECKPOINT_EVERY, RunOptions, execute, resume};
+use gp::eval::evaluator::EvalEngine;
+use gp::runs::run::{DEFAULT_CHECKPOINT_EVERY, RunOptions, execute, resume};
 
 use super::servo_args::{SensorArg, SettingsArgs, apply};
 use super::{num, print_json};
@@ -212,10 +212,10 @@ pub struct ConfigArgs {
 
 pub fn config(a: ConfigArgs) -> anyhow::Result<ExitCode> {
     match a.show {
-        Some(name) => print!("{}", gp::config::preset(&name)?.to_toml()),
+        Some(name) => print!("{}", gp::runs::config::preset(&name)?.to_toml()),
         None => {
             for name in preset_names() {
-                let c = gp::config::preset(&name)?;
+                let c = gp::runs::config::preset(&name)?;
                 let terminals: Vec<&str> = c.gp.terminals.iter().map(|s| s.name()).collect();
                 println!(
                     "{name:<7} terminals {:<10} mutation {:.1}  sensor {:?}",

@@ -7,11 +7,11 @@ use anyhow::Context;
 use clap::Args;
 use serde_json::json;
 
-use gp::config::preset_names;
+use gp::runs::config::preset_names;
 use gp::engine::NoObserver;
-use gp::evaluate::EvalEngine;
-use gp::experiment::{Action, Definition, Experiment, SUMMARY_FILE, Selection};
-use gp::run::DEFAULT_CHECKPOINT_EVERY;
+use gp::eval::evaluator::EvalEngine;
+use gp::runs::experiment::{Action, Definition, Experiment, SUMMARY_FILE, Selection};
+use gp::runs::run::DEFAULT_CHECKPOINT_EVERY;
 
 use super::print_json;
 use super::servo_args::SettingsArgs;

@@ -74,7 +74,7 @@ pub fn run(a: ExportArgs) -> anyhow::Result<ExitCode> {
         let entry = ChampionEntry {
             name: a.name.clone(),
             config: record.config.name.clone(),
-            overrides: gp::config::overrides_from_preset(&record.config),
+            overrides: gp::runs::config::overrides_from_preset(&record.config),
             seed: record.seed,
             generation: record.best.generation,
             j: record.best.j,
@@ -83,7 +83,7 @@ pub fn run(a: ExportArgs) -> anyhow::Result<ExitCode> {
         manifest.champions.retain(|c| c.name != entry.name);
         manifest.champions.push(entry);
         render_crate(&manifest)?;
-        gp::atomic_file::write_atomic(manifest_path, manifest.to_toml().as_bytes())?;
+        gp::runs::atomic_file::write_atomic(manifest_path, manifest.to_toml().as_bytes())?;
         println!(
             "added `{}` to {}; run `servogp generate` to write its module",
             a.name,
@@ -100,7 +100,7 @@ pub fn run(a: ExportArgs) -> anyhow::Result<ExitCode> {
     if a.check {
         return Ok(check_file(output, &text));
     }
-    gp::atomic_file::write_atomic(output, text.as_bytes())?;
+    gp::runs::atomic_file::write_atomic(output, text.as_bytes())?;
     println!("wrote {}", output.display());
     Ok(ExitCode::SUCCESS)
 }
@@ -171,7 +171,7 @@ pub fn generate(a: GenerateArgs) -> anyhow::Result<ExitCode> {
     }
     std::fs::create_dir_all(&src).with_context(|| format!("cannot create {}", src.display()))?;
     for (name, text) in &files {
-        gp::atomic_file::write_atomic(&src.join(name), text.as_bytes())?;
+        gp::runs::atomic_file::write_atomic(&src.join(name), text.as_bytes())?;
     }
     println!("wrote {} files to {}", files.len(), src.display());
     Ok(ExitCode::SUCCESS)

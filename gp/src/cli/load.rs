@@ -12,7 +12,7 @@ pub struct Loaded {
     pub tree: Tree,
     pub label: String,
     /// The run it came from, when it came from a run directory.
-    pub run: Option<gp::run::RunRecord>,
+    pub run: Option<gp::runs::run::RunRecord>,
 }
 
 /// Loads `spec`: an existing directory is a run directory, an existing
@@ -21,7 +21,7 @@ pub struct Loaded {
 pub fn load(spec: &str) -> anyhow::Result<Loaded> {
     let path = Path::new(spec);
     if path.is_dir() {
-        let run = gp::run::read_run(path).map_err(anyhow::Error::msg)?;
+        let run = gp::runs::run::read_run(path).map_err(anyhow::Error::msg)?;
         let tree = codegen::parse(&run.best.expr)
             .with_context(|| format!("{}: best.expr", path.display()))?;
         return Ok(Loaded {

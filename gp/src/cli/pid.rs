@@ -5,7 +5,7 @@ use std::process::ExitCode;
 use clap::Args;
 use serde_json::json;
 
-use gp::pid::{Pid, PidGains, best, settling_time_grid, sweep};
+use gp::sim::pid::{Pid, PidGains, best, settling_time_grid, sweep};
 use gp::sim::simulate;
 
 use super::servo_args::ServoArgs;

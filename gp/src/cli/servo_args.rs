@@ -6,8 +6,8 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::Args;
 
-use gp::config::{DEFAULT_PRESET, RunConfig};
-use gp::params::{SensorKind, ServoParams, TrajectoryKind};
+use gp::runs::config::{DEFAULT_PRESET, RunConfig};
+use gp::sim::params::{SensorKind, ServoParams, TrajectoryKind};
 use gp::sim::Scenario;
 
 /// Sensor scenario names on the command line.

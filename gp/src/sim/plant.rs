@@ -3,7 +3,7 @@
 //! The model is split into three functions so that a later batched/vectorized
 //! plant can reuse them or be compared against them bit for bit:
 //! [`exp`] (the one exponential used by the plant and the sensors, the
-//! project's own deterministic [`crate::mathfn::exp`]), [`stribeck`] (the friction curve) and [`Plant::substep`] (one
+//! project's own deterministic [`crate::sim::mathfn::exp`]), [`stribeck`] (the friction curve) and [`Plant::substep`] (one
 //! trapezoidal integration step). Friction is evaluated at the velocity at the
 //! start of the sub-step, which breaks the algebraic loop of the trapezoidal
 //! rule; `sgn(0) = 0`.
@@ -12,13 +12,13 @@
 //! `x * x`, the trapezoid is `(a_prev + a) * Δ / 2` and `(v + v') * Δ / 2`
 //! (dividing by two is exact, so this equals multiplying by `Δ/2`).
 
-use crate::params::PlantParams;
+use crate::sim::params::PlantParams;
 
 /// The exponential used by the plant and the sensor filter: the project's own
-/// [`crate::mathfn::exp`], so every simulation path computes the same bits on every platform.
+/// [`crate::sim::mathfn::exp`], so every simulation path computes the same bits on every platform.
 #[inline(always)]
 pub fn exp(x: f64) -> f64 {
-    crate::mathfn::exp(x)
+    crate::sim::mathfn::exp(x)
 }
 
 /// Sign with `sgn(0) = 0` (and 0 for NaN, which cannot occur for clamped controls).

@@ -13,7 +13,7 @@ use std::sync::{Arc, Mutex};
 use codegen::Tree;
 use codegen::trace::{distinct_reference_subtrees, reference_trace};
 
-use crate::cache::{BoundedCache, TreeKey};
+use crate::eval::cache::{BoundedCache, TreeKey};
 use crate::sim::Scenario;
 
 /// The default byte budget of a [`TraceStore`] (32 MiB, about 400 traces of 10 000 cycles).
@@ -113,7 +113,7 @@ impl ChunkTraces {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::params::ServoParams;
+    use crate::sim::params::ServoParams;
 
     #[test]
     fn rows_hold_each_distinct_subtree_once_and_the_store_keeps_them() {

@@ -5,9 +5,9 @@
 //! turn the sub-step into vector code (PERF.md). This module simulates up to
 //! [`LANES`] controllers at once on the same [`Scenario`]: the plant state is
 //! kept as arrays of lanes and advanced by a branch-free copy of
-//! [`crate::plant::substep`] (same operations in the same order, selects in
-//! place of branches, the same [`crate::mathfn::exp`]), so every lane computes
-//! exactly the bits the scalar [`crate::sim::simulate`] computes. The sensors,
+//! [`crate::sim::plant::substep`] (same operations in the same order, selects in
+//! place of branches, the same [`crate::sim::mathfn::exp`]), so every lane computes
+//! exactly the bits the scalar [`crate::sim::closed_loop::simulate`] computes. The sensors,
 //! the scores and the controllers stay per lane and reuse the scalar code.
 //!
 //! The vector kernel is compiled three times, for AVX-512, for AVX2+FMA and
@@ -19,11 +19,11 @@
 
 use codegen::{Controller, Signals};
 
-use crate::fitness::{Outcome, Score};
-use crate::mathfn;
-use crate::params::PlantParams;
-use crate::sensor::Sensor;
-use crate::sim::Scenario;
+use crate::sim::fitness::{Outcome, Score};
+use crate::sim::mathfn;
+use crate::sim::params::PlantParams;
+use crate::sim::sensor::Sensor;
+use crate::sim::closed_loop::Scenario;
 
 /// Loops simulated in lockstep per call (enough independent chains to fill the vector units).
 pub const LANES: usize = 32;
@@ -86,7 +86,7 @@ fn sgn(x: f64) -> f64 {
 }
 
 /// `n` sub-steps of every lane under per-lane forces held constant; the body
-/// is [`crate::plant::substep`] written with selects.
+/// is [`crate::sim::plant::substep`] written with selects.
 ///
 /// Two exact shortcuts avoid the slow vector divisions:
 /// - `UNIT_INERTIA`: with I = 1, `a/I` is `a` bit for bit, so it is not divided.
@@ -308,7 +308,7 @@ impl<C: Controller> LaneControllers for [C] {
 }
 
 /// Simulates every controller on `scn` (resetting each first), [`LANES`] at a
-/// time in lockstep; the outcomes are bit-identical to [`crate::sim::simulate`].
+/// time in lockstep; the outcomes are bit-identical to [`crate::sim::closed_loop::simulate`].
 pub fn simulate_lanes<C: Controller>(scn: &Scenario, controllers: &mut [C]) -> Vec<Outcome> {
     simulate_lanes_with(scn, controllers, Kernel::detect())
 }
@@ -329,7 +329,7 @@ pub fn simulate_lanes_with<C: Controller>(
 
 /// Simulates one group of at most [`LANES`] lanes in lockstep (resetting
 /// it first); outcome `i` is lane `i`'s, bit-identical to
-/// [`crate::sim::simulate`] of that lane's controller.
+/// [`crate::sim::closed_loop::simulate`] of that lane's controller.
 ///
 /// # Panics
 /// If the group has more than [`LANES`] lanes.
@@ -443,7 +443,7 @@ fn run_chunk<const L: usize, G: LaneControllers + ?Sized>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plant::{PlantState, substep};
+    use crate::sim::plant::{PlantState, substep};
 
     fn kernels() -> Vec<Kernel> {
         let mut k = vec![Kernel::Baseline];
@@ -563,7 +563,7 @@ mod tests {
             f64::NAN,
             f64::INFINITY,
         ] {
-            assert_eq!(sgn(x).to_bits(), crate::plant::sgn(x).to_bits(), "{x}");
+            assert_eq!(sgn(x).to_bits(), crate::sim::plant::sgn(x).to_bits(), "{x}");
         }
     }
 }

@@ -19,8 +19,8 @@
 //!   Cranelift, [`LANES`] per JIT module as pair functions (two trees, two
 //!   loops, one `f64x2` function; the modules of one batch compile in
 //!   parallel and are freed as soon as their trees are simulated) that read
-//!   their subtrees of R alone from traces ([`crate::traces`]), and
-//!   simulated [`LANES`] at a time by the lockstep plant of [`crate::lanes`].
+//!   their subtrees of R alone from traces ([`crate::eval::open_loop`]), and
+//!   simulated [`LANES`] at a time by the lockstep plant of [`crate::sim::lanes`].
 //!   A tree the JIT rejects is interpreted instead (same bits).
 
 use std::collections::HashMap;
@@ -32,11 +32,11 @@ use codegen::jit::{JitBatch, JitController, PairBatch, PairController};
 use codegen::{Controller, Interpreter, Signals, Tree};
 use rayon::prelude::*;
 
-use crate::cache::{DEFAULT_CACHE_BYTES, FitnessCache, TreeKey};
+use crate::eval::cache::{DEFAULT_CACHE_BYTES, FitnessCache, TreeKey};
 use crate::engine::Evaluator;
-use crate::lanes::{LANES, LaneControllers, simulate_group, simulate_lanes};
+use crate::sim::lanes::{LANES, LaneControllers, simulate_group, simulate_lanes};
 use crate::sim::{Outcome, Scenario, TraceRow, simulate, simulate_traced};
-use crate::traces::{ChunkTraces, TraceStore};
+use crate::eval::open_loop::{ChunkTraces, TraceStore};
 
 /// Which controller back end runs the trees.
 #[derive(
@@ -424,7 +424,7 @@ impl LaneControllers for PairedLanes<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::params::ServoParams;
+    use crate::sim::params::ServoParams;
 
     fn trees() -> Vec<Tree> {
         [

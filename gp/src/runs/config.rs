@@ -13,7 +13,7 @@ use codegen::Signal;
 use serde::{Deserialize, Serialize};
 
 use crate::engine::GpParams;
-use crate::params::{SensorKind, ServoParams};
+use crate::sim::params::{SensorKind, ServoParams};
 
 /// The preset used when none is named: the paper's best configuration.
 pub const DEFAULT_PRESET: &str = "NA02";

@@ -2,7 +2,7 @@
 //!
 //! An experiment directory holds `experiment.json` (the definition: seed,
 //! repetitions and every configuration in full), `runs/NAME-rREP/` (one
-//! ordinary run directory per run, see [`crate::run`]) and `summary.json`
+//! ordinary run directory per run, see [`crate::runs::run`]) and `summary.json`
 //! (best J of every run). Run `i` is repetition `i % reps` of configuration
 //! `i / reps`, with seed [`repetition_seed`]`(seed, NAME, rep)`, so a run is
 //! fully determined by the definition and its index and writes only its own
@@ -19,11 +19,11 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 
-use crate::atomic_file::write_atomic;
-use crate::config::{RunConfig, repetition_seed};
+use crate::runs::atomic_file::write_atomic;
+use crate::runs::config::{RunConfig, repetition_seed};
 use crate::engine::Observer;
-use crate::evaluate::EvalEngine;
-use crate::run::{DirState, RunError, RunOptions, dir_state, execute, read_run, resume};
+use crate::eval::evaluator::EvalEngine;
+use crate::runs::run::{DirState, RunError, RunOptions, dir_state, execute, read_run, resume};
 
 /// The file holding the experiment's definition.
 pub const MANIFEST_FILE: &str = "experiment.json";
@@ -336,7 +336,7 @@ impl Experiment {
         }
         let finished = runs.iter().filter(|r| r["state"] == "finished").count();
         let summary = json!({
-            "tool": crate::run::tool_version(),
+            "tool": crate::runs::run::tool_version(),
             "seed": d.seed,
             "reps": d.reps,
             "configs": d.configs.iter().map(|c| c.name.clone()).collect::<Vec<_>>(),
@@ -357,7 +357,7 @@ impl Experiment {
 fn encode_manifest(d: &Definition) -> String {
     let configs: Vec<String> = d.configs.iter().map(RunConfig::to_toml).collect();
     let mut text = serde_json::to_string_pretty(&json!({
-        "tool": crate::run::tool_version(),
+        "tool": crate::runs::run::tool_version(),
         "seed": d.seed,
         "reps": d.reps,
         "configs_toml": configs,
@@ -454,7 +454,7 @@ mod tests {
             reps,
             configs: ["NA02", "F01a"]
                 .iter()
-                .map(|n| crate::config::preset(n).unwrap())
+                .map(|n| crate::runs::config::preset(n).unwrap())
                 .collect(),
         }
     }

@@ -5,7 +5,7 @@
 //! statistics, counts, timing) and the champion as `best.sexp`. Both are
 //! written atomically, so a directory never holds a half-written result.
 //!
-//! While it runs, a run also writes a [`checkpoint`](crate::checkpoint) every
+//! While it runs, a run also writes a [`checkpoint`](crate::runs::checkpoint) every
 //! `checkpoint_every` generations; [`resume`] continues from it, and the
 //! resumed run's `run.json` equals an uninterrupted run's apart from
 //! `timing`. When the run finishes, `run.json` is written first and the
@@ -18,11 +18,11 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use crate::atomic_file::write_atomic_all;
-use crate::checkpoint::{self, CheckpointError, checkpoint_path};
-use crate::config::RunConfig;
+use crate::runs::atomic_file::write_atomic_all;
+use crate::runs::checkpoint::{self, CheckpointError, checkpoint_path};
+use crate::runs::config::RunConfig;
 use crate::engine::{Engine, GenerationStats, Individual, Observer};
-use crate::evaluate::{CacheStats, EvalEngine, SimEvaluator};
+use crate::eval::evaluator::{CacheStats, EvalEngine, SimEvaluator};
 use crate::sim::Scenario;
 
 /// The file holding a run's record.
@@ -112,7 +112,7 @@ pub struct RunRecord {
 pub enum RunError {
     /// The configuration is invalid.
     #[error(transparent)]
-    Config(#[from] crate::config::ConfigError),
+    Config(#[from] crate::runs::config::ConfigError),
     /// The servo scenario could not be built (e.g. a bad trajectory file).
     #[error(transparent)]
     Scenario(#[from] crate::sim::SimError),
@@ -165,7 +165,7 @@ pub fn execute(
     let scenario = Scenario::new(&config.servo)?;
     let evaluator = SimEvaluator::new(scenario, options.engine);
     let engine = Engine::new(config.gp.clone(), seed)
-        .map_err(|e| crate::config::ConfigError::Invalid(e.to_string()))?;
+        .map_err(|e| crate::runs::config::ConfigError::Invalid(e.to_string()))?;
     drive(config, seed, engine, 0.0, &evaluator, options, observer)
 }
 

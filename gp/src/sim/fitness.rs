@@ -19,7 +19,7 @@ use std::ops::RangeInclusive;
 
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
-use crate::params::FitnessParams;
+use crate::sim::params::FitnessParams;
 
 /// The result of simulating one controller on one scenario.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]

@@ -14,8 +14,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::atomic_file::write_atomic;
-use crate::config::RunConfig;
+use crate::runs::atomic_file::write_atomic;
+use crate::runs::config::RunConfig;
 use crate::engine::Engine;
 
 /// The checkpoint file inside a run directory.
@@ -119,7 +119,7 @@ pub fn encode(
     elapsed_s: f64,
 ) -> Result<Vec<u8>, serde_json::Error> {
     let payload = Payload {
-        tool: crate::run::tool_version(),
+        tool: crate::runs::run::tool_version(),
         config_toml: config.to_toml(),
         seed,
         elapsed_s,
@@ -277,7 +277,7 @@ mod tests {
     }
 
     fn small_config() -> RunConfig {
-        let mut c = crate::config::preset("NA02").unwrap();
+        let mut c = crate::runs::config::preset("NA02").unwrap();
         c.gp.population = 20;
         c.gp.generations = 6;
         c

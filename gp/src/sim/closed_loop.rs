@@ -28,12 +28,12 @@ use std::ops::RangeInclusive;
 
 use codegen::{Controller, Signals};
 
-pub use crate::fitness::Outcome;
-use crate::fitness::{Score, WindowError, window_indices};
-use crate::params::{ParamError, ServoParams, validate_windows_within};
-use crate::plant::Plant;
-use crate::sensor::Sensor;
-use crate::trajectory::{Trajectory, TrajectoryError};
+pub use crate::sim::fitness::Outcome;
+use crate::sim::fitness::{Score, WindowError, window_indices};
+use crate::sim::params::{ParamError, ServoParams, validate_windows_within};
+use crate::sim::plant::Plant;
+use crate::sim::sensor::Sensor;
+use crate::sim::trajectory::{Trajectory, TrajectoryError};
 
 /// The longest run a scenario accepts, in control cycles (10⁸: 28 hours at 1 ms,
 /// about 1 GB of precomputed samples).

@@ -18,7 +18,7 @@
 use std::f64::consts::PI;
 use std::path::Path;
 
-use crate::params::{TrajectoryKind, TrajectoryParams};
+use crate::sim::params::{TrajectoryKind, TrajectoryParams};
 
 /// A reference trajectory.
 #[derive(Clone, Debug, PartialEq)]

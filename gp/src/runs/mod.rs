@@ -1,0 +1,14 @@
+//! Runs on disk: from a configuration and a seed to the files a run leaves.
+//!
+//! Owns the run configuration and its presets ([`config`]), one run with its
+//! `run.json` and champion ([`run`]), the checkpoint of a run in flight
+//! ([`checkpoint`]), configurations × repetitions in one directory
+//! ([`experiment`]) and the atomic writes all of them use ([`atomic_file`]).
+//! It drives the engine and the evaluator as a user would; it must not know
+//! how either works inside (no simulation, no compilation, no breeding here).
+
+pub mod atomic_file;
+pub mod checkpoint;
+pub mod config;
+pub mod experiment;
+pub mod run;
