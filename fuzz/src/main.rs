@@ -37,8 +37,8 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use codegen::emit::{EmitOptions, Provenance, emit};
 use codegen::jit::{JitBatch, PairBatch};
 use codegen::{Node, Tree};
-use gp::runs::config::RunConfig;
 use gp::engine::{Engine, Evaluator, NoObserver};
+use gp::runs::config::RunConfig;
 
 type Rng = Xoshiro256PlusPlus;
 

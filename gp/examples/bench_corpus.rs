@@ -16,9 +16,9 @@
 use std::io::Write;
 
 use anyhow::bail;
-use gp::runs::config::RunConfig;
 use gp::engine::{Engine, NoObserver};
 use gp::eval::evaluator::{EvalEngine, SimEvaluator};
+use gp::runs::config::RunConfig;
 use gp::sim::Scenario;
 
 fn main() -> anyhow::Result<()> {

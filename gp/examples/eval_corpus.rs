@@ -14,9 +14,9 @@
 //! not change when only speed changes).
 
 use anyhow::Context;
-use gp::runs::config::RunConfig;
 use gp::engine::Evaluator;
 use gp::eval::evaluator::{EvalEngine, SimEvaluator};
+use gp::runs::config::RunConfig;
 use gp::sim::Scenario;
 
 fn main() -> anyhow::Result<()> {

@@ -14,9 +14,10 @@ use codegen::emit::{EmitOptions, Provenance, emit};
 use codegen::emit_pid::{PidModule, emit_pid};
 
 use crate::runs::config::RunConfig;
+use crate::runs::run::RunRecord;
+use crate::runs::tool_version;
 use crate::sim::params::PlantParams;
 use crate::sim::pid::PidGains;
-use crate::runs::run::{RunRecord, tool_version};
 
 /// Why a module or the crate could not be rendered.
 #[derive(Debug, thiserror::Error)]

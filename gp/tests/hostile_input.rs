@@ -16,8 +16,8 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use codegen::Tree;
-use gp::runs::config::{RunConfig, repetition_seed};
 use gp::engine::{Engine, Evaluator, NoObserver};
+use gp::runs::config::{RunConfig, repetition_seed};
 use gp::runs::experiment::{Definition, Experiment};
 
 /// One hostile case: files to create, the command, and what stderr must say.

@@ -149,7 +149,10 @@ fn paired_jit_lanes_match_interpreted_scalar() {
     let scn = Scenario::new(&ServoParams::default()).unwrap();
     let reference = gp::eval::evaluator::simulate_reference(&scn, &trees);
     for (name, fast) in [
-        ("one thread", gp::eval::evaluator::simulate_fastest(&scn, &trees)),
+        (
+            "one thread",
+            gp::eval::evaluator::simulate_fastest(&scn, &trees),
+        ),
         (
             "all threads",
             gp::eval::evaluator::simulate_fastest_parallel(&scn, &trees),

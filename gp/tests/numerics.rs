@@ -5,8 +5,8 @@
 use codegen::Tree;
 use gp::engine::{Engine, Evaluator, GpParams, NoObserver};
 use gp::eval::evaluator::{EvalEngine, SimEvaluator};
-use gp::sim::params::ServoParams;
 use gp::sim::Scenario;
+use gp::sim::params::ServoParams;
 
 fn evaluator() -> SimEvaluator {
     SimEvaluator::new(

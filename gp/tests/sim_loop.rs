@@ -6,8 +6,8 @@ use codegen::{Controller, Interpreter, Signals};
 use gp::sim::params::{SensorKind, ServoParams, TrajectoryKind};
 use gp::sim::pid::{Pid, PidGains, best, settling_time_grid, sweep};
 use gp::sim::plant::{Plant, stribeck};
-use gp::sim::{Scenario, SimError, simulate, simulate_traced, write_trace_csv};
 use gp::sim::trajectory::Trajectory;
+use gp::sim::{Scenario, SimError, simulate, simulate_traced, write_trace_csv};
 
 /// Plays back a fixed list of outputs (then repeats the last) and records its inputs.
 struct Script {

@@ -8,9 +8,9 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 
-use gp::runs::config::{DEFAULT_PRESET, preset_names};
 use gp::engine::{GenerationStats, Individual, Observer};
 use gp::eval::evaluator::EvalEngine;
+use gp::runs::config::{DEFAULT_PRESET, preset_names};
 use gp::runs::run::{DEFAULT_CHECKPOINT_EVERY, RunOptions, execute, resume};
 
 use super::servo_args::{SensorArg, SettingsArgs, apply};

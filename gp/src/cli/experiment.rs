@@ -7,9 +7,9 @@ use anyhow::Context;
 use clap::Args;
 use serde_json::json;
 
-use gp::runs::config::preset_names;
 use gp::engine::NoObserver;
 use gp::eval::evaluator::EvalEngine;
+use gp::runs::config::preset_names;
 use gp::runs::experiment::{Action, Definition, Experiment, SUMMARY_FILE, Selection};
 use gp::runs::run::DEFAULT_CHECKPOINT_EVERY;
 

@@ -7,8 +7,8 @@ use anyhow::Context;
 use clap::Args;
 
 use gp::runs::config::{DEFAULT_PRESET, RunConfig};
-use gp::sim::params::{SensorKind, ServoParams, TrajectoryKind};
 use gp::sim::Scenario;
+use gp::sim::params::{SensorKind, ServoParams, TrajectoryKind};
 
 /// Sensor scenario names on the command line.
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]

@@ -32,11 +32,11 @@ use codegen::jit::{JitBatch, JitController, PairBatch, PairController};
 use codegen::{Controller, Interpreter, Signals, Tree};
 use rayon::prelude::*;
 
-use crate::eval::cache::{DEFAULT_CACHE_BYTES, FitnessCache, TreeKey};
 use crate::engine::Evaluator;
+use crate::eval::cache::{DEFAULT_CACHE_BYTES, FitnessCache, TreeKey};
+use crate::eval::open_loop::{ChunkTraces, TraceStore};
 use crate::sim::lanes::{LANES, LaneControllers, simulate_group, simulate_lanes};
 use crate::sim::{Outcome, Scenario, TraceRow, simulate, simulate_traced};
-use crate::eval::open_loop::{ChunkTraces, TraceStore};
 
 /// Which controller back end runs the trees.
 #[derive(

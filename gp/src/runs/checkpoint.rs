@@ -14,9 +14,9 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::engine::Engine;
 use crate::runs::atomic_file::write_atomic;
 use crate::runs::config::RunConfig;
-use crate::engine::Engine;
 
 /// The checkpoint file inside a run directory.
 pub const CHECKPOINT_FILE: &str = "checkpoint.ckpt";
@@ -119,7 +119,7 @@ pub fn encode(
     elapsed_s: f64,
 ) -> Result<Vec<u8>, serde_json::Error> {
     let payload = Payload {
-        tool: crate::runs::run::tool_version(),
+        tool: crate::runs::tool_version(),
         config_toml: config.to_toml(),
         seed,
         elapsed_s,

@@ -19,10 +19,10 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 
-use crate::runs::atomic_file::write_atomic;
-use crate::runs::config::{RunConfig, repetition_seed};
 use crate::engine::Observer;
 use crate::eval::evaluator::EvalEngine;
+use crate::runs::atomic_file::write_atomic;
+use crate::runs::config::{RunConfig, repetition_seed};
 use crate::runs::run::{DirState, RunError, RunOptions, dir_state, execute, read_run, resume};
 
 /// The file holding the experiment's definition.
@@ -336,7 +336,7 @@ impl Experiment {
         }
         let finished = runs.iter().filter(|r| r["state"] == "finished").count();
         let summary = json!({
-            "tool": crate::runs::run::tool_version(),
+            "tool": crate::runs::tool_version(),
             "seed": d.seed,
             "reps": d.reps,
             "configs": d.configs.iter().map(|c| c.name.clone()).collect::<Vec<_>>(),
@@ -357,7 +357,7 @@ impl Experiment {
 fn encode_manifest(d: &Definition) -> String {
     let configs: Vec<String> = d.configs.iter().map(RunConfig::to_toml).collect();
     let mut text = serde_json::to_string_pretty(&json!({
-        "tool": crate::runs::run::tool_version(),
+        "tool": crate::runs::tool_version(),
         "seed": d.seed,
         "reps": d.reps,
         "configs_toml": configs,

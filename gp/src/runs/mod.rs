@@ -12,3 +12,9 @@ pub mod checkpoint;
 pub mod config;
 pub mod experiment;
 pub mod run;
+
+/// The program name and version written into every result file (here, not
+/// in [`run`], so that [`checkpoint`], which [`run`] uses, can use it too).
+pub fn tool_version() -> String {
+    format!("servogp {}", env!("CARGO_PKG_VERSION"))
+}

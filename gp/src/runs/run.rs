@@ -18,11 +18,12 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
+use crate::engine::{Engine, GenerationStats, Individual, Observer};
+use crate::eval::evaluator::{CacheStats, EvalEngine, SimEvaluator};
 use crate::runs::atomic_file::write_atomic_all;
 use crate::runs::checkpoint::{self, CheckpointError, checkpoint_path};
 use crate::runs::config::RunConfig;
-use crate::engine::{Engine, GenerationStats, Individual, Observer};
-use crate::eval::evaluator::{CacheStats, EvalEngine, SimEvaluator};
+use crate::runs::tool_version;
 use crate::sim::Scenario;
 
 /// The file holding a run's record.
@@ -134,11 +135,6 @@ pub enum RunError {
     /// Writing the results failed (the message names the file).
     #[error(transparent)]
     Io(#[from] std::io::Error),
-}
-
-/// The program name and version written into every result file.
-pub fn tool_version() -> String {
-    format!("servogp {}", env!("CARGO_PKG_VERSION"))
 }
 
 /// Runs the GP for `config` and `seed`, writes the run directory, and returns the record.

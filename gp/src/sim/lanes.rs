@@ -19,11 +19,11 @@
 
 use codegen::{Controller, Signals};
 
+use crate::sim::closed_loop::Scenario;
 use crate::sim::fitness::{Outcome, Score};
 use crate::sim::mathfn;
 use crate::sim::params::PlantParams;
 use crate::sim::sensor::Sensor;
-use crate::sim::closed_loop::Scenario;
 
 /// Loops simulated in lockstep per call (enough independent chains to fill the vector units).
 pub const LANES: usize = 32;

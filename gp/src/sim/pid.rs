@@ -18,8 +18,8 @@ use rayon::prelude::*;
 
 use codegen::{Controller, Signals};
 
-use crate::sim::params::PlantParams;
 use crate::sim::closed_loop::{Outcome, Scenario, simulate};
+use crate::sim::params::PlantParams;
 
 /// PID gains.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
