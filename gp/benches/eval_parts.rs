@@ -18,9 +18,10 @@ use codegen::jit::JitBatch;
 use codegen::{Controller, Interpreter, Signals, Tree};
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
 use gp::eval::evaluator::fitness_tree;
-use gp::sim::lanes::{Kernel, LANES, LanePlant};
+use gp::sim::lanes::LANES;
 use gp::sim::params::ServoParams;
 use gp::sim::plant::Plant;
+use gp::sim::plant::{Kernel, LanePlant};
 
 const CORPUS: &str = include_str!("../bench/corpus.sexp");
 

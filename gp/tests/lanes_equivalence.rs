@@ -6,9 +6,10 @@ use codegen::jit::JitBatch;
 use codegen::{Controller, Interpreter, Signal, Signals, Tree};
 use gp::engine::EngineRng;
 use gp::engine::build::{BuildMethod, Primitives};
-use gp::sim::lanes::{Kernel, simulate_lanes, simulate_lanes_with};
+use gp::sim::lanes::{simulate_lanes, simulate_lanes_with};
 use gp::sim::params::{SensorKind, ServoParams, TrajectoryKind};
 use gp::sim::pid::{Pid, PidGains};
+use gp::sim::plant::Kernel;
 use gp::sim::{Outcome, Scenario, simulate};
 use rand::SeedableRng;
 

@@ -28,9 +28,10 @@ use gp::eval::evaluator::{
     fitness_tree, simulate_fastest, simulate_fastest_parallel, simulate_jit_scalar,
     simulate_reference,
 };
-use gp::sim::lanes::{Kernel, LANES, LanePlant};
+use gp::sim::lanes::LANES;
 use gp::sim::params::ServoParams;
 use gp::sim::plant::Plant;
+use gp::sim::plant::{Kernel, LanePlant};
 use gp::sim::{Outcome, Scenario};
 
 use super::{bench_controllers, num, print_json};

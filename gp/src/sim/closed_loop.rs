@@ -269,7 +269,7 @@ fn run<C: Controller + ?Sized>(
             error: reference - state.p,
             control,
         });
-        plant.advance(plant.force(control), substeps);
+        plant.advance(params.plant.gain * control, substeps);
         applied = control;
     }
 

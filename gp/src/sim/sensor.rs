@@ -7,7 +7,7 @@
 //! k = 0 taken as 0: scenario a by backward differences over Δ*, scenario b by
 //! the filtered derivative `V_k = (P_k − P_{k−1})/T_f + p_f·V_{k−1}` (and the
 //! same for A from V) with `p_f = exp(−Δ*/T_f)`, implemented exactly as SPEC
-//! writes it (the plant's [`crate::sim::plant::exp`] computes `p_f`).
+//! writes it (the project's own [`crate::sim::mathfn::exp`] computes `p_f`, as for the plant).
 
 use crate::sim::params::{SensorKind, SensorParams};
 
@@ -42,7 +42,7 @@ impl Sensor {
             counts_per_unit: params.counts_per_unit,
             control_period,
             filter_time_constant: params.filter_time_constant,
-            pole: crate::sim::plant::exp(-control_period / params.filter_time_constant),
+            pole: crate::sim::mathfn::exp(-control_period / params.filter_time_constant),
             previous: Reading::default(),
         }
     }
