@@ -18,7 +18,7 @@ use codegen::jit::JitBatch;
 use codegen::{Controller, Interpreter, Signals, Tree};
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
 use gp::eval::evaluator::fitness_tree;
-use gp::sim::lanes::LANES;
+use gp::sim::closed_loop::LANES;
 use gp::sim::params::ServoParams;
 use gp::sim::plant::Plant;
 use gp::sim::plant::{Kernel, LanePlant};

@@ -6,7 +6,7 @@ use codegen::jit::JitBatch;
 use codegen::{Controller, Interpreter, Signal, Signals, Tree};
 use gp::engine::EngineRng;
 use gp::engine::build::{BuildMethod, Primitives};
-use gp::sim::lanes::{simulate_lanes, simulate_lanes_with};
+use gp::sim::closed_loop::{simulate_lanes, simulate_lanes_with};
 use gp::sim::params::{SensorKind, ServoParams, TrajectoryKind};
 use gp::sim::pid::{Pid, PidGains};
 use gp::sim::plant::Kernel;

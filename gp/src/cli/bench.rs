@@ -28,7 +28,7 @@ use gp::eval::evaluator::{
     fitness_tree, simulate_fastest, simulate_fastest_parallel, simulate_jit_scalar,
     simulate_reference,
 };
-use gp::sim::lanes::LANES;
+use gp::sim::closed_loop::LANES;
 use gp::sim::params::ServoParams;
 use gp::sim::plant::Plant;
 use gp::sim::plant::{Kernel, LanePlant};

@@ -20,7 +20,7 @@
 //!   loops, one `f64x2` function; the modules of one batch compile in
 //!   parallel and are freed as soon as their trees are simulated) that read
 //!   their subtrees of R alone from traces ([`crate::eval::open_loop`]), and
-//!   simulated [`LANES`] at a time by the lockstep plant of [`crate::sim::lanes`].
+//!   simulated [`LANES`] at a time in lockstep by [`crate::sim::closed_loop`].
 //!   A tree the JIT rejects is interpreted instead (same bits).
 
 use std::collections::HashMap;
@@ -35,7 +35,7 @@ use rayon::prelude::*;
 use crate::engine::Evaluator;
 use crate::eval::cache::{DEFAULT_CACHE_BYTES, FitnessCache, TreeKey};
 use crate::eval::open_loop::{ChunkTraces, TraceStore};
-use crate::sim::lanes::{LANES, LaneControllers, simulate_group, simulate_lanes};
+use crate::sim::closed_loop::{LANES, LaneControllers, simulate_group, simulate_lanes};
 use crate::sim::{Outcome, Scenario, TraceRow, simulate, simulate_traced};
 
 /// Which controller back end runs the trees.

@@ -1,21 +1,23 @@
-//! The closed loop: one controller on one trajectory (SPEC §3).
+//! The closed loop (SPEC §3): controllers on one [`Scenario`], one loop or
+//! many in lockstep, by one loop body.
 //!
-//! A [`Scenario`] is everything about a run that does not depend on the
-//! controller, computed once: the parameters, the number of cycles K, the
-//! reference samples `R_k = p_ref(k·Δ*)` for k = 0..=K and the fitness window.
-//! [`simulate`] then runs, for k = 0 … K−1: sample the plant (p_k, v_k, a_k);
-//! condition the samples (P_k, V_k, A_k); evaluate the controller on
-//! (R_k, C_k = u*_{k−1}, P_k, V_k, A_k) with C_0 = 0; clamp to the control
-//! range; advance the plant N sub-steps under F = K·u*_k. After the last cycle
-//! the plant is sampled once more (p_K). The squared error of a windowed k uses
-//! the true position p_k.
+//! For k = 0 … K−1: sample the plant (p_k, v_k, a_k); condition the samples
+//! (P_k, V_k, A_k); evaluate the controller on (R_k, C_k = u*_{k−1}, P_k,
+//! V_k, A_k) with C_0 = 0; clamp to the control range; advance the plant N
+//! sub-steps under F = K·u*_k. After the last cycle the plant is sampled once
+//! more (p_K). The squared error of a windowed k uses the true position p_k.
+//!
+//! The loop runs up to L loops side by side ([`LaneControllers`], plants in
+//! a [`LanePlant`]): [`simulate`] and [`simulate_traced`] are one lane on the
+//! baseline kernel, [`simulate_lanes`] and [`simulate_group`] [`LANES`] lanes
+//! on the best kernel of the CPU. The plant's sub-step is the same function
+//! on every kernel, so every lane computes exactly the bits of [`simulate`].
+//! The sensors, the scores and the controllers stay per lane.
 //!
 //! Choices SPEC leaves open:
-//! - K = T/Δ* must be within 1e-9 (relative) of an integer, else the scenario
-//!   is rejected; the times are `t_k = k as f64 · Δ*` (no accumulation). K is
-//!   at most [`MAX_CYCLES`], so a mistyped period is an error, not an out-of-memory abort.
 //! - A non-finite raw control stops the run at once (`valid = false`,
-//!   `j = mse = +∞`, the zero crossings counted so far).
+//!   `j = mse = +∞`, the zero crossings counted so far). In lockstep the
+//!   stopped lane's plant keeps running with zero force and is ignored.
 //! - The trace has K + 1 rows, k = 0..=K. The row of k = K shows p_K and its
 //!   sensor reading, with `control` the control still held by the ZOH
 //!   (u*_{K−1}). If the run stops at a non-finite raw control, the last row is
@@ -24,165 +26,16 @@
 //!   (`NaN`, `inf`, `-inf` for non-finite values).
 
 use std::io::Write;
-use std::ops::RangeInclusive;
 
 use codegen::{Controller, Signals};
 
-pub use crate::sim::fitness::Outcome;
-use crate::sim::fitness::{Score, WindowError, window_indices};
-use crate::sim::params::{ParamError, ServoParams, validate_windows_within};
-use crate::sim::plant::Plant;
+use crate::sim::fitness::{Outcome, Score};
+use crate::sim::plant::{Kernel, LanePlant};
+use crate::sim::scenario::Scenario;
 use crate::sim::sensor::Sensor;
-use crate::sim::trajectory::{Trajectory, TrajectoryError};
 
-/// The longest run a scenario accepts, in control cycles (10⁸: 28 hours at 1 ms,
-/// about 1 GB of precomputed samples).
-pub const MAX_CYCLES: usize = 100_000_000;
-
-/// Why a scenario could not be built.
-#[derive(Debug, thiserror::Error)]
-pub enum SimError {
-    /// A parameter is out of its domain.
-    #[error(transparent)]
-    Param(#[from] ParamError),
-    /// The trajectory could not be loaded.
-    #[error(transparent)]
-    Trajectory(#[from] TrajectoryError),
-    /// The trajectory is not a whole number of control periods long.
-    #[error(
-        "the trajectory lasts {duration} s, which is {ratio} control periods of {control_period} s: \
-         it must be a whole number of periods (at least one)"
-    )]
-    Duration {
-        duration: f64,
-        control_period: f64,
-        ratio: f64,
-    },
-    /// The run would be longer than [`MAX_CYCLES`] control cycles (its samples would not fit in memory).
-    #[error(
-        "the trajectory lasts {duration} s = {cycles} control periods of {control_period} s, \
-         more than the limit of {MAX_CYCLES}"
-    )]
-    TooManyCycles {
-        duration: f64,
-        control_period: f64,
-        cycles: f64,
-    },
-    /// The fitness windows do not fit the run.
-    #[error("servo.trajectory.windows: {0}")]
-    Window(#[from] WindowError),
-}
-
-/// Everything about a run that does not depend on the controller.
-#[derive(Clone, Debug)]
-pub struct Scenario {
-    params: ServoParams,
-    trajectory: Trajectory,
-    cycles: usize,
-    substep: f64,
-    /// R_k for k = 0..=K.
-    reference: Vec<f64>,
-    /// Whether the true position at k counts in the fitness, k = 0..=K.
-    in_window: Vec<bool>,
-    windows: Vec<RangeInclusive<usize>>,
-    window_len: usize,
-}
-
-impl Scenario {
-    /// Validates the parameters and loads the trajectory they name.
-    pub fn new(params: &ServoParams) -> Result<Scenario, SimError> {
-        params.validate()?;
-        let trajectory = Trajectory::from_params(&params.trajectory)?;
-        Scenario::with_trajectory(params, trajectory)
-    }
-
-    /// A scenario on a given trajectory; `params.trajectory.kind`, `slope` and
-    /// `csv` are ignored, `params.trajectory.windows` still applies (`None` =
-    /// the trajectory's default windows).
-    pub fn with_trajectory(params: &ServoParams, traj: Trajectory) -> Result<Scenario, SimError> {
-        params.validate_loop()?;
-        let control_period = params.clock.control_period;
-        let duration = traj.duration();
-        let ratio = duration / control_period;
-        let cycles = ratio.round();
-        if !(cycles >= 1.0 && (ratio - cycles).abs() <= 1e-9 * cycles) {
-            return Err(SimError::Duration {
-                duration,
-                control_period,
-                ratio,
-            });
-        }
-        if cycles > MAX_CYCLES as f64 {
-            return Err(SimError::TooManyCycles {
-                duration,
-                control_period,
-                cycles,
-            });
-        }
-        let cycles = cycles as usize;
-        let windows = match &params.trajectory.windows {
-            Some(w) => {
-                validate_windows_within(w, duration)?;
-                w.clone()
-            }
-            None => traj.default_windows(),
-        };
-        let windows = window_indices(&windows, control_period, cycles)?;
-        let mut in_window = vec![false; cycles + 1];
-        for range in &windows {
-            in_window[range.clone()].fill(true);
-        }
-        let window_len = windows.iter().map(|r| r.end() - r.start() + 1).sum();
-        let reference = (0..=cycles)
-            .map(|k| traj.reference(k as f64 * control_period))
-            .collect();
-        Ok(Scenario {
-            params: params.clone(),
-            trajectory: traj,
-            cycles,
-            substep: control_period / f64::from(params.clock.substeps),
-            reference,
-            in_window,
-            windows,
-            window_len,
-        })
-    }
-
-    /// The parameters of the run.
-    pub fn params(&self) -> &ServoParams {
-        &self.params
-    }
-
-    /// The trajectory.
-    pub fn trajectory(&self) -> &Trajectory {
-        &self.trajectory
-    }
-
-    /// K, the number of control cycles.
-    pub fn cycles(&self) -> usize {
-        self.cycles
-    }
-
-    /// |W|, the number of samples in the fitness windows.
-    pub fn window_len(&self) -> usize {
-        self.window_len
-    }
-
-    /// The fitness window as sorted, disjoint inclusive ranges of k within 0..=K.
-    pub fn window_ranges(&self) -> &[RangeInclusive<usize>] {
-        &self.windows
-    }
-
-    /// The reference samples R_k, k = 0..=K.
-    pub fn reference(&self) -> &[f64] {
-        &self.reference
-    }
-
-    /// Δ = Δ*/N, the plant integration step in seconds.
-    pub fn substep(&self) -> f64 {
-        self.substep
-    }
-}
+/// Loops simulated in lockstep per call (enough independent chains to fill the vector units).
+pub const LANES: usize = 32;
 
 /// One row of a trace: cycle k as the loop saw it.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
@@ -201,9 +54,62 @@ pub struct TraceRow {
     pub control: f64,
 }
 
+/// The controllers of up to [`LANES`] lanes, stepped together once per
+/// control cycle (so that one compiled function can serve several lanes).
+pub trait LaneControllers {
+    /// Number of lanes.
+    fn lanes(&self) -> usize;
+    /// Back to cycle 0 (zero delay state) on every lane.
+    fn reset(&mut self);
+    /// Control cycle `cycle` (0, 1, … after a reset): sets `outputs[lane]`
+    /// from `inputs[lane]` for every lane not `done` (a done lane's output
+    /// may be computed anyway; it is ignored, and its inputs are stale).
+    fn step(&mut self, cycle: usize, inputs: &[Signals], done: &[bool], outputs: &mut [f64]);
+}
+
+impl<C: Controller> LaneControllers for [C] {
+    fn lanes(&self) -> usize {
+        self.len()
+    }
+
+    fn reset(&mut self) {
+        self.iter_mut().for_each(|c| c.reset());
+    }
+
+    #[inline]
+    fn step(&mut self, _cycle: usize, inputs: &[Signals], done: &[bool], outputs: &mut [f64]) {
+        for (lane, controller) in self.iter_mut().enumerate() {
+            if !done[lane] {
+                outputs[lane] = controller.step(&inputs[lane]);
+            }
+        }
+    }
+}
+
+/// One controller as a group of one lane (the scalar loop), unsized ones included.
+struct OneLane<'a, C: ?Sized>(&'a mut C);
+
+impl<C: Controller + ?Sized> LaneControllers for OneLane<'_, C> {
+    fn lanes(&self) -> usize {
+        1
+    }
+
+    fn reset(&mut self) {
+        self.0.reset();
+    }
+
+    #[inline]
+    fn step(&mut self, _cycle: usize, inputs: &[Signals], done: &[bool], outputs: &mut [f64]) {
+        if !done[0] {
+            outputs[0] = self.0.step(&inputs[0]);
+        }
+    }
+}
+
 /// Runs `ctrl` on the scenario (calling `ctrl.reset()` first) and scores it.
 pub fn simulate<C: Controller + ?Sized>(scn: &Scenario, ctrl: &mut C) -> Outcome {
-    run(scn, ctrl, |_| {})
+    let [outcome] = run::<1, _>(scn, &mut OneLane(ctrl), Kernel::Baseline, |_, _| {});
+    outcome
 }
 
 /// Like [`simulate`], also returning the trace (K + 1 rows; see the module docs).
@@ -211,83 +117,165 @@ pub fn simulate_traced<C: Controller + ?Sized>(
     scn: &Scenario,
     ctrl: &mut C,
 ) -> (Outcome, Vec<TraceRow>) {
-    let mut rows = Vec::with_capacity(scn.cycles + 1);
-    let outcome = run(scn, ctrl, |row| rows.push(row));
+    let mut rows = Vec::with_capacity(scn.cycles() + 1);
+    let [outcome] = run::<1, _>(scn, &mut OneLane(ctrl), Kernel::Baseline, |_, row| {
+        rows.push(row)
+    });
     (outcome, rows)
 }
 
-/// The loop of SPEC §3, with an observer for the trace (a no-op closure
-/// compiles away in [`simulate`]).
-#[inline]
-fn run<C: Controller + ?Sized>(
+/// Simulates every controller on `scn` (resetting each first), [`LANES`] at a
+/// time in lockstep; the outcomes are bit-identical to [`simulate`].
+pub fn simulate_lanes<C: Controller>(scn: &Scenario, controllers: &mut [C]) -> Vec<Outcome> {
+    simulate_lanes_with(scn, controllers, Kernel::detect())
+}
+
+/// [`simulate_lanes`] with a chosen kernel (for measurements and tests).
+pub fn simulate_lanes_with<C: Controller>(
     scn: &Scenario,
-    ctrl: &mut C,
-    mut observe: impl FnMut(TraceRow),
-) -> Outcome {
-    let params = &scn.params;
+    controllers: &mut [C],
+    kernel: Kernel,
+) -> Vec<Outcome> {
+    let mut outcomes = Vec::with_capacity(controllers.len());
+    for chunk in controllers.chunks_mut(LANES) {
+        let lanes = chunk.len();
+        outcomes.extend_from_slice(&run::<LANES, _>(scn, chunk, kernel, |_, _| {})[..lanes]);
+    }
+    outcomes
+}
+
+/// Simulates one group of at most [`LANES`] lanes in lockstep (resetting
+/// it first); outcome `i` is lane `i`'s, bit-identical to [`simulate`] of
+/// that lane's controller.
+///
+/// # Panics
+/// If the group has more than [`LANES`] lanes.
+pub fn simulate_group<G: LaneControllers + ?Sized>(scn: &Scenario, group: &mut G) -> Vec<Outcome> {
+    let lanes = group.lanes();
+    assert!(lanes <= LANES, "a lane group holds at most {LANES} lanes");
+    run::<LANES, G>(scn, group, Kernel::detect(), |_, _| {})[..lanes].to_vec()
+}
+
+/// The loop of SPEC §3 for the `controllers.lanes() ≤ L` lanes of a group;
+/// `observe(lane, row)` sees every trace row (a no-op closure compiles away).
+/// Outcome `i < controllers.lanes()` is lane `i`'s; the others are unused.
+#[inline]
+fn run<const L: usize, G: LaneControllers + ?Sized>(
+    scn: &Scenario,
+    controllers: &mut G,
+    kernel: Kernel,
+    mut observe: impl FnMut(usize, TraceRow),
+) -> [Outcome; L] {
+    let lanes = controllers.lanes();
+    debug_assert!(lanes <= L);
+    let params = scn.params();
     let control_period = params.clock.control_period;
     let substeps = params.clock.substeps;
     let (control_min, control_max) = (params.plant.control_min, params.plant.control_max);
-    let mut plant = Plant::new(&params.plant, scn.substep);
-    let mut sensor = Sensor::new(&params.sensor, control_period);
-    let mut score = Score::new();
-    let mut applied = 0.0; // C_0 = 0
-    ctrl.reset();
+    let gain = params.plant.gain;
+    let reference = scn.reference();
+    let in_window = scn.in_window();
 
-    for k in 0..scn.cycles {
-        let state = plant.state;
-        let reading = sensor.read(state.p, state.v, state.a);
-        let reference = scn.reference[k];
-        if scn.in_window[k] {
-            score.add_error(reference, state.p);
+    let mut plant = LanePlant::<L>::with_kernel(&params.plant, scn.substep(), kernel);
+    let mut sensors: Vec<Sensor> = (0..lanes)
+        .map(|_| Sensor::new(&params.sensor, control_period))
+        .collect();
+    let mut scores = vec![Score::new(); lanes];
+    let mut applied = vec![0.0; lanes]; // C_0 = 0
+    // A stopped lane's scores are frozen at its stop, which fixes its outcome.
+    let mut stopped = vec![false; lanes];
+    let mut active = lanes;
+    let mut force = [0.0; L];
+    let mut inputs = vec![Signals::default(); lanes];
+    let mut raw = vec![0.0; lanes];
+    controllers.reset();
+
+    for (k, &r_k) in reference.iter().enumerate().take(scn.cycles()) {
+        let windowed = in_window[k];
+        for lane in 0..lanes {
+            if stopped[lane] {
+                continue;
+            }
+            let (p, v, a) = (
+                plant.state.p[lane],
+                plant.state.v[lane],
+                plant.state.a[lane],
+            );
+            let reading = sensors[lane].read(p, v, a);
+            if windowed {
+                scores[lane].add_error(r_k, p);
+            }
+            inputs[lane] = Signals {
+                r: r_k,
+                c: applied[lane],
+                p: reading.p,
+                v: reading.v,
+                a: reading.a,
+            };
         }
-        let raw = ctrl.step(&Signals {
-            r: reference,
-            c: applied,
-            p: reading.p,
-            v: reading.v,
-            a: reading.a,
-        });
-        if !raw.is_finite() {
-            observe(TraceRow {
+        controllers.step(k, &inputs, &stopped, &mut raw);
+        for lane in 0..lanes {
+            if stopped[lane] {
+                continue;
+            }
+            let raw = raw[lane];
+            let position = plant.state.p[lane];
+            let row = |control| TraceRow {
                 t: k as f64 * control_period,
-                reference,
-                position: state.p,
-                measured: reading.p,
-                error: reference - state.p,
-                control: raw,
-            });
-            return Outcome::invalid(score.zero_crossings());
+                reference: r_k,
+                position,
+                measured: inputs[lane].p,
+                error: r_k - position,
+                control,
+            };
+            if !raw.is_finite() {
+                observe(lane, row(raw));
+                stopped[lane] = true;
+                force[lane] = 0.0;
+                active -= 1;
+                continue;
+            }
+            let control = raw.clamp(control_min, control_max);
+            scores[lane].add_control(control);
+            observe(lane, row(control));
+            force[lane] = gain * control;
+            applied[lane] = control;
         }
-        let control = raw.clamp(control_min, control_max);
-        score.add_control(control);
-        observe(TraceRow {
-            t: k as f64 * control_period,
-            reference,
-            position: state.p,
-            measured: reading.p,
-            error: reference - state.p,
-            control,
-        });
-        plant.advance(params.plant.gain * control, substeps);
-        applied = control;
+        if active == 0 {
+            break;
+        }
+        plant.advance(&force, substeps);
     }
 
-    let k = scn.cycles;
-    let state = plant.state;
-    let reference = scn.reference[k];
-    if scn.in_window[k] {
-        score.add_error(reference, state.p);
+    let k = scn.cycles();
+    let mut outcomes = [Outcome::invalid(0); L];
+    for lane in 0..lanes {
+        if stopped[lane] {
+            outcomes[lane] = Outcome::invalid(scores[lane].zero_crossings());
+            continue;
+        }
+        let (p, v, a) = (
+            plant.state.p[lane],
+            plant.state.v[lane],
+            plant.state.a[lane],
+        );
+        if in_window[k] {
+            scores[lane].add_error(reference[k], p);
+        }
+        observe(
+            lane,
+            TraceRow {
+                t: k as f64 * control_period,
+                reference: reference[k],
+                position: p,
+                measured: sensors[lane].read(p, v, a).p,
+                error: reference[k] - p,
+                control: applied[lane],
+            },
+        );
+        outcomes[lane] = scores[lane].finish(scn.window_len(), &params.fitness);
     }
-    observe(TraceRow {
-        t: k as f64 * control_period,
-        reference,
-        position: state.p,
-        measured: sensor.read(state.p, state.v, state.a).p,
-        error: reference - state.p,
-        control: applied,
-    });
-    score.finish(scn.window_len, &params.fitness)
+    outcomes
 }
 
 /// Writes a trace as CSV with the header `t,reference,position,measured,error,control`.

@@ -1,7 +1,7 @@
 //! The project's own exponential, so that every simulation path computes the same bits.
 //!
-//! The scalar reference plant, the lockstep lanes ([`crate::sim::lanes`]) and the
-//! sensor filter pole all call [`exp`]; nothing depends on the platform's
+//! The plant's sub-step ([`crate::sim::plant`], one lane or many) and the
+//! sensor filter pole both call [`exp`]; nothing depends on the platform's
 //! libm, and the lanes can inline the same arithmetic into vector code
 //! (it is branch-free: selects, adds, multiplies and integer bit tricks only).
 //!

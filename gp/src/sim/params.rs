@@ -14,7 +14,7 @@
 //! - `windows` are validated here against the duration of the built-in
 //!   trajectories (learning 10 s, composite a 16 s, composite b 10 s); for a CSV
 //!   trajectory the duration is known only after loading, so
-//!   [`crate::sim::closed_loop::Scenario`] checks them again against the loaded trajectory.
+//!   [`crate::sim::scenario::Scenario`] checks them again against the loaded trajectory.
 //! - The learning trajectory's duration is fixed at 10 s whatever the slope.
 
 use std::path::PathBuf;

@@ -18,8 +18,10 @@ use rayon::prelude::*;
 
 use codegen::{Controller, Signals};
 
-use crate::sim::closed_loop::{Outcome, Scenario, simulate};
+use crate::sim::closed_loop::simulate;
+use crate::sim::fitness::Outcome;
 use crate::sim::params::PlantParams;
+use crate::sim::scenario::Scenario;
 
 /// PID gains.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
