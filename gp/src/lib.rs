@@ -6,10 +6,14 @@
 //! simulator nor Cranelift; [`eval`], the bridge between them (back ends,
 //! fitness cache, open-loop columns); [`runs`], configurations, runs,
 //! checkpoints and experiments on disk; and [`export`], champions as Rust
-//! modules. The `servogp` binary is a thin command line over this library.
+//! modules. Two helpers serve several rooms: [`json_float`] (+∞ as JSON
+//! `null`) and [`median`]. The `servogp` binary is a thin command line over
+//! this library.
 
 pub mod engine;
 pub mod eval;
 pub mod export;
+pub mod json_float;
+pub mod median;
 pub mod runs;
 pub mod sim;

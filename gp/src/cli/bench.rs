@@ -28,13 +28,14 @@ use gp::eval::evaluator::{
     fitness_tree, simulate_fastest, simulate_fastest_parallel, simulate_jit_scalar,
     simulate_reference,
 };
+use gp::json_float::number_or_null;
 use gp::sim::closed_loop::LANES;
 use gp::sim::params::ServoParams;
 use gp::sim::plant::Plant;
 use gp::sim::plant::{Kernel, LanePlant};
 use gp::sim::{Outcome, Scenario};
 
-use super::{bench_controllers, num, print_json};
+use super::{bench_controllers, print_json};
 
 /// The committed benchmark corpus, one s-expression per line.
 const CORPUS: &str = include_str!("../../bench/corpus.sexp");
@@ -163,23 +164,23 @@ pub fn run(a: BenchArgs) -> anyhow::Result<ExitCode> {
             "lanes": LANES,
             "kernel": kernel.name(),
             "cpu_features": features,
-            "reference_evals_per_s": num(rate(&results[0])),
-            "jit_evals_per_s": num(rate(&results[1])),
-            "fastest_evals_per_s": num(rate(&results[2])),
-            "fastest_parallel_evals_per_s": num(rate(&results[3])),
-            "plant_scalar_ns_per_substep": num(plant.scalar_ns),
-            "plant_lanes_ns_per_substep": num(plant.lanes_ns),
-            "controller_interp_evals_per_s": num(controllers.interp_steps_per_s),
-            "controller_jit_evals_per_s": num(controllers.jit_steps_per_s),
-            "jit_compile_us_per_tree": num(controllers.compile_us_per_tree),
+            "reference_evals_per_s": number_or_null(rate(&results[0])),
+            "jit_evals_per_s": number_or_null(rate(&results[1])),
+            "fastest_evals_per_s": number_or_null(rate(&results[2])),
+            "fastest_parallel_evals_per_s": number_or_null(rate(&results[3])),
+            "plant_scalar_ns_per_substep": number_or_null(plant.scalar_ns),
+            "plant_lanes_ns_per_substep": number_or_null(plant.lanes_ns),
+            "controller_interp_evals_per_s": number_or_null(controllers.interp_steps_per_s),
+            "controller_jit_evals_per_s": number_or_null(controllers.jit_steps_per_s),
+            "jit_compile_us_per_tree": number_or_null(controllers.compile_us_per_tree),
             "controller_mismatched_trees": controllers.mismatches,
             "paths": results.iter().map(|r| json!({
                 "path": r.name,
-                "evals_per_s": num(rate(r)),
-                "ratio_to_reference": num(rate(r) / rate(&results[0])),
-                "ns_per_cycle": num(ns_per_cycle(r)),
-                "ns_per_substep": num(ns_per_substep(r)),
-                "seconds": num(r.seconds),
+                "evals_per_s": number_or_null(rate(r)),
+                "ratio_to_reference": number_or_null(rate(r) / rate(&results[0])),
+                "ns_per_cycle": number_or_null(ns_per_cycle(r)),
+                "ns_per_substep": number_or_null(ns_per_substep(r)),
+                "seconds": number_or_null(r.seconds),
             })).collect::<Vec<_>>(),
             "all_paths_agree": agree,
             "mismatched_trees": mismatches,

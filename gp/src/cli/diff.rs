@@ -5,8 +5,10 @@ use std::process::ExitCode;
 use clap::Args;
 use serde_json::json;
 
+use gp::json_float::number_or_null;
+
 use super::load::load;
-use super::{num, print_json};
+use super::print_json;
 
 #[derive(Debug, Args)]
 pub struct DiffArgs {
@@ -36,15 +38,15 @@ pub fn run(a: DiffArgs) -> anyhow::Result<ExitCode> {
                 json!({
                     "signal": t.signal.name(),
                     "delay": t.delay,
-                    "a": t.a.map(num),
-                    "b": t.b.map(num),
-                    "difference": num(t.difference()),
+                    "a": t.a.map(number_or_null),
+                    "b": t.b.map(number_or_null),
+                    "difference": number_or_null(t.difference()),
                 })
             })
             .collect();
         print_json(&json!({
             "equal": d.equal,
-            "constant": [num(d.constant.0), num(d.constant.1)],
+            "constant": [number_or_null(d.constant.0), number_or_null(d.constant.1)],
             "a": ca.to_string(),
             "b": cb.to_string(),
             "linear": terms,

@@ -7,10 +7,11 @@ use clap::Args;
 use serde_json::json;
 
 use gp::eval::evaluator::{EvalEngine, simulate_traced_with, simulate_with};
+use gp::json_float::number_or_null;
 use gp::sim::write_trace_csv;
 
 use super::servo_args::ServoArgs;
-use super::{num, print_json, print_outcome};
+use super::{print_json, print_outcome};
 
 #[derive(Debug, Args)]
 pub struct EvalArgs {
@@ -57,8 +58,8 @@ pub fn run(a: EvalArgs) -> anyhow::Result<ExitCode> {
     };
     if a.json {
         print_json(&json!({
-            "j": num(outcome.j),
-            "mse": num(outcome.mse),
+            "j": number_or_null(outcome.j),
+            "mse": number_or_null(outcome.mse),
             "zero_crossings": outcome.zero_crossings,
             "penalized": outcome.penalized,
             "valid": outcome.valid,

@@ -10,11 +10,12 @@ use serde_json::json;
 
 use gp::engine::{GenerationStats, Individual, Observer};
 use gp::eval::evaluator::EvalEngine;
+use gp::json_float::number_or_null;
 use gp::runs::config::{DEFAULT_PRESET, preset_names};
 use gp::runs::run::{DEFAULT_CHECKPOINT_EVERY, RunOptions, execute, resume};
 
+use super::print_json;
 use super::servo_args::{SensorArg, SettingsArgs, apply};
-use super::{num, print_json};
 
 #[derive(Debug, Args)]
 pub struct EvolveArgs {
@@ -147,7 +148,7 @@ pub fn run(a: EvolveArgs) -> anyhow::Result<ExitCode> {
 
     if a.json {
         print_json(&json!({
-            "best_j": num(record.best.j),
+            "best_j": number_or_null(record.best.j),
             "best_expr": record.best.expr,
             "best_generation": record.best.generation,
             "generations": record.generations,

@@ -67,7 +67,6 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     }
 }
 
-/// Prints a JSON value on one line.
 /// Sizes rayon's global pool for `--threads T` (default: all cores). Results never depend on it.
 fn use_threads(threads: Option<usize>) -> anyhow::Result<()> {
     if let Some(t) = threads {
@@ -79,15 +78,9 @@ fn use_threads(threads: Option<usize>) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Prints a JSON value on one line.
 fn print_json(value: &serde_json::Value) {
     println!("{value}");
-}
-
-/// A finite number as JSON, and `null` for ±∞ or NaN.
-fn num(x: f64) -> serde_json::Value {
-    serde_json::Number::from_f64(x)
-        .map(serde_json::Value::Number)
-        .unwrap_or(serde_json::Value::Null)
 }
 
 /// The report lines of one closed-loop simulation.

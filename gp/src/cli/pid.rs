@@ -5,11 +5,12 @@ use std::process::ExitCode;
 use clap::Args;
 use serde_json::json;
 
+use gp::json_float::number_or_null;
 use gp::sim::pid::{Pid, PidGains, best, settling_time_grid, sweep};
 use gp::sim::simulate;
 
 use super::servo_args::ServoArgs;
-use super::{num, print_json, print_outcome};
+use super::{print_json, print_outcome};
 
 /// The paper's reported PID optimum (Figure 4c), shown for reference only.
 const PAPER_PID_J: f64 = 9.5e-6;
@@ -70,11 +71,11 @@ pub fn run(a: PidArgs) -> anyhow::Result<ExitCode> {
         if a.json {
             let rows: Vec<_> = points
                 .iter()
-                .map(|p| json!({"ts": p.ts, "j": num(p.outcome.j), "zero_crossings": p.outcome.zero_crossings, "penalized": p.outcome.penalized}))
+                .map(|p| json!({"ts": p.ts, "j": number_or_null(p.outcome.j), "zero_crossings": p.outcome.zero_crossings, "penalized": p.outcome.penalized}))
                 .collect();
             print_json(&json!({
                 "points": rows,
-                "best": {"ts": best.ts, "j": num(best.outcome.j), "zero_crossings": best.outcome.zero_crossings, "penalized": best.outcome.penalized},
+                "best": {"ts": best.ts, "j": number_or_null(best.outcome.j), "zero_crossings": best.outcome.zero_crossings, "penalized": best.outcome.penalized},
                 "paper_best": {"ts": PAPER_PID_TS, "j": PAPER_PID_J},
             }));
         } else {
@@ -110,8 +111,8 @@ pub fn run(a: PidArgs) -> anyhow::Result<ExitCode> {
         if a.json {
             print_json(&json!({
                 "ts": a.ts,
-                "j": num(outcome.j),
-                "mse": num(outcome.mse),
+                "j": number_or_null(outcome.j),
+                "mse": number_or_null(outcome.mse),
                 "zero_crossings": outcome.zero_crossings,
                 "penalized": outcome.penalized,
                 "kp": gains.kp, "ki": gains.ki, "kd": gains.kd,

@@ -6,7 +6,9 @@ use std::process::ExitCode;
 use clap::Args;
 use serde_json::json;
 
-use super::{num, print_json};
+use gp::json_float::number_or_null;
+
+use super::print_json;
 
 #[derive(Debug, Args)]
 pub struct SimplifyArgs {
@@ -28,10 +30,10 @@ pub fn run(a: SimplifyArgs) -> anyhow::Result<ExitCode> {
         let linear: Vec<_> = canon
             .linear
             .iter()
-            .map(|t| json!({"signal": t.signal.name(), "delay": t.delay, "coef": num(t.coef)}))
+            .map(|t| json!({"signal": t.signal.name(), "delay": t.delay, "coef": number_or_null(t.coef)}))
             .collect();
         print_json(&json!({
-            "constant": num(canon.constant),
+            "constant": number_or_null(canon.constant),
             "linear": linear,
             "nonlinear": canon.nonlinear.as_ref().map(|n| n.to_string()),
             "simplified": canon.to_string(),

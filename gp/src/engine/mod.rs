@@ -14,7 +14,6 @@
 
 mod breed;
 pub mod build;
-mod float_serde;
 mod params;
 pub mod select;
 mod snapshot;
@@ -24,9 +23,10 @@ use codegen::Tree;
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
+use crate::json_float::null_as_infinity;
+
 use breed::{OperatorChoice, breed};
 use build::{Primitives, initial_trees};
-use float_serde::null_as_infinity;
 use stats::{best_index, generation_stats};
 
 pub use params::{GpParamError, GpParams};

@@ -10,7 +10,6 @@
 use codegen::Tree;
 use serde::{Deserialize, Serialize};
 
-use super::float_serde::{from_bits, to_bits};
 use super::{Engine, EngineRng, GenerationStats, GpParamError, GpParams, Individual, sanitize};
 
 /// The snapshot format written by this version.
@@ -59,14 +58,14 @@ impl StoredIndividual {
     fn store(ind: Individual) -> StoredIndividual {
         StoredIndividual {
             tree: ind.tree,
-            fitness_bits: to_bits(ind.fitness),
+            fitness_bits: ind.fitness.to_bits(),
         }
     }
 
     fn load(self) -> Individual {
         Individual {
             tree: self.tree,
-            fitness: sanitize(from_bits(self.fitness_bits)),
+            fitness: sanitize(f64::from_bits(self.fitness_bits)),
         }
     }
 }
@@ -87,10 +86,10 @@ impl StoredStats {
     fn store(s: GenerationStats) -> StoredStats {
         StoredStats {
             generation: s.generation,
-            best_j_bits: to_bits(s.best_j),
-            mean_j_bits: to_bits(s.mean_j),
-            median_j_bits: to_bits(s.median_j),
-            mean_size_bits: to_bits(s.mean_size),
+            best_j_bits: s.best_j.to_bits(),
+            mean_j_bits: s.mean_j.to_bits(),
+            median_j_bits: s.median_j.to_bits(),
+            mean_size_bits: s.mean_size.to_bits(),
             evaluations: s.evaluations,
             invalid: s.invalid,
         }
@@ -99,10 +98,10 @@ impl StoredStats {
     fn load(self) -> GenerationStats {
         GenerationStats {
             generation: self.generation,
-            best_j: from_bits(self.best_j_bits),
-            mean_j: from_bits(self.mean_j_bits),
-            median_j: from_bits(self.median_j_bits),
-            mean_size: from_bits(self.mean_size_bits),
+            best_j: f64::from_bits(self.best_j_bits),
+            mean_j: f64::from_bits(self.mean_j_bits),
+            median_j: f64::from_bits(self.median_j_bits),
+            mean_size: f64::from_bits(self.mean_size_bits),
             evaluations: self.evaluations,
             invalid: self.invalid,
         }

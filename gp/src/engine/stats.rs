@@ -4,7 +4,8 @@
 use serde::{Deserialize, Serialize};
 
 use super::Individual;
-use super::float_serde::null_as_infinity;
+use crate::json_float::null_as_infinity;
+use crate::median::median;
 
 /// Summary of one evaluated generation.
 ///
@@ -60,11 +61,7 @@ pub(crate) fn generation_stats(
     } else {
         finite.iter().sum::<f64>() / finite.len() as f64
     };
-    let median_j = if n % 2 == 1 {
-        sorted[n / 2]
-    } else {
-        (sorted[n / 2 - 1] + sorted[n / 2]) / 2.0
-    };
+    let median_j = median(&sorted).expect("the population is not empty");
     GenerationStats {
         generation,
         best_j: sorted[0],

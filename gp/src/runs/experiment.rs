@@ -21,6 +21,8 @@ use serde_json::json;
 
 use crate::engine::Observer;
 use crate::eval::evaluator::EvalEngine;
+use crate::json_float::number_or_null;
+use crate::median::median;
 use crate::runs::atomic_file::write_atomic;
 use crate::runs::config::{RunConfig, repetition_seed};
 use crate::runs::run::{DirState, RunError, RunOptions, dir_state, execute, read_run, resume};
@@ -315,7 +317,7 @@ impl Experiment {
                     })?;
                     js.push(r.best.j);
                     let fields = entry.as_object_mut().expect("an object");
-                    fields.insert("best_j".into(), number(r.best.j));
+                    fields.insert("best_j".into(), number_or_null(r.best.j));
                     fields.insert("best_expr".into(), r.best.expr.into());
                     fields.insert("best_generation".into(), r.best.generation.into());
                     fields.insert("generations".into(), r.generations.into());
@@ -329,8 +331,8 @@ impl Experiment {
                 c.name.clone(),
                 json!({
                     "finished": js.len(),
-                    "best_j": js.first().map_or(serde_json::Value::Null, |&j| number(j)),
-                    "median_j": median(&js).map_or(serde_json::Value::Null, number),
+                    "best_j": js.first().map_or(serde_json::Value::Null, |&j| number_or_null(j)),
+                    "median_j": median(&js).map_or(serde_json::Value::Null, number_or_null),
                 }),
             );
         }
@@ -429,19 +431,6 @@ fn relative(path: &Path, root: &Path) -> String {
         .unwrap_or(path)
         .display()
         .to_string()
-}
-
-fn number(x: f64) -> serde_json::Value {
-    serde_json::Number::from_f64(x).map_or(serde_json::Value::Null, serde_json::Value::Number)
-}
-
-fn median(sorted: &[f64]) -> Option<f64> {
-    let n = sorted.len();
-    match n {
-        0 => None,
-        _ if n % 2 == 1 => Some(sorted[n / 2]),
-        _ => Some(0.5 * (sorted[n / 2 - 1] + sorted[n / 2])),
-    }
 }
 
 #[cfg(test)]

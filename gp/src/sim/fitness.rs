@@ -17,7 +17,9 @@
 
 use std::ops::RangeInclusive;
 
-use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use serde::{Deserialize, Serialize};
+
+use crate::json_float::{finite_or_null, null_as_infinity};
 
 use crate::sim::params::FitnessParams;
 
@@ -27,13 +29,13 @@ pub struct Outcome {
     /// Fitness J: `mse`, plus the penalty if `penalized`; +∞ if not `valid`. Lower is better.
     #[serde(
         serialize_with = "finite_or_null",
-        deserialize_with = "null_is_infinite"
+        deserialize_with = "null_as_infinity"
     )]
     pub j: f64,
     /// Mean squared tracking error over the fitness windows (+∞ if not `valid`).
     #[serde(
         serialize_with = "finite_or_null",
-        deserialize_with = "null_is_infinite"
+        deserialize_with = "null_as_infinity"
     )]
     pub mse: f64,
     /// Sign changes of the applied control (counted up to where an invalid run stopped).
@@ -55,18 +57,6 @@ impl Outcome {
             valid: false,
         }
     }
-}
-
-fn finite_or_null<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
-    if x.is_finite() {
-        s.serialize_some(x)
-    } else {
-        s.serialize_none()
-    }
-}
-
-fn null_is_infinite<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::INFINITY))
 }
 
 /// Fitness windows that do not fit the run.
