@@ -17,7 +17,7 @@ use std::io::Write;
 
 use anyhow::bail;
 use gp::engine::{Engine, NoObserver};
-use gp::eval::evaluator::{EvalEngine, SimEvaluator};
+use gp::eval::{Backend, SimEvaluator};
 use gp::runs::config::RunConfig;
 use gp::sim::Scenario;
 
@@ -32,7 +32,7 @@ fn main() -> anyhow::Result<()> {
     };
     let out = args.next().unwrap_or_else(|| default_out.to_string());
     let config = RunConfig::default();
-    let evaluator = SimEvaluator::new(Scenario::new(&config.servo)?, EvalEngine::Jit);
+    let evaluator = SimEvaluator::new(Scenario::new(&config.servo)?, Backend::Jit);
     let mut engine = Engine::new(config.gp.clone(), 1)?;
     let mut lines = Vec::new();
     let last = *generations.iter().max().expect("non-empty");

@@ -15,7 +15,7 @@
 
 use anyhow::Context;
 use gp::engine::Evaluator;
-use gp::eval::evaluator::{EvalEngine, SimEvaluator};
+use gp::eval::{Backend, SimEvaluator};
 use gp::runs::config::RunConfig;
 use gp::sim::Scenario;
 
@@ -40,7 +40,7 @@ fn main() -> anyhow::Result<()> {
     let start = std::time::Instant::now();
     let mut checksum = 0.0;
     for _ in 0..repetitions {
-        let evaluator = SimEvaluator::new(scenario.clone(), EvalEngine::Jit);
+        let evaluator = SimEvaluator::new(scenario.clone(), Backend::Jit);
         checksum += evaluator
             .evaluate(&refs)
             .iter()

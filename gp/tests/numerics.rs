@@ -4,14 +4,14 @@
 
 use codegen::Tree;
 use gp::engine::{Engine, Evaluator, GpParams, NoObserver};
-use gp::eval::evaluator::{EvalEngine, SimEvaluator};
+use gp::eval::{Backend, SimEvaluator};
 use gp::sim::Scenario;
 use gp::sim::params::ServoParams;
 
 fn evaluator() -> SimEvaluator {
     SimEvaluator::new(
         Scenario::new(&ServoParams::default()).unwrap(),
-        EvalEngine::Interp,
+        Backend::Interp,
     )
 }
 

@@ -6,7 +6,8 @@ use std::process::ExitCode;
 use clap::Args;
 use serde_json::json;
 
-use gp::eval::evaluator::{EvalEngine, simulate_traced_with, simulate_with};
+use gp::eval::Backend;
+use gp::eval::evaluator::{simulate_traced_with, simulate_with};
 use gp::json_float::number_or_null;
 use gp::sim::write_trace_csv;
 
@@ -31,8 +32,9 @@ pub struct EvalArgs {
     #[arg(long, value_name = "FILE")]
     trace: Option<PathBuf>,
     /// Controller back end (both give the same result bit for bit).
-    #[arg(long, value_enum, default_value_t = EvalEngine::default())]
-    engine: EvalEngine,
+    // The flag keeps its name `--engine` (scripts use it); the code calls it the back end.
+    #[arg(long = "engine", value_name = "ENGINE", value_enum, default_value_t = Backend::default())]
+    backend: Backend,
     /// Print one JSON object instead of a report.
     #[arg(long)]
     json: bool,
@@ -48,13 +50,13 @@ pub fn run(a: EvalArgs) -> anyhow::Result<ExitCode> {
     };
     let outcome = match &a.trace {
         Some(path) => {
-            let (outcome, rows) = simulate_traced_with(&scenario, &simulated, a.engine);
+            let (outcome, rows) = simulate_traced_with(&scenario, &simulated, a.backend);
             let mut buf = Vec::new();
             write_trace_csv(&rows, &mut buf)?;
             gp::runs::atomic_file::write_atomic(path, &buf)?;
             outcome
         }
-        None => simulate_with(&scenario, &simulated, a.engine),
+        None => simulate_with(&scenario, &simulated, a.backend),
     };
     if a.json {
         print_json(&json!({

@@ -9,7 +9,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 
 use gp::engine::{GenerationStats, Individual, Observer};
-use gp::eval::evaluator::EvalEngine;
+use gp::eval::Backend;
 use gp::json_float::number_or_null;
 use gp::runs::config::{DEFAULT_PRESET, preset_names};
 use gp::runs::run::{DEFAULT_CHECKPOINT_EVERY, RunOptions, execute, resume};
@@ -40,8 +40,9 @@ pub struct EvolveArgs {
     #[arg(long)]
     force: bool,
     /// Controller back end for fitness evaluation.
-    #[arg(long, value_enum, default_value_t = EvalEngine::default())]
-    engine: EvalEngine,
+    // The flag keeps its name `--engine` (scripts use it); the code calls it the back end.
+    #[arg(long = "engine", value_name = "ENGINE", value_enum, default_value_t = Backend::default())]
+    backend: Backend,
     /// Write a checkpoint every N generations into the run directory (0: never).
     #[arg(long, value_name = "N", default_value_t = DEFAULT_CHECKPOINT_EVERY)]
     checkpoint_every: usize,
@@ -68,7 +69,7 @@ impl Default for EvolveArgs {
             threads: None,
             out: None,
             force: false,
-            engine: EvalEngine::default(),
+            backend: Backend::default(),
             checkpoint_every: DEFAULT_CHECKPOINT_EVERY,
             resume: None,
             json: false,
@@ -117,7 +118,7 @@ pub fn run(a: EvolveArgs) -> anyhow::Result<ExitCode> {
         Some(dir) => {
             let options = RunOptions {
                 out_dir: dir.clone(),
-                engine: a.engine,
+                backend: a.backend,
                 force: false,
                 checkpoint_every: a.checkpoint_every,
             };
@@ -135,7 +136,7 @@ pub fn run(a: EvolveArgs) -> anyhow::Result<ExitCode> {
             });
             let options = RunOptions {
                 out_dir: out_dir.clone(),
-                engine: a.engine,
+                backend: a.backend,
                 force: a.force,
                 checkpoint_every: a.checkpoint_every,
             };
@@ -192,9 +193,9 @@ pub fn run(a: EvolveArgs) -> anyhow::Result<ExitCode> {
             record.timing.evals_per_s,
             record.timing.threads
         );
-        match a.engine {
-            EvalEngine::Interp => println!("engine         interp (the reference, no cache)"),
-            EvalEngine::Jit => println!(
+        match a.backend {
+            Backend::Interp => println!("engine         interp (the reference, no cache)"),
+            Backend::Jit => println!(
                 "engine         jit (the fitness cache and duplicates saved {:.1} % of the simulations)",
                 100.0 * record.timing.cache_hit_rate
             ),

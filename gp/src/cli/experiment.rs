@@ -8,7 +8,7 @@ use clap::Args;
 use serde_json::json;
 
 use gp::engine::NoObserver;
-use gp::eval::evaluator::EvalEngine;
+use gp::eval::Backend;
 use gp::runs::config::preset_names;
 use gp::runs::experiment::{Action, Definition, Experiment, SUMMARY_FILE, Selection};
 use gp::runs::run::DEFAULT_CHECKPOINT_EVERY;
@@ -43,8 +43,9 @@ pub struct ExperimentArgs {
     #[arg(long, value_name = "T")]
     threads: Option<usize>,
     /// Controller back end for fitness evaluation.
-    #[arg(long, value_enum, default_value_t = EvalEngine::default())]
-    engine: EvalEngine,
+    // The flag keeps its name `--engine` (scripts use it); the code calls it the back end.
+    #[arg(long = "engine", value_name = "ENGINE", value_enum, default_value_t = Backend::default())]
+    backend: Backend,
     /// Write each run's checkpoint every N generations (0: never).
     #[arg(long, value_name = "N", default_value_t = DEFAULT_CHECKPOINT_EVERY)]
     checkpoint_every: usize,
@@ -89,7 +90,7 @@ pub fn run(a: ExperimentArgs) -> anyhow::Result<ExitCode> {
     let mut counts = [0usize; 3];
     for slot in &slots {
         let name = &experiment.definition().configs[slot.config_index].name;
-        let action = experiment.run_slot(slot, a.engine, a.checkpoint_every, &mut NoObserver)?;
+        let action = experiment.run_slot(slot, a.backend, a.checkpoint_every, &mut NoObserver)?;
         counts[action as usize] += 1;
         if !a.json {
             let verb = match action {

@@ -11,10 +11,10 @@
 //! simplified form matches the raw tree up to floating-point rounding
 //! (SPEC §11); `servogp eval --raw` simulates the tree as written.
 //!
-//! Two engines:
-//! - [`EvalEngine::Interp`], the reference: each canonical tree interpreted
+//! Two back ends ([`Backend`]):
+//! - [`Backend::Interp`], the reference: each canonical tree interpreted
 //!   and simulated alone by the scalar loop [`crate::sim::simulate`].
-//! - [`EvalEngine::Jit`], the default and the fast path: the batch's distinct
+//! - [`Backend::Jit`], the default and the fast path: the batch's distinct
 //!   canonical trees not already in the [`FitnessCache`] are compiled by
 //!   Cranelift, [`LANES`] per JIT module as pair functions (two trees, two
 //!   loops, one `f64x2` function; the modules of one batch compile in
@@ -33,48 +33,18 @@ use codegen::{Controller, Interpreter, Signals, Tree};
 use rayon::prelude::*;
 
 use crate::engine::Evaluator;
+use crate::eval::backend::Backend;
 use crate::eval::cache::{DEFAULT_CACHE_BYTES, FitnessCache, TreeKey};
 use crate::eval::open_loop::{ChunkTraces, TraceStore};
 use crate::sim::closed_loop::{LANES, LaneControllers, simulate_group, simulate_lanes};
 use crate::sim::{Outcome, Scenario, TraceRow, simulate, simulate_traced};
-
-/// Which controller back end runs the trees.
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    PartialEq,
-    Eq,
-    Default,
-    serde::Serialize,
-    serde::Deserialize,
-    clap::ValueEnum,
-)]
-#[serde(rename_all = "kebab-case")]
-pub enum EvalEngine {
-    /// The reference: tree interpreter and scalar plant, one tree at a time, no cache.
-    Interp,
-    /// Cranelift-compiled trees, lockstep lane plant and the fitness cache (same J bit for bit).
-    #[default]
-    Jit,
-}
-
-impl EvalEngine {
-    /// The name used on the command line and in run files.
-    pub fn name(self) -> &'static str {
-        match self {
-            EvalEngine::Interp => "interp",
-            EvalEngine::Jit => "jit",
-        }
-    }
-}
 
 /// The tree whose closed-loop J is a tree's fitness: its canonical simplified form.
 pub fn fitness_tree(tree: &Tree) -> Tree {
     codegen::simplify(tree).to_tree()
 }
 
-/// Counts of the fast engine's work, for reports.
+/// Counts of the fast back end's work, for reports.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct CacheStats {
     /// Trees handed to the evaluator.
@@ -102,7 +72,7 @@ impl CacheStats {
 #[derive(Debug)]
 pub struct SimEvaluator {
     scenario: Scenario,
-    engine: EvalEngine,
+    backend: Backend,
     cache: Mutex<FitnessCache>,
     /// Traces of subtrees of R alone, kept across generations.
     traces: TraceStore,
@@ -113,12 +83,12 @@ pub struct SimEvaluator {
 }
 
 impl SimEvaluator {
-    /// An evaluator for `scenario` using `engine`.
-    pub fn new(scenario: Scenario, engine: EvalEngine) -> SimEvaluator {
+    /// An evaluator for `scenario` using `backend`.
+    pub fn new(scenario: Scenario, backend: Backend) -> SimEvaluator {
         SimEvaluator {
             traces: TraceStore::for_scenario(&scenario),
             scenario,
-            engine,
+            backend,
             cache: Mutex::new(FitnessCache::new(DEFAULT_CACHE_BYTES)),
             lookups: AtomicU64::new(0),
             cache_hits: AtomicU64::new(0),
@@ -132,12 +102,12 @@ impl SimEvaluator {
         &self.scenario
     }
 
-    /// The engine in use.
-    pub fn engine(&self) -> EvalEngine {
-        self.engine
+    /// The back end in use.
+    pub fn backend(&self) -> Backend {
+        self.backend
     }
 
-    /// What the fitness cache has done so far (all zero for the reference engine).
+    /// What the fitness cache has done so far (all zero for the reference back end).
     pub fn cache_stats(&self) -> CacheStats {
         CacheStats {
             lookups: self.lookups.load(Ordering::Relaxed),
@@ -149,7 +119,7 @@ impl SimEvaluator {
 
     /// The full outcome (J, MSE, zero crossings) of one tree, simulated in its canonical form.
     pub fn outcome(&self, tree: &Tree) -> Outcome {
-        simulate_with(&self.scenario, &fitness_tree(tree), self.engine)
+        simulate_with(&self.scenario, &fitness_tree(tree), self.backend)
     }
 
     /// The fast path: canonical forms, cache, duplicates simulated once, JIT + lanes in parallel.
@@ -220,15 +190,15 @@ impl SimEvaluator {
 
 impl Evaluator for SimEvaluator {
     fn evaluate(&self, trees: &[&Tree]) -> Vec<f64> {
-        match self.engine {
+        match self.backend {
             // One tree per task: simulations cost about the same, and rayon's
             // work stealing evens out the rest.
-            EvalEngine::Interp => trees
+            Backend::Interp => trees
                 .par_iter()
                 .with_max_len(1)
                 .map(|t| self.outcome(t).j)
                 .collect(),
-            EvalEngine::Jit => self.evaluate_fast(trees),
+            Backend::Jit => self.evaluate_fast(trees),
         }
     }
 }
@@ -258,23 +228,23 @@ impl Controller for LaneController<'_> {
     }
 }
 
-/// One tree exactly as given (not simplified), on `engine`'s path.
-pub fn simulate_with(scn: &Scenario, tree: &Tree, engine: EvalEngine) -> Outcome {
-    match engine {
-        EvalEngine::Interp => simulate(scn, &mut Interpreter::new(tree)),
-        EvalEngine::Jit => simulate_fastest(scn, &[tree])[0],
+/// One tree exactly as given (not simplified), on `backend`'s path.
+pub fn simulate_with(scn: &Scenario, tree: &Tree, backend: Backend) -> Outcome {
+    match backend {
+        Backend::Interp => simulate(scn, &mut Interpreter::new(tree)),
+        Backend::Jit => simulate_fastest(scn, &[tree])[0],
     }
 }
 
-/// [`simulate_with`] recording the trace (the scalar loop with `engine`'s controller).
+/// [`simulate_with`] recording the trace (the scalar loop with `backend`'s controller).
 pub fn simulate_traced_with(
     scn: &Scenario,
     tree: &Tree,
-    engine: EvalEngine,
+    backend: Backend,
 ) -> (Outcome, Vec<TraceRow>) {
-    let compiled = match engine {
-        EvalEngine::Interp => None,
-        EvalEngine::Jit => JitBatch::compile(&[tree]).ok(),
+    let compiled = match backend {
+        Backend::Interp => None,
+        Backend::Jit => JitBatch::compile(&[tree]).ok(),
     };
     match &compiled {
         Some(batch) => simulate_traced(scn, &mut batch.function(0).controller()),
@@ -471,12 +441,12 @@ mod tests {
     }
 
     #[test]
-    fn engines_agree_and_cache_counts_hits() {
+    fn back_ends_agree_and_cache_counts_hits() {
         let scn = Scenario::new(&ServoParams::default()).unwrap();
         let trees = trees();
         let refs: Vec<&Tree> = trees.iter().collect();
-        let reference = SimEvaluator::new(scn.clone(), EvalEngine::Interp).evaluate(&refs);
-        let fast = SimEvaluator::new(scn, EvalEngine::Jit);
+        let reference = SimEvaluator::new(scn.clone(), Backend::Interp).evaluate(&refs);
+        let fast = SimEvaluator::new(scn, Backend::Jit);
         let first = fast.evaluate(&refs);
         let second = fast.evaluate(&refs);
         for i in 0..trees.len() {

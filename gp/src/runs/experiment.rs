@@ -20,7 +20,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::json;
 
 use crate::engine::Observer;
-use crate::eval::evaluator::EvalEngine;
+use crate::eval::Backend;
 use crate::json_float::number_or_null;
 use crate::median::median;
 use crate::runs::atomic_file::write_atomic;
@@ -243,7 +243,7 @@ impl Experiment {
     pub fn run_slot(
         &self,
         slot: &Slot,
-        engine: EvalEngine,
+        backend: Backend,
         checkpoint_every: usize,
         observer: &mut dyn Observer,
     ) -> Result<Action, ExperimentError> {
@@ -255,7 +255,7 @@ impl Experiment {
         };
         let options = RunOptions {
             out_dir: slot.dir.clone(),
-            engine,
+            backend,
             force: false,
             checkpoint_every,
         };

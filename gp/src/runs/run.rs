@@ -19,7 +19,7 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 use crate::engine::{Engine, GenerationStats, Individual, Observer};
-use crate::eval::evaluator::{CacheStats, EvalEngine, SimEvaluator};
+use crate::eval::{Backend, CacheStats, SimEvaluator};
 use crate::runs::atomic_file::write_atomic_all;
 use crate::runs::checkpoint::{self, CheckpointError, checkpoint_path};
 use crate::runs::config::RunConfig;
@@ -37,7 +37,7 @@ pub struct RunOptions {
     /// The run directory; created if missing.
     pub out_dir: PathBuf,
     /// The controller back end used for fitness evaluation.
-    pub engine: EvalEngine,
+    pub backend: Backend,
     /// Replace the results of an earlier run in `out_dir`.
     pub force: bool,
     /// Write a checkpoint after every this many generations (0: never).
@@ -77,7 +77,7 @@ pub struct Timing {
     pub wall_s: f64,
     /// Evaluations per second of wall time.
     pub evals_per_s: f64,
-    /// What the fitness cache saved (all zero for the reference engine, which has none).
+    /// What the fitness cache saved (all zero for the reference back end, which has none).
     #[serde(default)]
     pub cache: CacheStats,
     /// The share of evaluations not simulated: found in the cache or duplicated within a generation.
@@ -159,7 +159,7 @@ pub fn execute(
         )
     })?;
     let scenario = Scenario::new(&config.servo)?;
-    let evaluator = SimEvaluator::new(scenario, options.engine);
+    let evaluator = SimEvaluator::new(scenario, options.backend);
     let engine = Engine::new(config.gp.clone(), seed)
         .map_err(|e| crate::runs::config::ConfigError::Invalid(e.to_string()))?;
     drive(config, seed, engine, 0.0, &evaluator, options, observer)
@@ -207,7 +207,7 @@ pub fn resume(
         checkpoint::check_matches(&ckpt, config, seed, &path)?;
     }
     let scenario = Scenario::new(&ckpt.config.servo)?;
-    let evaluator = SimEvaluator::new(scenario, options.engine);
+    let evaluator = SimEvaluator::new(scenario, options.backend);
     // Replay the progress of the generations already done, so observers see the whole run.
     if let Some((best, _)) = ckpt.engine.best() {
         for stats in ckpt.engine.stats() {
@@ -264,7 +264,7 @@ fn drive(
         ideal_found: summary.ideal_found,
         per_generation: summary.stats,
         timing: Timing {
-            engine: options.engine.name().to_string(),
+            engine: options.backend.name().to_string(),
             threads: rayon::current_num_threads(),
             wall_s,
             evals_per_s: (summary.evaluations - evaluations_before) as f64 / session_s.max(1e-9),
