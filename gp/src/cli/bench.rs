@@ -13,7 +13,7 @@
 //! 4. fastest on all rayon threads.
 //!
 //! Then the controllers alone ([`bench_controllers`]): interpreter against
-//! JIT on the same trees and input traces, and the JIT's compile time.
+//! JIT on the same trees and input sequence, and the JIT's compile time.
 
 use std::path::PathBuf;
 use std::process::ExitCode;

@@ -1,8 +1,8 @@
-//! The controllers alone: interpreter against JIT on the same trees and input traces.
+//! The controllers alone: interpreter against JIT on the same trees and input sequence.
 //!
 //! The closed-loop figures of `servogp bench` mix controller and plant costs;
 //! this part isolates the controller language's two back ends. Every tree of
-//! the corpus runs the same recorded input trace (seeded, finite, in the
+//! the corpus runs the same recorded input sequence (seeded, finite, in the
 //! ranges a servo loop sees) through the interpreter and through its
 //! JIT-compiled function; the outputs are compared bit for bit, and the JIT's
 //! compile time is measured per tree (one module for the whole corpus, as the
@@ -15,8 +15,8 @@ use codegen::{Controller, Interpreter, Signals, Tree};
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-/// Control cycles in the input trace each tree is stepped through.
-const TRACE_CYCLES: usize = 2_000;
+/// Control cycles in the input sequence each tree is stepped through.
+const INPUT_CYCLES: usize = 2_000;
 
 /// What the controller-only measurement found.
 #[derive(Debug, Clone, Copy)]
@@ -31,11 +31,11 @@ pub struct ControllerSpeed {
     pub mismatches: usize,
 }
 
-/// A seeded trace of plausible inputs: reference and position near the ramp,
+/// A seeded sequence of plausible inputs: reference and position near the ramp,
 /// small velocities and accelerations, a bounded previous control.
-fn input_trace(seed: u64) -> Vec<Signals> {
+fn input_sequence(seed: u64) -> Vec<Signals> {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    (0..TRACE_CYCLES)
+    (0..INPUT_CYCLES)
         .map(|k| {
             let r = k as f64 * 1e-3;
             Signals {
@@ -49,23 +49,23 @@ fn input_trace(seed: u64) -> Vec<Signals> {
         .collect()
 }
 
-/// Steps `controller` through `trace` from its reset state; FNV-1a of the output bits.
-fn run_trace(controller: &mut impl Controller, trace: &[Signals]) -> u64 {
+/// Steps `controller` through `sequence` from its reset state; FNV-1a of the output bits.
+fn run_inputs(controller: &mut impl Controller, sequence: &[Signals]) -> u64 {
     controller.reset();
-    trace.iter().fold(0xcbf2_9ce4_8422_2325, |hash, inputs| {
+    sequence.iter().fold(0xcbf2_9ce4_8422_2325, |hash, inputs| {
         (hash ^ controller.step(inputs).to_bits()).wrapping_mul(0x0000_0100_0000_01b3)
     })
 }
 
 /// Measures both back ends on `trees` (single thread).
 pub fn measure(trees: &[Tree]) -> anyhow::Result<ControllerSpeed> {
-    let trace = input_trace(0x5e_4b0);
-    let steps = (trees.len() * trace.len()) as f64;
+    let sequence = input_sequence(0x5e_4b0);
+    let steps = (trees.len() * sequence.len()) as f64;
 
     let start = Instant::now();
     let interp: Vec<u64> = trees
         .iter()
-        .map(|t| run_trace(&mut Interpreter::new(t), &trace))
+        .map(|t| run_inputs(&mut Interpreter::new(t), &sequence))
         .collect();
     let interp_s = start.elapsed().as_secs_f64();
 
@@ -76,7 +76,7 @@ pub fn measure(trees: &[Tree]) -> anyhow::Result<ControllerSpeed> {
     let start = Instant::now();
     let jit: Vec<u64> = batch
         .functions()
-        .map(|f| run_trace(&mut f.controller(), &trace))
+        .map(|f| run_inputs(&mut f.controller(), &sequence))
         .collect();
     let jit_s = start.elapsed().as_secs_f64();
 

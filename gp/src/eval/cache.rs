@@ -1,6 +1,6 @@
 //! The fitness cache: J per canonical tree, keyed exactly, bounded in bytes.
-//! The same bounded map ([`BoundedCache`]) keeps the fast path's reference
-//! traces ([`crate::eval::open_loop`]).
+//! The same bounded map ([`BoundedCache`]) keeps the fast path's open-loop
+//! columns ([`crate::eval::open_loop`]).
 //!
 //! Different GP trees often simplify to the same canonical form (crossover
 //! and mutation rebuild what the population already holds), and the J of a

@@ -19,7 +19,7 @@
 //!   Cranelift, [`LANES`] per JIT module as pair functions (two trees, two
 //!   loops, one `f64x2` function; the modules of one batch compile in
 //!   parallel and are freed as soon as their trees are simulated) that read
-//!   their subtrees of R alone from traces ([`crate::eval::open_loop`]), and
+//!   their open-loop subtrees from columns ([`crate::eval::open_loop`]), and
 //!   simulated [`LANES`] at a time in lockstep by [`crate::sim::closed_loop`].
 //!   A tree the JIT rejects is interpreted instead (same bits).
 
@@ -35,7 +35,7 @@ use rayon::prelude::*;
 use crate::engine::Evaluator;
 use crate::eval::backend::Backend;
 use crate::eval::cache::{DEFAULT_CACHE_BYTES, FitnessCache, TreeKey};
-use crate::eval::open_loop::{ChunkTraces, TraceStore};
+use crate::eval::open_loop::{OpenLoopColumns, OpenLoopStore};
 use crate::sim::closed_loop::{LANES, LaneControllers, simulate_group, simulate_lanes};
 use crate::sim::{Outcome, Scenario, TraceRow, simulate, simulate_traced};
 
@@ -74,8 +74,8 @@ pub struct SimEvaluator {
     scenario: Scenario,
     backend: Backend,
     cache: Mutex<FitnessCache>,
-    /// Traces of subtrees of R alone, kept across generations.
-    traces: TraceStore,
+    /// Open-loop columns, kept across generations.
+    open_loop: OpenLoopStore,
     lookups: AtomicU64,
     cache_hits: AtomicU64,
     duplicates: AtomicU64,
@@ -86,7 +86,7 @@ impl SimEvaluator {
     /// An evaluator for `scenario` using `backend`.
     pub fn new(scenario: Scenario, backend: Backend) -> SimEvaluator {
         SimEvaluator {
-            traces: TraceStore::for_scenario(&scenario),
+            open_loop: OpenLoopStore::for_scenario(&scenario),
             scenario,
             backend,
             cache: Mutex::new(FitnessCache::new(DEFAULT_CACHE_BYTES)),
@@ -156,7 +156,7 @@ impl SimEvaluator {
                 .collect()
         };
         let batch: Vec<&Tree> = to_simulate.iter().map(|&i| &canonical[i]).collect();
-        let outcomes = simulate_parallel_with(&self.scenario, &batch, &self.traces);
+        let outcomes = simulate_parallel_with(&self.scenario, &batch, &self.open_loop);
         {
             let mut cache = self.cache.lock().unwrap_or_else(|e| e.into_inner());
             for (&i, outcome) in to_simulate.iter().zip(&outcomes) {
@@ -279,11 +279,11 @@ pub fn simulate_jit_scalar<T: std::borrow::Borrow<Tree>>(
 }
 
 /// The fastest path on the current thread: [`LANES`] trees per JIT module,
-/// simulated in lockstep, the traces of their subtrees of R alone computed
+/// simulated in lockstep, the columns of their open-loop subtrees computed
 /// once for the call.
 pub fn simulate_fastest<T: std::borrow::Borrow<Tree>>(scn: &Scenario, trees: &[T]) -> Vec<Outcome> {
     let refs: Vec<&Tree> = trees.iter().map(|t| t.borrow()).collect();
-    let store = TraceStore::for_scenario(scn);
+    let store = OpenLoopStore::for_scenario(scn);
     refs.chunks(LANES)
         .flat_map(|chunk| simulate_chunk(scn, chunk, &store))
         .collect()
@@ -294,14 +294,14 @@ pub fn simulate_fastest_parallel<T: std::borrow::Borrow<Tree> + Sync>(
     scn: &Scenario,
     trees: &[T],
 ) -> Vec<Outcome> {
-    simulate_parallel_with(scn, trees, &TraceStore::for_scenario(scn))
+    simulate_parallel_with(scn, trees, &OpenLoopStore::for_scenario(scn))
 }
 
-/// [`simulate_fastest_parallel`] with the traces kept in `store` (made for `scn`).
+/// [`simulate_fastest_parallel`] with the open-loop columns kept in `store` (made for `scn`).
 fn simulate_parallel_with<T: std::borrow::Borrow<Tree> + Sync>(
     scn: &Scenario,
     trees: &[T],
-    store: &TraceStore,
+    store: &OpenLoopStore,
 ) -> Vec<Outcome> {
     let refs: Vec<&Tree> = trees.iter().map(|t| t.borrow()).collect();
     // Smaller chunks when the batch is small, so both threads get work.
@@ -317,23 +317,23 @@ fn simulate_parallel_with<T: std::borrow::Borrow<Tree> + Sync>(
 
 /// Compiles up to [`LANES`] trees into one JIT module, as pair functions
 /// (an odd last tree paired with itself, its second root then costing
-/// nothing) that read the chunk's subtrees of R alone from their traces,
+/// nothing) that read the chunk's open-loop subtrees from their columns,
 /// and simulates them in lockstep.
-fn simulate_chunk(scn: &Scenario, trees: &[&Tree], store: &TraceStore) -> Vec<Outcome> {
+fn simulate_chunk(scn: &Scenario, trees: &[&Tree], store: &OpenLoopStore) -> Vec<Outcome> {
     // Consecutive trees: pairing by shared subtrees measured no faster.
     let lanes: Vec<[usize; 2]> = (0..trees.len())
         .step_by(2)
         .map(|i| [i, (i + 1).min(trees.len() - 1)])
         .collect();
     let pairs: Vec<[&Tree; 2]> = lanes.iter().map(|&[i, j]| [trees[i], trees[j]]).collect();
-    let traces = ChunkTraces::of(trees, store);
-    match PairBatch::compile_traced(&pairs, &traces.subtrees()) {
+    let open_loop = OpenLoopColumns::of(trees, store);
+    match PairBatch::compile_traced(&pairs, &open_loop.subtrees()) {
         Ok(batch) => {
             let mut group = PairedLanes {
                 pairs: (0..batch.len()).map(|p| batch.controller(p)).collect(),
                 lanes,
                 count: trees.len(),
-                traces: &traces,
+                open_loop: &open_loop,
             };
             simulate_group(scn, &mut group)
         }
@@ -358,12 +358,12 @@ fn simulate_singles(scn: &Scenario, trees: &[&Tree]) -> Vec<Outcome> {
 }
 
 /// Lanes run by pair functions: pair `p` drives lanes `lanes[p]` (both the
-/// same lane for a tree paired with itself), reading the rows of `traces`.
+/// same lane for a tree paired with itself), reading the rows of `open_loop`.
 struct PairedLanes<'a> {
     pairs: Vec<PairController<'a>>,
     lanes: Vec<[usize; 2]>,
     count: usize,
-    traces: &'a ChunkTraces,
+    open_loop: &'a OpenLoopColumns,
 }
 
 impl LaneControllers for PairedLanes<'_> {
@@ -377,7 +377,7 @@ impl LaneControllers for PairedLanes<'_> {
 
     #[inline]
     fn step(&mut self, cycle: usize, inputs: &[Signals], done: &[bool], outputs: &mut [f64]) {
-        let row = self.traces.row(cycle);
+        let row = self.open_loop.row(cycle);
         for (pair, &[i, j]) in self.pairs.iter_mut().zip(&self.lanes) {
             if done[i] && done[j] {
                 continue;
@@ -414,7 +414,7 @@ mod tests {
     #[test]
     fn pairs_and_singles_give_the_reference_outcomes() {
         let scn = Scenario::new(&ServoParams::default()).unwrap();
-        // The usual trees, and some with subtrees of R alone (read from traces).
+        // The usual trees, and some with open-loop subtrees (read from columns).
         let mut trees = trees();
         trees.extend(
             [
@@ -428,7 +428,7 @@ mod tests {
         let refs: Vec<&Tree> = trees.iter().collect();
         let reference = simulate_reference(&scn, &refs);
         let bits = |o: &Outcome| (o.j.to_bits(), o.mse.to_bits(), o.zero_crossings);
-        let store = TraceStore::for_scenario(&scn);
+        let store = OpenLoopStore::for_scenario(&scn);
         for (name, outcomes) in [
             ("pairs", simulate_chunk(&scn, &refs, &store)),
             ("singles", simulate_singles(&scn, &refs)),
