@@ -131,11 +131,7 @@ pub fn run(a: BenchArgs) -> anyhow::Result<ExitCode> {
         }),
     ];
     let reference = &results[0].outcomes;
-    let same = |x: &Outcome, y: &Outcome| {
-        x.j.to_bits() == y.j.to_bits()
-            && x.mse.to_bits() == y.mse.to_bits()
-            && x.zero_crossings == y.zero_crossings
-    };
+    let same = |x: &Outcome, y: &Outcome| x.bits() == y.bits();
     // Trees on which some path differs from the reference.
     let mismatches: Vec<usize> = (0..reference.len())
         .filter(|&i| {

@@ -20,7 +20,7 @@
 
 use std::collections::HashMap;
 use std::collections::hash_map::Entry;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, MutexGuard};
 
 use codegen::{Node, Tree};
 
@@ -110,6 +110,13 @@ pub struct BoundedCache<V> {
     current_bytes: usize,
     previous_bytes: usize,
     budget: usize,
+}
+
+/// Locks a cache that threads share. A panic elsewhere cannot leave a wrong
+/// value in it (entries go in whole, and what it holds changes only speed),
+/// so a poisoned lock is taken as it is.
+pub fn lock_shared<V>(cache: &Mutex<BoundedCache<V>>) -> MutexGuard<'_, BoundedCache<V>> {
+    cache.lock().unwrap_or_else(|e| e.into_inner())
 }
 
 /// Bytes an entry is charged.

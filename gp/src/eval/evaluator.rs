@@ -23,6 +23,7 @@
 //!   simulated [`LANES`] at a time in lockstep by [`crate::sim::closed_loop`].
 //!   A tree the JIT rejects is interpreted instead (same bits).
 
+use std::borrow::Borrow;
 use std::collections::HashMap;
 use std::collections::hash_map::Entry;
 use std::sync::Mutex;
@@ -34,7 +35,7 @@ use rayon::prelude::*;
 
 use crate::engine::Evaluator;
 use crate::eval::backend::Backend;
-use crate::eval::cache::{DEFAULT_CACHE_BYTES, FitnessCache, TreeKey};
+use crate::eval::cache::{DEFAULT_CACHE_BYTES, FitnessCache, TreeKey, lock_shared};
 use crate::eval::open_loop::{OpenLoopColumns, OpenLoopStore};
 use crate::sim::closed_loop::{LANES, LaneControllers, simulate_group, simulate_lanes};
 use crate::sim::{Outcome, Scenario, TraceRow, simulate, simulate_traced};
@@ -139,7 +140,7 @@ impl SimEvaluator {
         let mut slot_of: HashMap<&TreeKey, usize> = HashMap::new();
         let mut to_simulate: Vec<usize> = Vec::new();
         let sources: Vec<Source> = {
-            let mut cache = self.cache.lock().unwrap_or_else(|e| e.into_inner());
+            let mut cache = lock_shared(&self.cache);
             keys.iter()
                 .enumerate()
                 .map(|(i, key)| match cache.get(key) {
@@ -158,7 +159,7 @@ impl SimEvaluator {
         let batch: Vec<&Tree> = to_simulate.iter().map(|&i| &canonical[i]).collect();
         let outcomes = simulate_parallel_with(&self.scenario, &batch, &self.open_loop);
         {
-            let mut cache = self.cache.lock().unwrap_or_else(|e| e.into_inner());
+            let mut cache = lock_shared(&self.cache);
             for (&i, outcome) in to_simulate.iter().zip(&outcomes) {
                 cache.insert(keys[i].clone(), outcome.j);
             }
@@ -252,11 +253,13 @@ pub fn simulate_traced_with(
     }
 }
 
+/// The trees of `trees`, by reference (the paths take owned trees or references).
+fn tree_refs<T: Borrow<Tree>>(trees: &[T]) -> Vec<&Tree> {
+    trees.iter().map(|t| t.borrow()).collect()
+}
+
 /// The reference path: each tree interpreted and simulated by the scalar loop, in order.
-pub fn simulate_reference<T: std::borrow::Borrow<Tree>>(
-    scn: &Scenario,
-    trees: &[T],
-) -> Vec<Outcome> {
+pub fn simulate_reference<T: Borrow<Tree>>(scn: &Scenario, trees: &[T]) -> Vec<Outcome> {
     trees
         .iter()
         .map(|t| simulate(scn, &mut Interpreter::new(t.borrow())))
@@ -264,11 +267,8 @@ pub fn simulate_reference<T: std::borrow::Borrow<Tree>>(
 }
 
 /// JIT-compiled trees (one module for all) with the scalar loop, in order.
-pub fn simulate_jit_scalar<T: std::borrow::Borrow<Tree>>(
-    scn: &Scenario,
-    trees: &[T],
-) -> Vec<Outcome> {
-    let refs: Vec<&Tree> = trees.iter().map(|t| t.borrow()).collect();
+pub fn simulate_jit_scalar<T: Borrow<Tree>>(scn: &Scenario, trees: &[T]) -> Vec<Outcome> {
+    let refs = tree_refs(trees);
     match JitBatch::compile(&refs) {
         Ok(batch) => batch
             .functions()
@@ -281,8 +281,8 @@ pub fn simulate_jit_scalar<T: std::borrow::Borrow<Tree>>(
 /// The fastest path on the current thread: [`LANES`] trees per JIT module,
 /// simulated in lockstep, the columns of their open-loop subtrees computed
 /// once for the call.
-pub fn simulate_fastest<T: std::borrow::Borrow<Tree>>(scn: &Scenario, trees: &[T]) -> Vec<Outcome> {
-    let refs: Vec<&Tree> = trees.iter().map(|t| t.borrow()).collect();
+pub fn simulate_fastest<T: Borrow<Tree>>(scn: &Scenario, trees: &[T]) -> Vec<Outcome> {
+    let refs = tree_refs(trees);
     let store = OpenLoopStore::for_scenario(scn);
     refs.chunks(LANES)
         .flat_map(|chunk| simulate_chunk(scn, chunk, &store))
@@ -290,7 +290,7 @@ pub fn simulate_fastest<T: std::borrow::Borrow<Tree>>(scn: &Scenario, trees: &[T
 }
 
 /// The fastest path on all rayon threads: chunks of [`LANES`] trees compiled and simulated in parallel.
-pub fn simulate_fastest_parallel<T: std::borrow::Borrow<Tree> + Sync>(
+pub fn simulate_fastest_parallel<T: Borrow<Tree> + Sync>(
     scn: &Scenario,
     trees: &[T],
 ) -> Vec<Outcome> {
@@ -298,12 +298,12 @@ pub fn simulate_fastest_parallel<T: std::borrow::Borrow<Tree> + Sync>(
 }
 
 /// [`simulate_fastest_parallel`] with the open-loop columns kept in `store` (made for `scn`).
-fn simulate_parallel_with<T: std::borrow::Borrow<Tree> + Sync>(
+fn simulate_parallel_with<T: Borrow<Tree> + Sync>(
     scn: &Scenario,
     trees: &[T],
     store: &OpenLoopStore,
 ) -> Vec<Outcome> {
-    let refs: Vec<&Tree> = trees.iter().map(|t| t.borrow()).collect();
+    let refs = tree_refs(trees);
     // Smaller chunks when the batch is small, so both threads get work.
     let threads = rayon::current_num_threads().max(1);
     let chunk = refs.len().div_ceil(threads).clamp(1, LANES);
@@ -427,7 +427,6 @@ mod tests {
         );
         let refs: Vec<&Tree> = trees.iter().collect();
         let reference = simulate_reference(&scn, &refs);
-        let bits = |o: &Outcome| (o.j.to_bits(), o.mse.to_bits(), o.zero_crossings);
         let store = OpenLoopStore::for_scenario(&scn);
         for (name, outcomes) in [
             ("pairs", simulate_chunk(&scn, &refs, &store)),
@@ -435,7 +434,7 @@ mod tests {
         ] {
             assert_eq!(outcomes.len(), trees.len());
             for (i, (got, want)) in outcomes.iter().zip(&reference).enumerate() {
-                assert_eq!(bits(got), bits(want), "{name}, tree {i}");
+                assert_eq!(got.bits(), want.bits(), "{name}, tree {i}");
             }
         }
     }

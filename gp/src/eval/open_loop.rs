@@ -14,7 +14,7 @@ use std::sync::{Arc, Mutex};
 use codegen::Tree;
 use codegen::trace::{distinct_reference_subtrees, reference_trace};
 
-use crate::eval::cache::{BoundedCache, TreeKey};
+use crate::eval::cache::{BoundedCache, TreeKey, lock_shared};
 use crate::sim::Scenario;
 
 /// The default byte budget of an [`OpenLoopStore`] (32 MiB, about 400 columns of 10 000 cycles).
@@ -66,7 +66,7 @@ impl OpenLoopStore {
     }
 
     fn lock(&self) -> std::sync::MutexGuard<'_, BoundedCache<Arc<[f64]>>> {
-        self.cache.lock().unwrap_or_else(|e| e.into_inner())
+        lock_shared(&self.cache)
     }
 }
 

@@ -33,10 +33,7 @@ pub fn write_atomic_all(files: &[(&Path, &[u8])]) -> io::Result<()> {
     if result.is_ok() {
         for (tmp, path, dir) in &staged {
             if let Err(e) = fs::rename(tmp, path) {
-                result = Err(io::Error::new(
-                    e.kind(),
-                    format!("cannot write {}: {e}", path.display()),
-                ));
+                result = Err(naming_path(e, "write", path));
                 break;
             }
             // Persist the rename; not every platform lets a directory be opened for this.
@@ -49,6 +46,30 @@ pub fn write_atomic_all(files: &[(&Path, &[u8])]) -> io::Result<()> {
         let _ = fs::remove_file(tmp);
     }
     result
+}
+
+/// What a temporary file's name holds between the destination's name and the
+/// process id: the temporary of `DIR/NAME` is `DIR/.NAME.tmp-PID`.
+const TEMPORARY_MARK: &str = ".tmp-";
+
+/// Removes temporary files that an atomic write killed mid-way left behind
+/// in `dir`; they are never read, so this only tidies the directory.
+pub fn remove_stale_temporaries(dir: &Path) {
+    let Ok(entries) = fs::read_dir(dir) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let name = name.to_string_lossy();
+        if name.starts_with('.') && name.contains(TEMPORARY_MARK) {
+            let _ = fs::remove_file(entry.path());
+        }
+    }
+}
+
+/// `e` with a message naming what was done to which file: "cannot ACTION PATH: e".
+pub fn naming_path(e: io::Error, action: &str, path: &Path) -> io::Error {
+    io::Error::new(e.kind(), format!("cannot {action} {}: {e}", path.display()))
 }
 
 /// Writes and syncs the temporary file for `path`; returns it and its directory.
@@ -64,7 +85,7 @@ fn stage(path: &Path, bytes: &[u8]) -> io::Result<(PathBuf, PathBuf)> {
         )
     })?;
     let tmp = dir.join(format!(
-        ".{}.tmp-{}",
+        ".{}{TEMPORARY_MARK}{}",
         name.to_string_lossy(),
         std::process::id()
     ));
@@ -77,10 +98,7 @@ fn stage(path: &Path, bytes: &[u8]) -> io::Result<(PathBuf, PathBuf)> {
         Ok(()) => Ok((tmp, dir)),
         Err(e) => {
             let _ = fs::remove_file(&tmp);
-            Err(io::Error::new(
-                e.kind(),
-                format!("cannot write {}: {e}", path.display()),
-            ))
+            Err(naming_path(e, "write", path))
         }
     }
 }

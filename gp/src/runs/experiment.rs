@@ -23,7 +23,7 @@ use crate::engine::Observer;
 use crate::eval::Backend;
 use crate::json_float::number_or_null;
 use crate::median::median;
-use crate::runs::atomic_file::write_atomic;
+use crate::runs::atomic_file::{naming_path, write_atomic};
 use crate::runs::config::{RunConfig, repetition_seed};
 use crate::runs::run::{DirState, RunError, RunOptions, dir_state, execute, read_run, resume};
 
@@ -175,9 +175,8 @@ impl Experiment {
                 }
             }
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-                std::fs::create_dir_all(root.join(RUNS_DIR)).map_err(|e| {
-                    std::io::Error::new(e.kind(), format!("cannot create {}: {e}", root.display()))
-                })?;
+                std::fs::create_dir_all(root.join(RUNS_DIR))
+                    .map_err(|e| naming_path(e, "create", root))?;
                 write_atomic(&path, encode_manifest(&definition).as_bytes())?;
             }
             Err(e) => return Err(manifest_err(format!("cannot read: {e}"))),

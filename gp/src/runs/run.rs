@@ -20,7 +20,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::engine::{Engine, GenerationStats, Individual, Observer};
 use crate::eval::{Backend, CacheStats, SimEvaluator};
-use crate::runs::atomic_file::write_atomic_all;
+use crate::runs::atomic_file::{naming_path, remove_stale_temporaries, write_atomic_all};
 use crate::runs::checkpoint::{self, CheckpointError, checkpoint_path};
 use crate::runs::config::RunConfig;
 use crate::runs::tool_version;
@@ -152,12 +152,8 @@ pub fn execute(
     if checkpoint_path(&options.out_dir).exists() && !options.force {
         return Err(RunError::InFlight(options.out_dir.clone()));
     }
-    std::fs::create_dir_all(&options.out_dir).map_err(|e| {
-        std::io::Error::new(
-            e.kind(),
-            format!("cannot create {}: {e}", options.out_dir.display()),
-        )
-    })?;
+    std::fs::create_dir_all(&options.out_dir)
+        .map_err(|e| naming_path(e, "create", &options.out_dir))?;
     let scenario = Scenario::new(&config.servo)?;
     let evaluator = SimEvaluator::new(scenario, options.backend);
     let engine = Engine::new(config.gp.clone(), seed)
@@ -278,31 +274,14 @@ fn drive(
         Ok(()) => {}
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
         Err(e) => {
-            return Err(RunError::Io(std::io::Error::new(
-                e.kind(),
-                format!(
-                    "cannot remove {}: {e}",
-                    checkpoint_path(&options.out_dir).display()
-                ),
+            return Err(RunError::Io(naming_path(
+                e,
+                "remove",
+                &checkpoint_path(&options.out_dir),
             )));
         }
     }
     Ok(record)
-}
-
-/// Removes temporary files that an atomic write killed mid-way left behind
-/// (`.NAME.tmp-PID`); they are never read, so this only tidies the directory.
-fn remove_stale_temporaries(dir: &Path) {
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return;
-    };
-    for entry in entries.flatten() {
-        let name = entry.file_name();
-        let name = name.to_string_lossy();
-        if name.starts_with('.') && name.contains(".tmp-") {
-            let _ = std::fs::remove_file(entry.path());
-        }
-    }
 }
 
 fn best_record(evaluator: &SimEvaluator, best: &Individual, generation: usize) -> BestRecord {

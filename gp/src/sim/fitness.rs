@@ -57,6 +57,12 @@ impl Outcome {
             valid: false,
         }
     }
+
+    /// J and the MSE as bit patterns, and the zero crossings: what two
+    /// simulation paths must agree on, bit for bit.
+    pub fn bits(&self) -> (u64, u64, u32) {
+        (self.j.to_bits(), self.mse.to_bits(), self.zero_crossings)
+    }
 }
 
 /// Fitness windows that do not fit the run.
