@@ -92,7 +92,7 @@ fn every_champion_reproduces_its_recorded_j_bit_for_bit() {
             c.j
         );
         // And the reference interpreter on the same (canonical) tree agrees.
-        let tree = gp::eval::evaluator::fitness_tree(&codegen::parse(&c.expr).unwrap());
+        let tree = gp::eval::fitness_tree(&codegen::parse(&c.expr).unwrap());
         let interpreted = simulate(&scenario, &mut Interpreter::new(&tree));
         assert_eq!(interpreted, compiled, "{}", c.name);
     }

@@ -17,7 +17,7 @@ use std::hint::black_box;
 use codegen::jit::JitBatch;
 use codegen::{Controller, Interpreter, Signals, Tree};
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
-use gp::eval::evaluator::fitness_tree;
+use gp::eval::fitness_tree;
 use gp::sim::closed_loop::LANES;
 use gp::sim::params::ServoParams;
 use gp::sim::plant::Plant;

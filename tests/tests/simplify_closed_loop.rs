@@ -37,7 +37,7 @@ fn close(a: f64, b: f64) -> bool {
 
 fn verdict(scenario: &Scenario, probes: &[Scenario], tree: &Tree) -> Verdict {
     let raw = j_of(scenario, tree);
-    let simplified = j_of(scenario, &gp::eval::evaluator::fitness_tree(tree));
+    let simplified = j_of(scenario, &gp::eval::fitness_tree(tree));
     if close(raw, simplified) {
         return Verdict::Same;
     }

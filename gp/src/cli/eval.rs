@@ -46,7 +46,7 @@ pub fn run(a: EvalArgs) -> anyhow::Result<ExitCode> {
     let simulated = if a.raw {
         tree.clone()
     } else {
-        gp::eval::evaluator::fitness_tree(&tree)
+        gp::eval::fitness_tree(&tree)
     };
     let outcome = match &a.trace {
         Some(path) => {

@@ -1,4 +1,8 @@
 //! Argument definitions and dispatch for the `servogp` subcommands.
+//!
+//! Owns parsing the command line and printing reports (and the timing of
+//! `servogp bench`); it must not hold the logic of a simulation, an
+//! evaluation, a run or an export: those are calls into `gp` and `codegen`.
 
 mod bench;
 mod bench_controllers;

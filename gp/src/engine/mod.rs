@@ -1,5 +1,10 @@
 //! The GP engine: ECJ's Koza process as the paper used it (SPEC §9).
 //!
+//! Owns the GP parameters, initialization, selection, breeding, the
+//! per-generation statistics and the engine's serialized form; it must not
+//! know the simulator, the controller back ends or Cranelift (fitness comes
+//! only through the [`Evaluator`] trait), nor where runs are kept.
+//!
 //! An [`Engine`] owns the parameters, the one seeded RNG, the population and
 //! the run's records. Each [`Engine::step`] initializes (generation 0) or
 //! breeds one generation, hands the new and changed trees to an
@@ -8,9 +13,8 @@
 //! part that may run in parallel, and because fitness is a pure function of
 //! the tree, a run is determined by its seed whatever the thread count.
 //!
-//! The engine knows nothing about servos or compilers: it sees fitness only
-//! through the [`Evaluator`] trait. It is serializable, so that a checkpoint
-//! can be written mid-run and resumed bit-identically.
+//! The engine is serializable, so that a checkpoint can be written mid-run
+//! and resumed bit-identically.
 
 mod breed;
 pub mod build;
