@@ -17,10 +17,11 @@ use std::hint::black_box;
 use codegen::jit::JitBatch;
 use codegen::{Controller, Interpreter, Signals, Tree};
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
-use gp::evaluate::fitness_tree;
-use gp::lanes::{Kernel, LANES, LanePlant};
-use gp::params::ServoParams;
-use gp::plant::Plant;
+use gp::eval::fitness_tree;
+use gp::sim::closed_loop::LANES;
+use gp::sim::params::ServoParams;
+use gp::sim::plant::Plant;
+use gp::sim::plant::{Kernel, LanePlant};
 
 const CORPUS: &str = include_str!("../bench/corpus.sexp");
 

@@ -14,9 +14,9 @@
 //! not change when only speed changes).
 
 use anyhow::Context;
-use gp::config::RunConfig;
 use gp::engine::Evaluator;
-use gp::evaluate::{EvalEngine, SimEvaluator};
+use gp::eval::{Backend, SimEvaluator};
+use gp::runs::config::RunConfig;
 use gp::sim::Scenario;
 
 fn main() -> anyhow::Result<()> {
@@ -40,7 +40,7 @@ fn main() -> anyhow::Result<()> {
     let start = std::time::Instant::now();
     let mut checksum = 0.0;
     for _ in 0..repetitions {
-        let evaluator = SimEvaluator::new(scenario.clone(), EvalEngine::Jit);
+        let evaluator = SimEvaluator::new(scenario.clone(), Backend::Jit);
         checksum += evaluator
             .evaluate(&refs)
             .iter()

@@ -6,11 +6,13 @@ use std::process::ExitCode;
 use clap::Args;
 use serde_json::json;
 
-use gp::evaluate::{EvalEngine, simulate_traced_with, simulate_with};
+use gp::eval::Backend;
+use gp::eval::evaluator::{simulate_traced_with, simulate_with};
+use gp::json_float::number_or_null;
 use gp::sim::write_trace_csv;
 
 use super::servo_args::ServoArgs;
-use super::{num, print_json, print_outcome};
+use super::{print_json, print_outcome};
 
 #[derive(Debug, Args)]
 pub struct EvalArgs {
@@ -30,8 +32,9 @@ pub struct EvalArgs {
     #[arg(long, value_name = "FILE")]
     trace: Option<PathBuf>,
     /// Controller back end (both give the same result bit for bit).
-    #[arg(long, value_enum, default_value_t = EvalEngine::default())]
-    engine: EvalEngine,
+    // The flag keeps its name `--engine` (scripts use it); the code calls it the back end.
+    #[arg(long = "engine", value_name = "ENGINE", value_enum, default_value_t = Backend::default())]
+    backend: Backend,
     /// Print one JSON object instead of a report.
     #[arg(long)]
     json: bool,
@@ -43,22 +46,22 @@ pub fn run(a: EvalArgs) -> anyhow::Result<ExitCode> {
     let simulated = if a.raw {
         tree.clone()
     } else {
-        gp::evaluate::fitness_tree(&tree)
+        gp::eval::fitness_tree(&tree)
     };
     let outcome = match &a.trace {
         Some(path) => {
-            let (outcome, rows) = simulate_traced_with(&scenario, &simulated, a.engine);
+            let (outcome, rows) = simulate_traced_with(&scenario, &simulated, a.backend);
             let mut buf = Vec::new();
             write_trace_csv(&rows, &mut buf)?;
-            gp::atomic_file::write_atomic(path, &buf)?;
+            gp::runs::atomic_file::write_atomic(path, &buf)?;
             outcome
         }
-        None => simulate_with(&scenario, &simulated, a.engine),
+        None => simulate_with(&scenario, &simulated, a.backend),
     };
     if a.json {
         print_json(&json!({
-            "j": num(outcome.j),
-            "mse": num(outcome.mse),
+            "j": number_or_null(outcome.j),
+            "mse": number_or_null(outcome.mse),
             "zero_crossings": outcome.zero_crossings,
             "penalized": outcome.penalized,
             "valid": outcome.valid,

@@ -8,13 +8,14 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 
-use gp::config::{DEFAULT_PRESET, preset_names};
 use gp::engine::{GenerationStats, Individual, Observer};
-use gp::evaluate::EvalEngine;
-use gp::run::{DEFAULT_CHECKPOINT_EVERY, RunOptions, execute, resume};
+use gp::eval::Backend;
+use gp::json_float::number_or_null;
+use gp::runs::config::{DEFAULT_PRESET, preset_names};
+use gp::runs::run::{DEFAULT_CHECKPOINT_EVERY, RunOptions, execute, resume};
 
+use super::print_json;
 use super::servo_args::{SensorArg, SettingsArgs, apply};
-use super::{num, print_json};
 
 #[derive(Debug, Args)]
 pub struct EvolveArgs {
@@ -39,8 +40,9 @@ pub struct EvolveArgs {
     #[arg(long)]
     force: bool,
     /// Controller back end for fitness evaluation.
-    #[arg(long, value_enum, default_value_t = EvalEngine::default())]
-    engine: EvalEngine,
+    // The flag keeps its name `--engine` (scripts use it); the code calls it the back end.
+    #[arg(long = "engine", value_name = "ENGINE", value_enum, default_value_t = Backend::default())]
+    backend: Backend,
     /// Write a checkpoint every N generations into the run directory (0: never).
     #[arg(long, value_name = "N", default_value_t = DEFAULT_CHECKPOINT_EVERY)]
     checkpoint_every: usize,
@@ -67,7 +69,7 @@ impl Default for EvolveArgs {
             threads: None,
             out: None,
             force: false,
-            engine: EvalEngine::default(),
+            backend: Backend::default(),
             checkpoint_every: DEFAULT_CHECKPOINT_EVERY,
             resume: None,
             json: false,
@@ -116,7 +118,7 @@ pub fn run(a: EvolveArgs) -> anyhow::Result<ExitCode> {
         Some(dir) => {
             let options = RunOptions {
                 out_dir: dir.clone(),
-                engine: a.engine,
+                backend: a.backend,
                 force: false,
                 checkpoint_every: a.checkpoint_every,
             };
@@ -134,7 +136,7 @@ pub fn run(a: EvolveArgs) -> anyhow::Result<ExitCode> {
             });
             let options = RunOptions {
                 out_dir: out_dir.clone(),
-                engine: a.engine,
+                backend: a.backend,
                 force: a.force,
                 checkpoint_every: a.checkpoint_every,
             };
@@ -147,7 +149,7 @@ pub fn run(a: EvolveArgs) -> anyhow::Result<ExitCode> {
 
     if a.json {
         print_json(&json!({
-            "best_j": num(record.best.j),
+            "best_j": number_or_null(record.best.j),
             "best_expr": record.best.expr,
             "best_generation": record.best.generation,
             "generations": record.generations,
@@ -191,9 +193,9 @@ pub fn run(a: EvolveArgs) -> anyhow::Result<ExitCode> {
             record.timing.evals_per_s,
             record.timing.threads
         );
-        match a.engine {
-            EvalEngine::Interp => println!("engine         interp (the reference, no cache)"),
-            EvalEngine::Jit => println!(
+        match a.backend {
+            Backend::Interp => println!("engine         interp (the reference, no cache)"),
+            Backend::Jit => println!(
                 "engine         jit (the fitness cache and duplicates saved {:.1} % of the simulations)",
                 100.0 * record.timing.cache_hit_rate
             ),
@@ -212,10 +214,10 @@ pub struct ConfigArgs {
 
 pub fn config(a: ConfigArgs) -> anyhow::Result<ExitCode> {
     match a.show {
-        Some(name) => print!("{}", gp::config::preset(&name)?.to_toml()),
+        Some(name) => print!("{}", gp::runs::config::preset(&name)?.to_toml()),
         None => {
             for name in preset_names() {
-                let c = gp::config::preset(&name)?;
+                let c = gp::runs::config::preset(&name)?;
                 let terminals: Vec<&str> = c.gp.terminals.iter().map(|s| s.name()).collect();
                 println!(
                     "{name:<7} terminals {:<10} mutation {:.1}  sensor {:?}",

@@ -6,9 +6,9 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::Args;
 
-use gp::config::{DEFAULT_PRESET, RunConfig};
-use gp::params::{SensorKind, ServoParams, TrajectoryKind};
+use gp::runs::config::{DEFAULT_PRESET, RunConfig};
 use gp::sim::Scenario;
+use gp::sim::params::{SensorKind, ServoParams, TrajectoryKind};
 
 /// Sensor scenario names on the command line.
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]

@@ -1,5 +1,10 @@
 //! The GP engine: ECJ's Koza process as the paper used it (SPEC §9).
 //!
+//! Owns the GP parameters, initialization, selection, breeding, the
+//! per-generation statistics and the engine's serialized form; it must not
+//! know the simulator, the controller back ends or Cranelift (fitness comes
+//! only through the [`Evaluator`] trait), nor where runs are kept.
+//!
 //! An [`Engine`] owns the parameters, the one seeded RNG, the population and
 //! the run's records. Each [`Engine::step`] initializes (generation 0) or
 //! breeds one generation, hands the new and changed trees to an
@@ -8,13 +13,11 @@
 //! part that may run in parallel, and because fitness is a pure function of
 //! the tree, a run is determined by its seed whatever the thread count.
 //!
-//! The engine knows nothing about servos or compilers: it sees fitness only
-//! through the [`Evaluator`] trait. It is serializable, so that a checkpoint
-//! can be written mid-run and resumed bit-identically.
+//! The engine is serializable, so that a checkpoint can be written mid-run
+//! and resumed bit-identically.
 
 mod breed;
 pub mod build;
-mod float_serde;
 mod params;
 pub mod select;
 mod snapshot;
@@ -24,9 +27,10 @@ use codegen::Tree;
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
+use crate::json_float::null_as_infinity;
+
 use breed::{OperatorChoice, breed};
 use build::{Primitives, initial_trees};
-use float_serde::null_as_infinity;
 use stats::{best_index, generation_stats};
 
 pub use params::{GpParamError, GpParams};

@@ -1,6 +1,6 @@
 //! The fitness cache: J per canonical tree, keyed exactly, bounded in bytes.
-//! The same bounded map ([`BoundedCache`]) keeps the fast path's reference
-//! traces ([`crate::traces`]).
+//! The same bounded map ([`BoundedCache`]) keeps the fast path's open-loop
+//! columns ([`crate::eval::open_loop`]).
 //!
 //! Different GP trees often simplify to the same canonical form (crossover
 //! and mutation rebuild what the population already holds), and the J of a
@@ -20,7 +20,7 @@
 
 use std::collections::HashMap;
 use std::collections::hash_map::Entry;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, MutexGuard};
 
 use codegen::{Node, Tree};
 
@@ -110,6 +110,13 @@ pub struct BoundedCache<V> {
     current_bytes: usize,
     previous_bytes: usize,
     budget: usize,
+}
+
+/// Locks a cache that threads share. A panic elsewhere cannot leave a wrong
+/// value in it (entries go in whole, and what it holds changes only speed),
+/// so a poisoned lock is taken as it is.
+pub fn lock_shared<V>(cache: &Mutex<BoundedCache<V>>) -> MutexGuard<'_, BoundedCache<V>> {
+    cache.lock().unwrap_or_else(|e| e.into_inner())
 }
 
 /// Bytes an entry is charged.

@@ -11,18 +11,19 @@
 //! simplified form matches the raw tree up to floating-point rounding
 //! (SPEC §11); `servogp eval --raw` simulates the tree as written.
 //!
-//! Two engines:
-//! - [`EvalEngine::Interp`], the reference: each canonical tree interpreted
+//! Two back ends ([`Backend`]):
+//! - [`Backend::Interp`], the reference: each canonical tree interpreted
 //!   and simulated alone by the scalar loop [`crate::sim::simulate`].
-//! - [`EvalEngine::Jit`], the default and the fast path: the batch's distinct
+//! - [`Backend::Jit`], the default and the fast path: the batch's distinct
 //!   canonical trees not already in the [`FitnessCache`] are compiled by
 //!   Cranelift, [`LANES`] per JIT module as pair functions (two trees, two
 //!   loops, one `f64x2` function; the modules of one batch compile in
 //!   parallel and are freed as soon as their trees are simulated) that read
-//!   their subtrees of R alone from traces ([`crate::traces`]), and
-//!   simulated [`LANES`] at a time by the lockstep plant of [`crate::lanes`].
+//!   their open-loop subtrees from columns ([`crate::eval::open_loop`]), and
+//!   simulated [`LANES`] at a time in lockstep by [`crate::sim::closed_loop`].
 //!   A tree the JIT rejects is interpreted instead (same bits).
 
+use std::borrow::Borrow;
 use std::collections::HashMap;
 use std::collections::hash_map::Entry;
 use std::sync::Mutex;
@@ -32,49 +33,19 @@ use codegen::jit::{JitBatch, JitController, PairBatch, PairController};
 use codegen::{Controller, Interpreter, Signals, Tree};
 use rayon::prelude::*;
 
-use crate::cache::{DEFAULT_CACHE_BYTES, FitnessCache, TreeKey};
 use crate::engine::Evaluator;
-use crate::lanes::{LANES, LaneControllers, simulate_group, simulate_lanes};
+use crate::eval::backend::Backend;
+use crate::eval::cache::{DEFAULT_CACHE_BYTES, FitnessCache, TreeKey, lock_shared};
+use crate::eval::open_loop::{OpenLoopColumns, OpenLoopStore};
+use crate::sim::closed_loop::{LANES, LaneControllers, simulate_group, simulate_lanes};
 use crate::sim::{Outcome, Scenario, TraceRow, simulate, simulate_traced};
-use crate::traces::{ChunkTraces, TraceStore};
-
-/// Which controller back end runs the trees.
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    PartialEq,
-    Eq,
-    Default,
-    serde::Serialize,
-    serde::Deserialize,
-    clap::ValueEnum,
-)]
-#[serde(rename_all = "kebab-case")]
-pub enum EvalEngine {
-    /// The reference: tree interpreter and scalar plant, one tree at a time, no cache.
-    Interp,
-    /// Cranelift-compiled trees, lockstep lane plant and the fitness cache (same J bit for bit).
-    #[default]
-    Jit,
-}
-
-impl EvalEngine {
-    /// The name used on the command line and in run files.
-    pub fn name(self) -> &'static str {
-        match self {
-            EvalEngine::Interp => "interp",
-            EvalEngine::Jit => "jit",
-        }
-    }
-}
 
 /// The tree whose closed-loop J is a tree's fitness: its canonical simplified form.
 pub fn fitness_tree(tree: &Tree) -> Tree {
     codegen::simplify(tree).to_tree()
 }
 
-/// Counts of the fast engine's work, for reports.
+/// Counts of the fast back end's work, for reports.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct CacheStats {
     /// Trees handed to the evaluator.
@@ -102,10 +73,10 @@ impl CacheStats {
 #[derive(Debug)]
 pub struct SimEvaluator {
     scenario: Scenario,
-    engine: EvalEngine,
+    backend: Backend,
     cache: Mutex<FitnessCache>,
-    /// Traces of subtrees of R alone, kept across generations.
-    traces: TraceStore,
+    /// Open-loop columns, kept across generations.
+    open_loop: OpenLoopStore,
     lookups: AtomicU64,
     cache_hits: AtomicU64,
     duplicates: AtomicU64,
@@ -113,12 +84,12 @@ pub struct SimEvaluator {
 }
 
 impl SimEvaluator {
-    /// An evaluator for `scenario` using `engine`.
-    pub fn new(scenario: Scenario, engine: EvalEngine) -> SimEvaluator {
+    /// An evaluator for `scenario` using `backend`.
+    pub fn new(scenario: Scenario, backend: Backend) -> SimEvaluator {
         SimEvaluator {
-            traces: TraceStore::for_scenario(&scenario),
+            open_loop: OpenLoopStore::for_scenario(&scenario),
             scenario,
-            engine,
+            backend,
             cache: Mutex::new(FitnessCache::new(DEFAULT_CACHE_BYTES)),
             lookups: AtomicU64::new(0),
             cache_hits: AtomicU64::new(0),
@@ -132,12 +103,12 @@ impl SimEvaluator {
         &self.scenario
     }
 
-    /// The engine in use.
-    pub fn engine(&self) -> EvalEngine {
-        self.engine
+    /// The back end in use.
+    pub fn backend(&self) -> Backend {
+        self.backend
     }
 
-    /// What the fitness cache has done so far (all zero for the reference engine).
+    /// What the fitness cache has done so far (all zero for the reference back end).
     pub fn cache_stats(&self) -> CacheStats {
         CacheStats {
             lookups: self.lookups.load(Ordering::Relaxed),
@@ -149,7 +120,7 @@ impl SimEvaluator {
 
     /// The full outcome (J, MSE, zero crossings) of one tree, simulated in its canonical form.
     pub fn outcome(&self, tree: &Tree) -> Outcome {
-        simulate_with(&self.scenario, &fitness_tree(tree), self.engine)
+        simulate_with(&self.scenario, &fitness_tree(tree), self.backend)
     }
 
     /// The fast path: canonical forms, cache, duplicates simulated once, JIT + lanes in parallel.
@@ -169,7 +140,7 @@ impl SimEvaluator {
         let mut slot_of: HashMap<&TreeKey, usize> = HashMap::new();
         let mut to_simulate: Vec<usize> = Vec::new();
         let sources: Vec<Source> = {
-            let mut cache = self.cache.lock().unwrap_or_else(|e| e.into_inner());
+            let mut cache = lock_shared(&self.cache);
             keys.iter()
                 .enumerate()
                 .map(|(i, key)| match cache.get(key) {
@@ -186,9 +157,9 @@ impl SimEvaluator {
                 .collect()
         };
         let batch: Vec<&Tree> = to_simulate.iter().map(|&i| &canonical[i]).collect();
-        let outcomes = simulate_parallel_with(&self.scenario, &batch, &self.traces);
+        let outcomes = simulate_parallel_with(&self.scenario, &batch, &self.open_loop);
         {
-            let mut cache = self.cache.lock().unwrap_or_else(|e| e.into_inner());
+            let mut cache = lock_shared(&self.cache);
             for (&i, outcome) in to_simulate.iter().zip(&outcomes) {
                 cache.insert(keys[i].clone(), outcome.j);
             }
@@ -220,15 +191,15 @@ impl SimEvaluator {
 
 impl Evaluator for SimEvaluator {
     fn evaluate(&self, trees: &[&Tree]) -> Vec<f64> {
-        match self.engine {
+        match self.backend {
             // One tree per task: simulations cost about the same, and rayon's
             // work stealing evens out the rest.
-            EvalEngine::Interp => trees
+            Backend::Interp => trees
                 .par_iter()
                 .with_max_len(1)
                 .map(|t| self.outcome(t).j)
                 .collect(),
-            EvalEngine::Jit => self.evaluate_fast(trees),
+            Backend::Jit => self.evaluate_fast(trees),
         }
     }
 }
@@ -258,23 +229,23 @@ impl Controller for LaneController<'_> {
     }
 }
 
-/// One tree exactly as given (not simplified), on `engine`'s path.
-pub fn simulate_with(scn: &Scenario, tree: &Tree, engine: EvalEngine) -> Outcome {
-    match engine {
-        EvalEngine::Interp => simulate(scn, &mut Interpreter::new(tree)),
-        EvalEngine::Jit => simulate_fastest(scn, &[tree])[0],
+/// One tree exactly as given (not simplified), on `backend`'s path.
+pub fn simulate_with(scn: &Scenario, tree: &Tree, backend: Backend) -> Outcome {
+    match backend {
+        Backend::Interp => simulate(scn, &mut Interpreter::new(tree)),
+        Backend::Jit => simulate_fastest(scn, &[tree])[0],
     }
 }
 
-/// [`simulate_with`] recording the trace (the scalar loop with `engine`'s controller).
+/// [`simulate_with`] recording the trace (the scalar loop with `backend`'s controller).
 pub fn simulate_traced_with(
     scn: &Scenario,
     tree: &Tree,
-    engine: EvalEngine,
+    backend: Backend,
 ) -> (Outcome, Vec<TraceRow>) {
-    let compiled = match engine {
-        EvalEngine::Interp => None,
-        EvalEngine::Jit => JitBatch::compile(&[tree]).ok(),
+    let compiled = match backend {
+        Backend::Interp => None,
+        Backend::Jit => JitBatch::compile(&[tree]).ok(),
     };
     match &compiled {
         Some(batch) => simulate_traced(scn, &mut batch.function(0).controller()),
@@ -282,11 +253,13 @@ pub fn simulate_traced_with(
     }
 }
 
+/// The trees of `trees`, by reference (the paths take owned trees or references).
+fn tree_refs<T: Borrow<Tree>>(trees: &[T]) -> Vec<&Tree> {
+    trees.iter().map(|t| t.borrow()).collect()
+}
+
 /// The reference path: each tree interpreted and simulated by the scalar loop, in order.
-pub fn simulate_reference<T: std::borrow::Borrow<Tree>>(
-    scn: &Scenario,
-    trees: &[T],
-) -> Vec<Outcome> {
+pub fn simulate_reference<T: Borrow<Tree>>(scn: &Scenario, trees: &[T]) -> Vec<Outcome> {
     trees
         .iter()
         .map(|t| simulate(scn, &mut Interpreter::new(t.borrow())))
@@ -294,11 +267,8 @@ pub fn simulate_reference<T: std::borrow::Borrow<Tree>>(
 }
 
 /// JIT-compiled trees (one module for all) with the scalar loop, in order.
-pub fn simulate_jit_scalar<T: std::borrow::Borrow<Tree>>(
-    scn: &Scenario,
-    trees: &[T],
-) -> Vec<Outcome> {
-    let refs: Vec<&Tree> = trees.iter().map(|t| t.borrow()).collect();
+pub fn simulate_jit_scalar<T: Borrow<Tree>>(scn: &Scenario, trees: &[T]) -> Vec<Outcome> {
+    let refs = tree_refs(trees);
     match JitBatch::compile(&refs) {
         Ok(batch) => batch
             .functions()
@@ -309,31 +279,31 @@ pub fn simulate_jit_scalar<T: std::borrow::Borrow<Tree>>(
 }
 
 /// The fastest path on the current thread: [`LANES`] trees per JIT module,
-/// simulated in lockstep, the traces of their subtrees of R alone computed
+/// simulated in lockstep, the columns of their open-loop subtrees computed
 /// once for the call.
-pub fn simulate_fastest<T: std::borrow::Borrow<Tree>>(scn: &Scenario, trees: &[T]) -> Vec<Outcome> {
-    let refs: Vec<&Tree> = trees.iter().map(|t| t.borrow()).collect();
-    let store = TraceStore::for_scenario(scn);
+pub fn simulate_fastest<T: Borrow<Tree>>(scn: &Scenario, trees: &[T]) -> Vec<Outcome> {
+    let refs = tree_refs(trees);
+    let store = OpenLoopStore::for_scenario(scn);
     refs.chunks(LANES)
         .flat_map(|chunk| simulate_chunk(scn, chunk, &store))
         .collect()
 }
 
 /// The fastest path on all rayon threads: chunks of [`LANES`] trees compiled and simulated in parallel.
-pub fn simulate_fastest_parallel<T: std::borrow::Borrow<Tree> + Sync>(
+pub fn simulate_fastest_parallel<T: Borrow<Tree> + Sync>(
     scn: &Scenario,
     trees: &[T],
 ) -> Vec<Outcome> {
-    simulate_parallel_with(scn, trees, &TraceStore::for_scenario(scn))
+    simulate_parallel_with(scn, trees, &OpenLoopStore::for_scenario(scn))
 }
 
-/// [`simulate_fastest_parallel`] with the traces kept in `store` (made for `scn`).
-fn simulate_parallel_with<T: std::borrow::Borrow<Tree> + Sync>(
+/// [`simulate_fastest_parallel`] with the open-loop columns kept in `store` (made for `scn`).
+fn simulate_parallel_with<T: Borrow<Tree> + Sync>(
     scn: &Scenario,
     trees: &[T],
-    store: &TraceStore,
+    store: &OpenLoopStore,
 ) -> Vec<Outcome> {
-    let refs: Vec<&Tree> = trees.iter().map(|t| t.borrow()).collect();
+    let refs = tree_refs(trees);
     // Smaller chunks when the batch is small, so both threads get work.
     let threads = rayon::current_num_threads().max(1);
     let chunk = refs.len().div_ceil(threads).clamp(1, LANES);
@@ -347,23 +317,23 @@ fn simulate_parallel_with<T: std::borrow::Borrow<Tree> + Sync>(
 
 /// Compiles up to [`LANES`] trees into one JIT module, as pair functions
 /// (an odd last tree paired with itself, its second root then costing
-/// nothing) that read the chunk's subtrees of R alone from their traces,
+/// nothing) that read the chunk's open-loop subtrees from their columns,
 /// and simulates them in lockstep.
-fn simulate_chunk(scn: &Scenario, trees: &[&Tree], store: &TraceStore) -> Vec<Outcome> {
+fn simulate_chunk(scn: &Scenario, trees: &[&Tree], store: &OpenLoopStore) -> Vec<Outcome> {
     // Consecutive trees: pairing by shared subtrees measured no faster.
     let lanes: Vec<[usize; 2]> = (0..trees.len())
         .step_by(2)
         .map(|i| [i, (i + 1).min(trees.len() - 1)])
         .collect();
     let pairs: Vec<[&Tree; 2]> = lanes.iter().map(|&[i, j]| [trees[i], trees[j]]).collect();
-    let traces = ChunkTraces::of(trees, store);
-    match PairBatch::compile_traced(&pairs, &traces.subtrees()) {
+    let open_loop = OpenLoopColumns::of(trees, store);
+    match PairBatch::compile_traced(&pairs, &open_loop.subtrees()) {
         Ok(batch) => {
             let mut group = PairedLanes {
                 pairs: (0..batch.len()).map(|p| batch.controller(p)).collect(),
                 lanes,
                 count: trees.len(),
-                traces: &traces,
+                open_loop: &open_loop,
             };
             simulate_group(scn, &mut group)
         }
@@ -388,12 +358,12 @@ fn simulate_singles(scn: &Scenario, trees: &[&Tree]) -> Vec<Outcome> {
 }
 
 /// Lanes run by pair functions: pair `p` drives lanes `lanes[p]` (both the
-/// same lane for a tree paired with itself), reading the rows of `traces`.
+/// same lane for a tree paired with itself), reading the rows of `open_loop`.
 struct PairedLanes<'a> {
     pairs: Vec<PairController<'a>>,
     lanes: Vec<[usize; 2]>,
     count: usize,
-    traces: &'a ChunkTraces,
+    open_loop: &'a OpenLoopColumns,
 }
 
 impl LaneControllers for PairedLanes<'_> {
@@ -407,7 +377,7 @@ impl LaneControllers for PairedLanes<'_> {
 
     #[inline]
     fn step(&mut self, cycle: usize, inputs: &[Signals], done: &[bool], outputs: &mut [f64]) {
-        let row = self.traces.row(cycle);
+        let row = self.open_loop.row(cycle);
         for (pair, &[i, j]) in self.pairs.iter_mut().zip(&self.lanes) {
             if done[i] && done[j] {
                 continue;
@@ -424,7 +394,7 @@ impl LaneControllers for PairedLanes<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::params::ServoParams;
+    use crate::sim::params::ServoParams;
 
     fn trees() -> Vec<Tree> {
         [
@@ -444,7 +414,7 @@ mod tests {
     #[test]
     fn pairs_and_singles_give_the_reference_outcomes() {
         let scn = Scenario::new(&ServoParams::default()).unwrap();
-        // The usual trees, and some with subtrees of R alone (read from traces).
+        // The usual trees, and some with open-loop subtrees (read from columns).
         let mut trees = trees();
         trees.extend(
             [
@@ -457,26 +427,25 @@ mod tests {
         );
         let refs: Vec<&Tree> = trees.iter().collect();
         let reference = simulate_reference(&scn, &refs);
-        let bits = |o: &Outcome| (o.j.to_bits(), o.mse.to_bits(), o.zero_crossings);
-        let store = TraceStore::for_scenario(&scn);
+        let store = OpenLoopStore::for_scenario(&scn);
         for (name, outcomes) in [
             ("pairs", simulate_chunk(&scn, &refs, &store)),
             ("singles", simulate_singles(&scn, &refs)),
         ] {
             assert_eq!(outcomes.len(), trees.len());
             for (i, (got, want)) in outcomes.iter().zip(&reference).enumerate() {
-                assert_eq!(bits(got), bits(want), "{name}, tree {i}");
+                assert_eq!(got.bits(), want.bits(), "{name}, tree {i}");
             }
         }
     }
 
     #[test]
-    fn engines_agree_and_cache_counts_hits() {
+    fn back_ends_agree_and_cache_counts_hits() {
         let scn = Scenario::new(&ServoParams::default()).unwrap();
         let trees = trees();
         let refs: Vec<&Tree> = trees.iter().collect();
-        let reference = SimEvaluator::new(scn.clone(), EvalEngine::Interp).evaluate(&refs);
-        let fast = SimEvaluator::new(scn, EvalEngine::Jit);
+        let reference = SimEvaluator::new(scn.clone(), Backend::Interp).evaluate(&refs);
+        let fast = SimEvaluator::new(scn, Backend::Jit);
         let first = fast.evaluate(&refs);
         let second = fast.evaluate(&refs);
         for i in 0..trees.len() {

@@ -5,7 +5,7 @@
 //! statistics, counts, timing) and the champion as `best.sexp`. Both are
 //! written atomically, so a directory never holds a half-written result.
 //!
-//! While it runs, a run also writes a [`checkpoint`](crate::checkpoint) every
+//! While it runs, a run also writes a [`checkpoint`](crate::runs::checkpoint) every
 //! `checkpoint_every` generations; [`resume`] continues from it, and the
 //! resumed run's `run.json` equals an uninterrupted run's apart from
 //! `timing`. When the run finishes, `run.json` is written first and the
@@ -18,11 +18,12 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use crate::atomic_file::write_atomic_all;
-use crate::checkpoint::{self, CheckpointError, checkpoint_path};
-use crate::config::RunConfig;
 use crate::engine::{Engine, GenerationStats, Individual, Observer};
-use crate::evaluate::{CacheStats, EvalEngine, SimEvaluator};
+use crate::eval::{Backend, CacheStats, SimEvaluator};
+use crate::runs::atomic_file::{naming_path, remove_stale_temporaries, write_atomic_all};
+use crate::runs::checkpoint::{self, CheckpointError, checkpoint_path};
+use crate::runs::config::RunConfig;
+use crate::runs::tool_version;
 use crate::sim::Scenario;
 
 /// The file holding a run's record.
@@ -36,7 +37,7 @@ pub struct RunOptions {
     /// The run directory; created if missing.
     pub out_dir: PathBuf,
     /// The controller back end used for fitness evaluation.
-    pub engine: EvalEngine,
+    pub backend: Backend,
     /// Replace the results of an earlier run in `out_dir`.
     pub force: bool,
     /// Write a checkpoint after every this many generations (0: never).
@@ -76,7 +77,7 @@ pub struct Timing {
     pub wall_s: f64,
     /// Evaluations per second of wall time.
     pub evals_per_s: f64,
-    /// What the fitness cache saved (all zero for the reference engine, which has none).
+    /// What the fitness cache saved (all zero for the reference back end, which has none).
     #[serde(default)]
     pub cache: CacheStats,
     /// The share of evaluations not simulated: found in the cache or duplicated within a generation.
@@ -112,7 +113,7 @@ pub struct RunRecord {
 pub enum RunError {
     /// The configuration is invalid.
     #[error(transparent)]
-    Config(#[from] crate::config::ConfigError),
+    Config(#[from] crate::runs::config::ConfigError),
     /// The servo scenario could not be built (e.g. a bad trajectory file).
     #[error(transparent)]
     Scenario(#[from] crate::sim::SimError),
@@ -136,11 +137,6 @@ pub enum RunError {
     Io(#[from] std::io::Error),
 }
 
-/// The program name and version written into every result file.
-pub fn tool_version() -> String {
-    format!("servogp {}", env!("CARGO_PKG_VERSION"))
-}
-
 /// Runs the GP for `config` and `seed`, writes the run directory, and returns the record.
 pub fn execute(
     config: &RunConfig,
@@ -156,16 +152,12 @@ pub fn execute(
     if checkpoint_path(&options.out_dir).exists() && !options.force {
         return Err(RunError::InFlight(options.out_dir.clone()));
     }
-    std::fs::create_dir_all(&options.out_dir).map_err(|e| {
-        std::io::Error::new(
-            e.kind(),
-            format!("cannot create {}: {e}", options.out_dir.display()),
-        )
-    })?;
+    std::fs::create_dir_all(&options.out_dir)
+        .map_err(|e| naming_path(e, "create", &options.out_dir))?;
     let scenario = Scenario::new(&config.servo)?;
-    let evaluator = SimEvaluator::new(scenario, options.engine);
+    let evaluator = SimEvaluator::new(scenario, options.backend);
     let engine = Engine::new(config.gp.clone(), seed)
-        .map_err(|e| crate::config::ConfigError::Invalid(e.to_string()))?;
+        .map_err(|e| crate::runs::config::ConfigError::Invalid(e.to_string()))?;
     drive(config, seed, engine, 0.0, &evaluator, options, observer)
 }
 
@@ -211,7 +203,7 @@ pub fn resume(
         checkpoint::check_matches(&ckpt, config, seed, &path)?;
     }
     let scenario = Scenario::new(&ckpt.config.servo)?;
-    let evaluator = SimEvaluator::new(scenario, options.engine);
+    let evaluator = SimEvaluator::new(scenario, options.backend);
     // Replay the progress of the generations already done, so observers see the whole run.
     if let Some((best, _)) = ckpt.engine.best() {
         for stats in ckpt.engine.stats() {
@@ -268,7 +260,7 @@ fn drive(
         ideal_found: summary.ideal_found,
         per_generation: summary.stats,
         timing: Timing {
-            engine: options.engine.name().to_string(),
+            engine: options.backend.name().to_string(),
             threads: rayon::current_num_threads(),
             wall_s,
             evals_per_s: (summary.evaluations - evaluations_before) as f64 / session_s.max(1e-9),
@@ -282,31 +274,14 @@ fn drive(
         Ok(()) => {}
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
         Err(e) => {
-            return Err(RunError::Io(std::io::Error::new(
-                e.kind(),
-                format!(
-                    "cannot remove {}: {e}",
-                    checkpoint_path(&options.out_dir).display()
-                ),
+            return Err(RunError::Io(naming_path(
+                e,
+                "remove",
+                &checkpoint_path(&options.out_dir),
             )));
         }
     }
     Ok(record)
-}
-
-/// Removes temporary files that an atomic write killed mid-way left behind
-/// (`.NAME.tmp-PID`); they are never read, so this only tidies the directory.
-fn remove_stale_temporaries(dir: &Path) {
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return;
-    };
-    for entry in entries.flatten() {
-        let name = entry.file_name();
-        let name = name.to_string_lossy();
-        if name.starts_with('.') && name.contains(".tmp-") {
-            let _ = std::fs::remove_file(entry.path());
-        }
-    }
 }
 
 fn best_record(evaluator: &SimEvaluator, best: &Individual, generation: usize) -> BestRecord {

@@ -2,7 +2,7 @@
 //!
 //! An experiment directory holds `experiment.json` (the definition: seed,
 //! repetitions and every configuration in full), `runs/NAME-rREP/` (one
-//! ordinary run directory per run, see [`crate::run`]) and `summary.json`
+//! ordinary run directory per run, see [`crate::runs::run`]) and `summary.json`
 //! (best J of every run). Run `i` is repetition `i % reps` of configuration
 //! `i / reps`, with seed [`repetition_seed`]`(seed, NAME, rep)`, so a run is
 //! fully determined by the definition and its index and writes only its own
@@ -19,11 +19,13 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 
-use crate::atomic_file::write_atomic;
-use crate::config::{RunConfig, repetition_seed};
 use crate::engine::Observer;
-use crate::evaluate::EvalEngine;
-use crate::run::{DirState, RunError, RunOptions, dir_state, execute, read_run, resume};
+use crate::eval::Backend;
+use crate::json_float::number_or_null;
+use crate::median::median;
+use crate::runs::atomic_file::{naming_path, write_atomic};
+use crate::runs::config::{RunConfig, repetition_seed};
+use crate::runs::run::{DirState, RunError, RunOptions, dir_state, execute, read_run, resume};
 
 /// The file holding the experiment's definition.
 pub const MANIFEST_FILE: &str = "experiment.json";
@@ -173,9 +175,8 @@ impl Experiment {
                 }
             }
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-                std::fs::create_dir_all(root.join(RUNS_DIR)).map_err(|e| {
-                    std::io::Error::new(e.kind(), format!("cannot create {}: {e}", root.display()))
-                })?;
+                std::fs::create_dir_all(root.join(RUNS_DIR))
+                    .map_err(|e| naming_path(e, "create", root))?;
                 write_atomic(&path, encode_manifest(&definition).as_bytes())?;
             }
             Err(e) => return Err(manifest_err(format!("cannot read: {e}"))),
@@ -241,7 +242,7 @@ impl Experiment {
     pub fn run_slot(
         &self,
         slot: &Slot,
-        engine: EvalEngine,
+        backend: Backend,
         checkpoint_every: usize,
         observer: &mut dyn Observer,
     ) -> Result<Action, ExperimentError> {
@@ -253,7 +254,7 @@ impl Experiment {
         };
         let options = RunOptions {
             out_dir: slot.dir.clone(),
-            engine,
+            backend,
             force: false,
             checkpoint_every,
         };
@@ -315,7 +316,7 @@ impl Experiment {
                     })?;
                     js.push(r.best.j);
                     let fields = entry.as_object_mut().expect("an object");
-                    fields.insert("best_j".into(), number(r.best.j));
+                    fields.insert("best_j".into(), number_or_null(r.best.j));
                     fields.insert("best_expr".into(), r.best.expr.into());
                     fields.insert("best_generation".into(), r.best.generation.into());
                     fields.insert("generations".into(), r.generations.into());
@@ -329,14 +330,14 @@ impl Experiment {
                 c.name.clone(),
                 json!({
                     "finished": js.len(),
-                    "best_j": js.first().map_or(serde_json::Value::Null, |&j| number(j)),
-                    "median_j": median(&js).map_or(serde_json::Value::Null, number),
+                    "best_j": js.first().map_or(serde_json::Value::Null, |&j| number_or_null(j)),
+                    "median_j": median(&js).map_or(serde_json::Value::Null, number_or_null),
                 }),
             );
         }
         let finished = runs.iter().filter(|r| r["state"] == "finished").count();
         let summary = json!({
-            "tool": crate::run::tool_version(),
+            "tool": crate::runs::tool_version(),
             "seed": d.seed,
             "reps": d.reps,
             "configs": d.configs.iter().map(|c| c.name.clone()).collect::<Vec<_>>(),
@@ -357,7 +358,7 @@ impl Experiment {
 fn encode_manifest(d: &Definition) -> String {
     let configs: Vec<String> = d.configs.iter().map(RunConfig::to_toml).collect();
     let mut text = serde_json::to_string_pretty(&json!({
-        "tool": crate::run::tool_version(),
+        "tool": crate::runs::tool_version(),
         "seed": d.seed,
         "reps": d.reps,
         "configs_toml": configs,
@@ -431,19 +432,6 @@ fn relative(path: &Path, root: &Path) -> String {
         .to_string()
 }
 
-fn number(x: f64) -> serde_json::Value {
-    serde_json::Number::from_f64(x).map_or(serde_json::Value::Null, serde_json::Value::Number)
-}
-
-fn median(sorted: &[f64]) -> Option<f64> {
-    let n = sorted.len();
-    match n {
-        0 => None,
-        _ if n % 2 == 1 => Some(sorted[n / 2]),
-        _ => Some(0.5 * (sorted[n / 2 - 1] + sorted[n / 2])),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -454,7 +442,7 @@ mod tests {
             reps,
             configs: ["NA02", "F01a"]
                 .iter()
-                .map(|n| crate::config::preset(n).unwrap())
+                .map(|n| crate::runs::config::preset(n).unwrap())
                 .collect(),
         }
     }

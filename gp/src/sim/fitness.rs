@@ -17,9 +17,11 @@
 
 use std::ops::RangeInclusive;
 
-use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use serde::{Deserialize, Serialize};
 
-use crate::params::FitnessParams;
+use crate::json_float::{finite_or_null, null_as_infinity};
+
+use crate::sim::params::FitnessParams;
 
 /// The result of simulating one controller on one scenario.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -27,13 +29,13 @@ pub struct Outcome {
     /// Fitness J: `mse`, plus the penalty if `penalized`; +∞ if not `valid`. Lower is better.
     #[serde(
         serialize_with = "finite_or_null",
-        deserialize_with = "null_is_infinite"
+        deserialize_with = "null_as_infinity"
     )]
     pub j: f64,
     /// Mean squared tracking error over the fitness windows (+∞ if not `valid`).
     #[serde(
         serialize_with = "finite_or_null",
-        deserialize_with = "null_is_infinite"
+        deserialize_with = "null_as_infinity"
     )]
     pub mse: f64,
     /// Sign changes of the applied control (counted up to where an invalid run stopped).
@@ -55,18 +57,12 @@ impl Outcome {
             valid: false,
         }
     }
-}
 
-fn finite_or_null<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
-    if x.is_finite() {
-        s.serialize_some(x)
-    } else {
-        s.serialize_none()
+    /// J and the MSE as bit patterns, and the zero crossings: what two
+    /// simulation paths must agree on, bit for bit.
+    pub fn bits(&self) -> (u64, u64, u32) {
+        (self.j.to_bits(), self.mse.to_bits(), self.zero_crossings)
     }
-}
-
-fn null_is_infinite<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::INFINITY))
 }
 
 /// Fitness windows that do not fit the run.
