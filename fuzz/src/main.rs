@@ -7,7 +7,7 @@
 //! decoded engine must be able to step), `rs` (the emitted-module reader,
 //! plus an emit/read round trip) mutate inputs from the committed seed corpus
 //! in `fuzz/corpus/TARGET/` (for `rs`, the emitter's snapshots in
-//! `codegen/tests/emitted/`; checkpoints are built in-process, so they never
+//! `codegen/tests/it/emitted/`; checkpoints are built in-process, so they never
 //! go stale) with byte and token mutations drawn from a seeded RNG; any panic
 //! or failed round trip is a finding. Target `differential` draws random trees and
 //! traces and requires the JIT (single trees, and pairs reading subtrees of R
@@ -20,9 +20,9 @@
 //! (CI runs this way). Exit code 1 when something was found, 2 when an
 //! `--exact` target ran out of time (or on bad arguments).
 
-#[path = "../../codegen/tests/jit_support/mod.rs"]
+#[path = "../../codegen/tests/it/jit_support.rs"]
 mod jit_support;
-#[path = "../../codegen/tests/simplify_support/mod.rs"]
+#[path = "../../codegen/tests/it/simplify_support.rs"]
 mod simplify_support;
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -169,7 +169,7 @@ fn run_target(target: &str, corpus: &Path, seed: u64, budget: Budget) -> (u64, u
         "checkpoint" => checkpoint_seeds(),
         "differential" => Vec::new(),
         // The emitter's committed snapshots are the `.rs` seeds.
-        "rs" => read_corpus(&corpus.join("../../codegen/tests/emitted")),
+        "rs" => read_corpus(&corpus.join("../../codegen/tests/it/emitted")),
         _ => read_corpus(&corpus.join(target)),
     };
     let scratch = std::env::temp_dir().join(format!("servogp-fuzz-{}.toml", std::process::id()));

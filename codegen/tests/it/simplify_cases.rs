@@ -1,4 +1,4 @@
-//! Data-driven simplifier cases: `tests/simplify/*.txt` hold blocks of
+//! Data-driven simplifier cases: `simplify_cases/*.txt` hold blocks of
 //! `input:` / `expected:` lines (`#` starts a comment). Every case is checked
 //! three ways: the printed canonical form matches `expected`, simplifying
 //! again changes nothing, and the simplified tree behaves like the input on
@@ -8,9 +8,7 @@
 //! With `SIMPLIFY_BLESS=1` the runner rewrites the expectations in place and
 //! prints a unified diff instead of failing on a mismatch.
 
-mod simplify_support;
-
-use simplify_support::close;
+use crate::simplify_support::close;
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -25,7 +23,7 @@ struct Case {
 }
 
 fn case_files() -> Vec<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/simplify");
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/it/simplify_cases");
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .unwrap_or_else(|e| panic!("cannot read {}: {e}", dir.display()))
         .map(|e| e.expect("directory entry").path())

@@ -1,4 +1,4 @@
-//! The emitted Rust compiled and run: the modules in `tests/emitted/` are
+//! The emitted Rust compiled and run: the modules in `emitted/` are
 //! written by the emitter (bless with `UPDATE_EXPECT=1`), checked for
 //! freshness, included here as ordinary modules, and compared with the
 //! reference interpreter on random traces, bit for bit.

@@ -1,5 +1,5 @@
 //! Snapshots of emitter details too small for a whole file in
-//! `tests/emitted/`: constant spelling, the body of `step` for edge-case
+//! `emitted/`: constant spelling, the body of `step` for edge-case
 //! trees, the preamble, and errors. Bless with `UPDATE_EXPECT=1`.
 
 use codegen::emit::{EmitError, EmitOptions, Provenance, emit};

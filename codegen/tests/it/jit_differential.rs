@@ -3,13 +3,11 @@
 //! interpreter on random input traces full of NaNs, infinities, signed
 //! zeros, subnormals and huge values, outputs and delay state alike.
 
-mod jit_support;
-
-use codegen::Tree;
-use codegen::jit::{CompiledFn, JitBatch, JitOptLevel, JitRegalloc};
-use jit_support::{
+use crate::jit_support::{
     SETTINGS, TestRng, assert_same_as_interpreter, options, random_trace, random_tree,
 };
+use codegen::Tree;
+use codegen::jit::{CompiledFn, JitBatch, JitOptLevel, JitRegalloc};
 use rand::SeedableRng;
 
 const CYCLES: usize = 24;

@@ -3,12 +3,12 @@
 //! included, whatever the two trees share (nothing, subtrees, delays, or
 //! everything) and whatever each loop's inputs are.
 
-mod jit_support;
-
+use crate::jit_support::{
+    TestRng, assert_pair_matches, mostly_reference, random_trace, random_tree,
+};
 use codegen::jit::PairBatch;
 use codegen::trace::distinct_reference_subtrees;
 use codegen::{Signals, Tree};
-use jit_support::{TestRng, assert_pair_matches, mostly_reference, random_trace, random_tree};
 use rand::{RngExt, SeedableRng};
 
 /// A second tree for `a`: unrelated, equal, one of its subtrees, or `a`

@@ -3,14 +3,15 @@
 //! GP run that compiles one batch per generation would grow without bound.
 //!
 //! Sized by `SERVOGP_LONG_TESTS`: unset, 200 batches of 100 trees; set to 1,
-//! the full 1000 batches of 1000 trees. This file holds a single test so that
-//! no other test thread moves the resident set while it measures.
+//! the full 1000 batches of 1000 trees. The other tests of this binary run
+//! on threads of the same process, so the measurement runs in a child
+//! process that runs only this test: nothing else moves its resident set.
 
-mod jit_support;
+use std::process::Command;
 
+use crate::jit_support::{TestRng, random_trace, random_tree};
 use codegen::Tree;
 use codegen::jit::JitBatch;
-use jit_support::{TestRng, random_trace, random_tree};
 use rand::SeedableRng;
 
 /// Resident set size of this process in bytes, from `/proc/self/statm`.
@@ -26,8 +27,42 @@ fn resident_bytes() -> usize {
     pages * 4096
 }
 
+/// Set in the child process that measures alone.
+const ALONE: &str = "SERVOGP_JIT_MEMORY_ALONE";
+
 #[test]
 fn compiling_and_dropping_batches_keeps_memory_flat() {
+    if std::env::var_os(ALONE).is_some() {
+        measure_alone();
+        return;
+    }
+    // This test's name within the binary: its module path without the crate.
+    let (_, module) = module_path!()
+        .split_once("::")
+        .expect("a module of the test binary");
+    let name = format!("{module}::compiling_and_dropping_batches_keeps_memory_flat");
+    let out = Command::new(std::env::current_exe().expect("the test binary's path"))
+        .args([&name, "--exact", "--nocapture", "--test-threads=1"])
+        .env(ALONE, "1")
+        .output()
+        .expect("the test binary runs again");
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr),
+    );
+    eprint!("{stderr}");
+    assert!(
+        out.status.success(),
+        "the measurement failed:\n{stdout}\n{stderr}"
+    );
+    // A wrong name would run no test and pass: the child must have run this one.
+    assert!(
+        stdout.contains("test result: ok. 1 passed"),
+        "the child process did not run {name}:\n{stdout}"
+    );
+}
+
+fn measure_alone() {
     let long = std::env::var("SERVOGP_LONG_TESTS").is_ok_and(|v| v == "1");
     let (batches, per_batch) = if long { (1000, 1000) } else { (200, 100) };
     let warm_up = 20;

@@ -22,12 +22,10 @@
 
 use std::fmt::Write as _;
 
-mod simplify_support;
-
+use crate::simplify_support::{Verdict, random_trace, verdict};
 use codegen::{Canonical, Node, Signal, Signals, Tree, parse, simplify};
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
-use simplify_support::{Verdict, random_trace, verdict};
 
 /// Trees in the corpus.
 const TREES: usize = 12_000;

@@ -3,13 +3,13 @@
 //! NaN propagation order and constant folding, the absence of fused
 //! multiply-adds, deep and large trees, and the error paths.
 
-mod jit_support;
-
+use crate::jit_support::{
+    NANS, SETTINGS, TestRng, assert_same_as_interpreter, options, random_trace,
+};
 use codegen::jit::{
     JitBatch, JitError, JitOptLevel, JitOptions, JitRegalloc, compile_one, disassemble,
 };
 use codegen::{Controller, Interpreter, Node, Signal, Signals, Tree, parse};
-use jit_support::{NANS, SETTINGS, TestRng, assert_same_as_interpreter, options, random_trace};
 use rand::SeedableRng;
 
 fn sig(r: f64, c: f64, p: f64, v: f64, a: f64) -> Signals {
