@@ -3,13 +3,11 @@
 //! same summary as an uninterrupted one, finished runs are never re-run, and
 //! shards of a job array together give the same result.
 
-mod common;
-
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use common::{Delays, run_maybe_killed};
+use crate::common::{Delays, run_maybe_killed};
 use serde_json::Value;
 
 const ARGS: [&str; 16] = [

@@ -1,7 +1,5 @@
 //! Helpers shared by the tests that run the `servogp` binary as a subprocess.
 
-#![allow(dead_code, reason = "each test binary uses a different subset")]
-
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, SystemTime, UNIX_EPOCH};

@@ -8,9 +8,7 @@
 //! nothing half-written). A last test sends a million-level tree through
 //! every stage the command line has, which must not overflow any stack.
 
-mod common;
-
-use common::{servogp, servogp_ok};
+use crate::common::{servogp, servogp_ok};
 
 use std::collections::BTreeMap;
 use std::path::Path;

@@ -4,12 +4,10 @@
 //! a write that fails (full disk, impossible path) is a clear error with exit
 //! code 2 that leaves earlier results intact.
 
-mod common;
-
 use std::path::Path;
 use std::process::{Command, Stdio};
 
-use common::{Delays, deterministic_part, run_maybe_killed, servogp, servogp_ok};
+use crate::common::{Delays, deterministic_part, run_maybe_killed, servogp, servogp_ok};
 
 const RUN_ARGS: [&str; 10] = [
     "--pop",

@@ -1,8 +1,6 @@
 //! End-to-end tests of the `servogp` binary: real subprocesses, real files.
 
-mod common;
-
-use common::{deterministic_part, servogp};
+use crate::common::{deterministic_part, servogp};
 
 use std::path::Path;
 use std::process::Output;

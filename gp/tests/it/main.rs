@@ -1,0 +1,17 @@
+//! gp's integration tests, one binary (one link of the simulator and
+//! Cranelift instead of one per file). Most modules drive the `servogp`
+//! binary as a subprocess in a temporary directory of their own (`common`
+//! runs it); the rest use the library: the engine with fake evaluators, the
+//! closed loop, the lanes against the scalar loop. Tests run on parallel
+//! threads of one process, so none changes the process's environment or
+//! working directory.
+
+mod cli;
+mod common;
+mod crash_safety;
+mod engine_run;
+mod experiment;
+mod hostile_input;
+mod lanes_equivalence;
+mod numerics;
+mod sim_loop;
