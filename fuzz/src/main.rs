@@ -10,7 +10,7 @@
 //! `codegen/tests/it/emitted/`; checkpoints are built in-process, so they never
 //! go stale) with byte and token mutations drawn from a seeded RNG; any panic
 //! or failed round trip is a finding. Target `differential` draws random trees and
-//! traces and requires the JIT (single trees, and pairs reading subtrees of R
+//! input sequences (`testkit`'s, as the tests draw them) and requires the JIT (single trees, and pairs reading subtrees of R
 //! alone from traces) to match the interpreter bit for bit and the
 //! simplified form to match within rounding, as the simplifier's corpus test
 //! classifies differences. Each target runs for `--seconds` or `--execs`,
@@ -20,11 +20,6 @@
 //! (CI runs this way). Exit code 1 when something was found, 2 when an
 //! `--exact` target ran out of time (or on bad arguments).
 
-#[path = "../../codegen/tests/it/jit_support.rs"]
-mod jit_support;
-#[path = "../../codegen/tests/it/simplify_support.rs"]
-mod simplify_support;
-
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -32,15 +27,17 @@ use std::time::{Duration, Instant};
 
 use clap::Parser;
 use rand::{RngExt, SeedableRng};
-use rand_xoshiro::Xoshiro256PlusPlus;
 
+use codegen::Tree;
 use codegen::emit::{EmitOptions, Provenance, emit};
 use codegen::jit::{JitBatch, PairBatch};
-use codegen::{Node, Tree};
 use gp::config::RunConfig;
 use gp::engine::{Engine, Evaluator, NoObserver};
-
-type Rng = Xoshiro256PlusPlus;
+use testkit::TestRng as Rng;
+use testkit::classify::{Verdict, verdict};
+use testkit::inputs::{corner_inputs, random_finite_inputs};
+use testkit::jit::{assert_pair_matches, assert_same_as_interpreter};
+use testkit::trees::{mostly_reference, random_tree, with_gp_constants};
 
 const TARGETS: [&str; 5] = ["sexpr", "config", "checkpoint", "rs", "differential"];
 
@@ -357,12 +354,12 @@ fn rs(input: &[u8]) -> Result<(), String> {
 
 fn differential(case_seed: u64) -> Result<(), String> {
     let mut rng = Rng::seed_from_u64(case_seed);
-    let tree = jit_support::random_tree(&mut rng, 80);
+    let tree = random_tree(&mut rng, 80);
     let batch = JitBatch::compile(&[&tree]).map_err(|e| format!("JIT refused {tree}: {e}"))?;
     let mut jit = batch.function(0).controller();
     // Bit for bit, IEEE corner cases included (panics with the details on a mismatch).
-    let corners = jit_support::random_trace(&mut rng, 48);
-    jit_support::assert_same_as_interpreter(&tree, &mut jit, &corners);
+    let corners = corner_inputs(&mut rng, 48);
+    assert_same_as_interpreter(&tree, &mut jit, &corners);
     // The evaluator's form, for one case in 16 (a pair compile costs more
     // than the rest of a case, and CI runs a fixed number of cases in a
     // bounded time): the tree paired with a variant that reads mostly R,
@@ -373,19 +370,11 @@ fn differential(case_seed: u64) -> Result<(), String> {
     // The simplifier is held to rounding on the trees the GP builds: integer
     // constants 1 … 100 (extreme constants such as 5e-324 make its exact
     // rewrites underflow differently; see README, "Fuzzing").
-    let nodes = tree
-        .nodes()
-        .iter()
-        .map(|n| match n {
-            Node::Const(_) => Node::Const(f64::from(rng.random_range(1..=100u32))),
-            other => *other,
-        })
-        .collect();
-    let tree = Tree::from_prefix(nodes).map_err(|e| format!("{e}"))?;
+    let tree = with_gp_constants(&mut rng, &tree);
     let simple = codegen::simplify(&tree).to_tree();
-    let trace = simplify_support::random_trace(&mut rng);
-    match simplify_support::verdict(&tree, &simple, &trace, &mut rng) {
-        simplify_support::Verdict::Unexplained => Err(format!(
+    let inputs = random_finite_inputs(&mut rng);
+    match verdict(&tree, &simple, &inputs, &mut rng) {
+        Verdict::Unexplained => Err(format!(
             "simplified form differs beyond rounding: {tree} → {simple}"
         )),
         _ => Ok(()),
@@ -393,23 +382,23 @@ fn differential(case_seed: u64) -> Result<(), String> {
 }
 
 /// The pair JIT with traces against the interpreter, on `tree` paired with a
-/// variant of it, over `corners` and a second trace sharing its R.
+/// variant of it, over `corners` and a second input sequence sharing its R.
 fn differential_pair(
     rng: &mut Rng,
     tree: &Tree,
     corners: Vec<codegen::Signals>,
 ) -> Result<(), String> {
-    let partner = jit_support::mostly_reference(rng, tree, 0.7);
+    let partner = mostly_reference(rng, tree, 0.7);
     let traced = codegen::trace::distinct_reference_subtrees(&[tree, &partner]);
     let traced_refs: Vec<&Tree> = traced.iter().collect();
     let pairs = PairBatch::compile_traced(&[[tree, &partner]], &traced_refs)
         .map_err(|e| format!("pair JIT refused {tree} with {partner}: {e}"))?;
-    let mut loops = [corners, jit_support::random_trace(rng, 48)];
+    let mut loops = [corners, corner_inputs(rng, 48)];
     let [first, second] = &mut loops;
     for (s0, s1) in first.iter().zip(second.iter_mut()) {
         s1.r = s0.r;
     }
-    jit_support::assert_pair_matches(
+    assert_pair_matches(
         &mut pairs.controller(0),
         [tree, &partner],
         &loops,

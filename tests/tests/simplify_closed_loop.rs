@@ -10,13 +10,14 @@
 //! `SERVOGP_LONG_TESTS=1` runs the full corpus of 10 000 trees; the default
 //! is a smaller sample so the suite stays fast.
 
-use codegen::{Interpreter, Node, Tree};
+use codegen::{Interpreter, Tree};
 use gp::engine::EngineRng;
 use gp::engine::build::Primitives;
 use gp::params::ServoParams;
 use gp::sim::{Scenario, simulate};
 use rand::{RngExt, SeedableRng};
 use rayon::prelude::*;
+use testkit::trees::map_constants;
 
 #[derive(Debug, PartialEq)]
 enum Verdict {
@@ -45,17 +46,7 @@ fn verdict(scenario: &Scenario, probes: &[Scenario], tree: &Tree) -> Verdict {
     // changes (one part in 10^12, either way) of the slope and the inertia or
     // of its own constants. Stick-slip makes this common: a difference in the
     // last bit can move a break-away by a sub-step, and the runs part.
-    let shaken = |factor: f64| {
-        let nodes = tree
-            .nodes()
-            .iter()
-            .map(|n| match n {
-                Node::Const(c) => Node::Const(c * factor),
-                other => *other,
-            })
-            .collect();
-        Tree::from_prefix(nodes).expect("same shape")
-    };
+    let shaken = |factor: f64| map_constants(tree, |c| c * factor);
     let unstable = probes.iter().any(|p| !close(raw, j_of(p, tree)))
         || [1.0 + 1e-12, 1.0 - 1e-12]
             .into_iter()

@@ -1,7 +1,7 @@
 //! The emitted Rust compiled and run: the modules in `emitted/` are
 //! written by the emitter (bless with `UPDATE_EXPECT=1`), checked for
 //! freshness, included here as ordinary modules, and compared with the
-//! reference interpreter on random traces, bit for bit.
+//! reference interpreter on random input sequences, bit for bit.
 //!
 //! The modules are also the emitter's snapshots: a change in the emitter
 //! shows up in review as a diff of these files.
@@ -9,8 +9,9 @@
 use codegen::emit::{EmitOptions, Provenance, emit};
 use codegen::{Interpreter, Signals, Tree, parse};
 use expect_test::{ExpectFile, expect_file};
-use rand::{RngExt, SeedableRng};
-use rand_xoshiro::Xoshiro256PlusPlus;
+use rand::SeedableRng;
+use testkit::TestRng;
+use testkit::inputs::{ordinary_value, special_values};
 
 // rustfmt must leave the emitted files as prettyplease wrote them.
 #[rustfmt::skip]
@@ -125,28 +126,6 @@ fn emitted_files_read_back_to_their_trees() {
     }
 }
 
-/// One input sample: mostly ordinary values, sometimes the special ones.
-fn sample(rng: &mut Xoshiro256PlusPlus) -> f64 {
-    const SPECIAL: [f64; 10] = [
-        f64::NAN,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        0.0,
-        -0.0,
-        f64::MIN_POSITIVE,
-        -5e-324,
-        f64::MAX,
-        1.0,
-        -1.0,
-    ];
-    match rng.random_range(0..20) {
-        0 => SPECIAL[rng.random_range(0..SPECIAL.len())],
-        1..=3 => rng.random_range(-1e6..1e6),
-        4..=5 => (rng.random_range(-10..=10)) as f64 * 0.5,
-        _ => rng.random_range(-1.0..1.0),
-    }
-}
-
 /// The interface every emitted module offers, so one loop tests them all.
 trait Emitted {
     fn step(&mut self, r: f64, p: f64, v: f64, a: f64) -> f64;
@@ -189,18 +168,19 @@ fn same_value(a: f64, b: f64) -> bool {
 fn compare(name: &str, expr: &str, emitted: &mut dyn Emitted, min: f64, max: f64) -> usize {
     let tree = parse(expr).unwrap();
     let mut interp = Interpreter::new(&tree);
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(0x5e4f_0000 + expr.len() as u64);
+    let mut rng = TestRng::seed_from_u64(0x5e4f_0000 + expr.len() as u64);
+    let specials = special_values();
     let mut cycles = 0;
     let mut nans = 0;
-    for trace in 0..40 {
+    for sequence in 0..40 {
         codegen::Controller::reset(&mut interp);
         emitted.reset();
         let mut c = 0.0;
-        // Calm traces keep the state finite for long; wild ones hit NaN and ±∞.
-        let calm = trace % 4 != 3;
+        // Calm sequences keep the state finite for long; wild ones hit NaN and ±∞.
+        let calm = sequence % 4 != 3;
         for k in 0..250 {
             let mut draw = || {
-                let x = sample(&mut rng);
+                let x = ordinary_value(&mut rng, &specials);
                 if calm && !x.is_finite() { 0.25 } else { x }
             };
             let (r, p, v, a) = (draw(), draw(), draw(), draw());
@@ -208,7 +188,7 @@ fn compare(name: &str, expr: &str, emitted: &mut dyn Emitted, min: f64, max: f64
             let got = emitted.step(r, p, v, a);
             assert!(
                 same_value(got, expected),
-                "{name}, trace {trace}, cycle {k}: emitted {got:e} ({:#x}), interpreter {expected:e} ({:#x}) on r={r:e} p={p:e} v={v:e} a={a:e} c={c:e}",
+                "{name}, input sequence {sequence}, cycle {k}: emitted {got:e} ({:#x}), interpreter {expected:e} ({:#x}) on r={r:e} p={p:e} v={v:e} a={a:e} c={c:e}",
                 got.to_bits(),
                 expected.to_bits()
             );
@@ -218,7 +198,7 @@ fn compare(name: &str, expr: &str, emitted: &mut dyn Emitted, min: f64, max: f64
             for (slot, (x, y)) in state.iter().zip(interp.state()).enumerate() {
                 assert!(
                     same_value(*x, *y),
-                    "{name}, trace {trace}, cycle {k}: delay slot {slot} is {x:e}, interpreter {y:e}"
+                    "{name}, input sequence {sequence}, cycle {k}: delay slot {slot} is {x:e}, interpreter {y:e}"
                 );
             }
             nans += usize::from(got.is_nan());

@@ -3,14 +3,14 @@
 //! NaN propagation order and constant folding, the absence of fused
 //! multiply-adds, deep and large trees, and the error paths.
 
-use crate::jit_support::{
-    NANS, SETTINGS, TestRng, assert_same_as_interpreter, options, random_trace,
-};
 use codegen::jit::{
     JitBatch, JitError, JitOptLevel, JitOptions, JitRegalloc, compile_one, disassemble,
 };
 use codegen::{Controller, Interpreter, Node, Signal, Signals, Tree, parse};
 use rand::SeedableRng;
+use testkit::TestRng;
+use testkit::inputs::{NANS, corner_inputs};
+use testkit::jit::{SETTINGS, assert_same_as_interpreter, options};
 
 fn sig(r: f64, c: f64, p: f64, v: f64, a: f64) -> Signals {
     Signals { r, c, p, v, a }
@@ -279,7 +279,7 @@ fn chain(op: Node, depth: usize, left: bool) -> Tree {
 #[test]
 fn deep_trees_compile_without_overflowing_the_stack() {
     let mut rng = TestRng::seed_from_u64(0xdeef);
-    let trace = random_trace(&mut rng, 20);
+    let inputs = corner_inputs(&mut rng, 20);
     let mut trees = vec![
         chain(Node::Sub, 100_000, true),
         chain(Node::Sub, 100_000, false),
@@ -307,7 +307,7 @@ fn deep_trees_compile_without_overflowing_the_stack() {
                     ..JitOptions::default()
                 };
                 let batch = JitBatch::compile_with(&[tree], &opts).unwrap();
-                assert_same_as_interpreter(tree, &mut batch.function(0).controller(), &trace);
+                assert_same_as_interpreter(tree, &mut batch.function(0).controller(), &inputs);
             }
         }
     }
@@ -322,14 +322,14 @@ fn long_sine_chains_keep_the_stack_frame_small() {
     nodes.push(Node::Input(Signal::V));
     let tree = Tree::from_prefix(nodes).unwrap();
     let batch = compile_one(&tree).unwrap();
-    let trace = [sig(0.0, 0.0, 0.0, 1.0, 0.0), sig(0.0, 0.0, 0.0, -3.0, 0.0)];
-    assert_same_as_interpreter(&tree, &mut batch.function(0).controller(), &trace);
+    let inputs = [sig(0.0, 0.0, 0.0, 1.0, 0.0), sig(0.0, 0.0, 0.0, -3.0, 0.0)];
+    assert_same_as_interpreter(&tree, &mut batch.function(0).controller(), &inputs);
     // Small trees get the single-pass allocator, with a modest frame.
     let mut small = vec![Node::Sin; codegen::jit::SINGLE_PASS_MAX_NODES - 1];
     small.push(Node::Input(Signal::V));
     let small = Tree::from_prefix(small).unwrap();
     let batch = compile_one(&small).unwrap();
-    assert_same_as_interpreter(&small, &mut batch.function(0).controller(), &trace);
+    assert_same_as_interpreter(&small, &mut batch.function(0).controller(), &inputs);
 }
 
 #[test]
@@ -422,9 +422,9 @@ fn repeated_delay_free_subtrees_are_computed_once() {
         assert_eq!(sine_calls(&delays, level), 2, "{level:?}");
     }
     let mut rng = TestRng::seed_from_u64(29);
-    let trace = random_trace(&mut rng, 300);
+    let inputs = corner_inputs(&mut rng, 300);
     for tree in [&shared, &signed, &delays] {
-        run_tree(tree, &trace);
+        run_tree(tree, &inputs);
     }
     // Shared NaN-producing subtrees keep their payloads.
     let nan = parse("(+ (/ (- R P) (* V V)) (- (/ (- R P) (* V V)) R))").unwrap();

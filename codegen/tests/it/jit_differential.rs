@@ -1,14 +1,15 @@
 //! Differential tests: thousands of random trees, compiled by the JIT at
 //! both optimization levels, must agree bit for bit with the reference
-//! interpreter on random input traces full of NaNs, infinities, signed
+//! interpreter on random input sequences full of NaNs, infinities, signed
 //! zeros, subnormals and huge values, outputs and delay state alike.
 
-use crate::jit_support::{
-    SETTINGS, TestRng, assert_same_as_interpreter, options, random_trace, random_tree,
-};
 use codegen::Tree;
 use codegen::jit::{CompiledFn, JitBatch, JitOptLevel, JitRegalloc};
 use rand::SeedableRng;
+use testkit::TestRng;
+use testkit::inputs::corner_inputs;
+use testkit::jit::{SETTINGS, assert_same_as_interpreter, options};
+use testkit::trees::random_tree;
 
 const CYCLES: usize = 24;
 
@@ -29,8 +30,8 @@ fn check_random_batches(
         let batch = JitBatch::compile_with(&refs, &options(setting)).expect("random trees compile");
         assert_eq!(batch.len(), trees.len());
         for (i, tree) in trees.iter().enumerate() {
-            let trace = random_trace(&mut rng, CYCLES);
-            assert_same_as_interpreter(tree, &mut batch.function(i).controller(), &trace);
+            let inputs = corner_inputs(&mut rng, CYCLES);
+            assert_same_as_interpreter(tree, &mut batch.function(i).controller(), &inputs);
         }
     }
 }
@@ -69,16 +70,16 @@ fn compiled_functions_are_send_and_sync() {
 fn threads_share_one_batch() {
     let mut rng = TestRng::seed_from_u64(0x5e57_0007);
     let trees: Vec<Tree> = (0..64).map(|_| random_tree(&mut rng, 80)).collect();
-    let traces: Vec<_> = trees
+    let inputs: Vec<_> = trees
         .iter()
-        .map(|_| random_trace(&mut rng, CYCLES))
+        .map(|_| corner_inputs(&mut rng, CYCLES))
         .collect();
     let refs: Vec<&Tree> = trees.iter().collect();
     let batch = JitBatch::compile(&refs).expect("compiles");
     let functions: Vec<CompiledFn<'_>> = batch.functions().collect();
     std::thread::scope(|scope| {
         for worker in 0..4 {
-            let (functions, trees, traces) = (&functions, &trees, &traces);
+            let (functions, trees, inputs) = (&functions, &trees, &inputs);
             scope.spawn(move || {
                 // Every worker runs every function with its own state.
                 for offset in 0..functions.len() {
@@ -86,7 +87,7 @@ fn threads_share_one_batch() {
                     assert_same_as_interpreter(
                         &trees[i],
                         &mut functions[i].controller(),
-                        &traces[i],
+                        &inputs[i],
                     );
                 }
             });

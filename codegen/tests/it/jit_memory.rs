@@ -9,10 +9,12 @@
 
 use std::process::Command;
 
-use crate::jit_support::{TestRng, random_trace, random_tree};
 use codegen::Tree;
 use codegen::jit::JitBatch;
 use rand::SeedableRng;
+use testkit::TestRng;
+use testkit::inputs::corner_inputs;
+use testkit::trees::random_tree;
 
 /// Resident set size of this process in bytes, from `/proc/self/statm`.
 fn resident_bytes() -> usize {
@@ -71,13 +73,13 @@ fn measure_alone() {
     // One fixed pool of trees, so the test measures the JIT and not the generator.
     let trees: Vec<Tree> = (0..per_batch).map(|_| random_tree(&mut rng, 100)).collect();
     let refs: Vec<&Tree> = trees.iter().collect();
-    let trace = random_trace(&mut rng, 4);
+    let inputs = corner_inputs(&mut rng, 4);
 
     let run_batch = |k: usize| {
         let batch = JitBatch::compile(&refs).expect("compiles");
         // Run one function per batch so the code is really used.
         let mut controller = batch.function(k % per_batch).controller();
-        for s in &trace {
+        for s in &inputs {
             std::hint::black_box(codegen::Controller::step(&mut controller, s));
         }
         batch

@@ -3,13 +3,14 @@
 //! included, whatever the two trees share (nothing, subtrees, delays, or
 //! everything) and whatever each loop's inputs are.
 
-use crate::jit_support::{
-    TestRng, assert_pair_matches, mostly_reference, random_trace, random_tree,
-};
 use codegen::jit::PairBatch;
 use codegen::trace::distinct_reference_subtrees;
 use codegen::{Signals, Tree};
 use rand::{RngExt, SeedableRng};
+use testkit::TestRng;
+use testkit::inputs::corner_inputs;
+use testkit::jit::assert_pair_matches;
+use testkit::trees::{mostly_reference, random_tree};
 
 /// A second tree for `a`: unrelated, equal, one of its subtrees, or `a`
 /// with one subtree replaced (so most of it is shared).
@@ -38,11 +39,11 @@ fn check_pairs(seed: u64, pairs: usize, max_nodes: usize, cycles: usize) {
     let refs: Vec<[&Tree; 2]> = trees.iter().map(|[a, b]| [a, b]).collect();
     let batch = PairBatch::compile(&refs).unwrap();
     for (i, pair_trees) in refs.iter().enumerate() {
-        let traces = [
-            random_trace(&mut rng, cycles),
-            random_trace(&mut rng, cycles),
+        let inputs = [
+            corner_inputs(&mut rng, cycles),
+            corner_inputs(&mut rng, cycles),
         ];
-        assert_pair_matches(&mut batch.controller(i), *pair_trees, &traces, &[]);
+        assert_pair_matches(&mut batch.controller(i), *pair_trees, &inputs, &[]);
     }
 }
 
@@ -60,12 +61,12 @@ fn traced_subtrees_match_interpreter() {
         let traced_refs: Vec<&Tree> = traced.iter().collect();
         let batch = PairBatch::compile_traced(&[[&a, &b]], &traced_refs).unwrap();
         assert_eq!(batch.trace_count(), traced.len());
-        let mut traces = [random_trace(&mut rng, 30), random_trace(&mut rng, 30)];
-        let [first, second] = &mut traces;
+        let mut inputs = [corner_inputs(&mut rng, 30), corner_inputs(&mut rng, 30)];
+        let [first, second] = &mut inputs;
         for (s0, s1) in first.iter().zip(second.iter_mut()) {
             s1.r = s0.r;
         }
-        assert_pair_matches(&mut batch.controller(0), [&a, &b], &traces, &traced_refs);
+        assert_pair_matches(&mut batch.controller(0), [&a, &b], &inputs, &traced_refs);
     }
     assert!(traced_total > 50, "only {traced_total} traced subtrees");
 }
@@ -99,8 +100,8 @@ fn shared_delays_keep_their_own_history() {
     let b = codegen::parse("(* (U (U R)) (- (U (U R)) (S (U P))))").unwrap();
     let batch = PairBatch::compile(&[[&a, &b]]).unwrap();
     let mut rng = TestRng::seed_from_u64(7);
-    let traces = [random_trace(&mut rng, 50), random_trace(&mut rng, 50)];
-    assert_pair_matches(&mut batch.controller(0), [&a, &b], &traces, &[]);
+    let inputs = [corner_inputs(&mut rng, 50), corner_inputs(&mut rng, 50)];
+    assert_pair_matches(&mut batch.controller(0), [&a, &b], &inputs, &[]);
 }
 
 /// `call` instructions (sine calls) in the pair function of `a` and `b`.

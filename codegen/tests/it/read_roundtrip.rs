@@ -7,8 +7,9 @@ use std::time::Instant;
 use codegen::emit::{EmitOptions, Provenance, emit};
 use codegen::read::read_module;
 use codegen::{Node, Signal, Tree};
-use rand::{RngExt, SeedableRng};
-use rand_xoshiro::Xoshiro256PlusPlus;
+use rand::SeedableRng;
+use testkit::TestRng;
+use testkit::trees::{grow_tree, printable_constant};
 
 fn options() -> EmitOptions {
     EmitOptions {
@@ -22,54 +23,12 @@ fn options() -> EmitOptions {
     }
 }
 
-/// A constant from one of the classes that print differently.
-fn constant(rng: &mut Xoshiro256PlusPlus) -> f64 {
-    match rng.random_range(0..12) {
-        0..=3 => rng.random_range(1..=100) as f64,
-        4 => -(rng.random_range(1..=100) as f64),
-        5 => rng.random_range(-1000.0..1000.0),
-        6 => {
-            if rng.random_bool(0.5) {
-                0.0
-            } else {
-                -0.0
-            }
-        }
-        7 => rng.random_range(-1.0..1.0) * 1e-300,
-        8 => rng.random_range(-1.0..1.0) * 1e300,
-        9 => f64::from_bits(rng.random_range(1..1u64 << 52)), // subnormal
-        10 => [f64::INFINITY, f64::NEG_INFINITY][rng.random_range(0..2)],
-        _ => f64::from_bits(0x7ff0_0000_0000_0001 | rng.random::<u64>()), // NaN, random payload and sign
-    }
-}
-
-/// A random tree: GROW-like, every slot a terminal with probability
-/// `p_leaf` or at the depth limit.
-fn random_tree(rng: &mut Xoshiro256PlusPlus, max_depth: usize, p_leaf: f64) -> Tree {
-    let mut nodes = Vec::new();
-    let mut slots = vec![1usize];
-    while let Some(depth) = slots.pop() {
-        if depth >= max_depth || rng.random_bool(p_leaf) {
-            nodes.push(if rng.random_bool(0.5) {
-                Node::Input(Signal::ALL[rng.random_range(0..5)])
-            } else {
-                Node::Const(constant(rng))
-            });
-        } else {
-            let f = Node::FUNCTIONS[rng.random_range(0..Node::FUNCTIONS.len())];
-            nodes.push(f);
-            slots.extend(std::iter::repeat_n(depth + 1, f.arity()));
-        }
-    }
-    Tree::from_prefix(nodes).unwrap()
-}
-
 #[test]
 fn random_trees_read_back_bit_for_bit() {
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(20220103);
+    let mut rng = TestRng::seed_from_u64(20220103);
     let mut kinds = [0usize; 9];
     for i in 0..1200 {
-        let tree = random_tree(&mut rng, 2 + i % 9, 0.3);
+        let tree = grow_tree(&mut rng, 2 + i % 9, 0.3, printable_constant);
         for node in tree.nodes() {
             let kind = match node {
                 Node::Add => 0,
@@ -187,9 +146,9 @@ fn a_deep_chain_of_130000_nodes_round_trips() {
 
 #[test]
 fn a_wide_random_tree_of_150000_nodes_round_trips() {
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+    let mut rng = TestRng::seed_from_u64(7);
     let tree = loop {
-        let tree = random_tree(&mut rng, 21, 0.05);
+        let tree = grow_tree(&mut rng, 21, 0.05, printable_constant);
         if (150_000..400_000).contains(&tree.len()) {
             break tree;
         }

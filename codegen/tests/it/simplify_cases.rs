@@ -2,18 +2,21 @@
 //! `input:` / `expected:` lines (`#` starts a comment). Every case is checked
 //! three ways: the printed canonical form matches `expected`, simplifying
 //! again changes nothing, and the simplified tree behaves like the input on
-//! a fixed trace (inputs that include exact zeros, so protected division and
-//! `x/x` are exercised) from the first cycle on.
+//! a fixed input sequence (which includes exact zeros, so protected division
+//! and `x/x` are exercised) from the first cycle on.
 //!
 //! With `SIMPLIFY_BLESS=1` the runner rewrites the expectations in place and
 //! prints a unified diff instead of failing on a mismatch.
 
-use crate::simplify_support::close;
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
-use codegen::{Interpreter, Signals, parse, simplify};
+use codegen::{Interpreter, Signal, parse, simplify};
+use rand::SeedableRng;
+use testkit::TestRng;
+use testkit::classify::close;
+use testkit::inputs::finite_inputs;
 
 /// One case, with the line numbers of its parts (1-based).
 struct Case {
@@ -68,34 +71,16 @@ fn parse_cases(path: &Path, text: &str) -> Vec<Case> {
     cases
 }
 
-/// A deterministic input trace with exact zeros and small integers mixed in.
-fn trace(len: usize) -> Vec<Signals> {
-    let mut state = 0x2545_f491_4f6c_dd1du64;
-    let mut next = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        match state % 10 {
-            0 => 0.0,
-            1 => (state >> 8) as f64 % 5.0 - 2.0,
-            _ => ((state >> 11) as f64 / (1u64 << 53) as f64) * 4.0 - 2.0,
-        }
-    };
-    (0..len)
-        .map(|_| Signals {
-            r: next(),
-            c: next(),
-            p: next(),
-            v: next(),
-            a: next(),
-        })
-        .collect()
-}
-
 #[test]
 fn simplifier_cases() {
     let bless = std::env::var_os("SIMPLIFY_BLESS").is_some_and(|v| v == "1");
-    let inputs = trace(64);
+    let inputs = finite_inputs(&mut TestRng::seed_from_u64(0x2545_f491_4f6c_dd1d), 64);
+    assert!(
+        Signal::ALL
+            .iter()
+            .all(|&signal| inputs.iter().any(|s| s.get(signal) == 0.0)),
+        "every signal must be exactly 0 in some cycle"
+    );
     let mut failures = String::new();
     let mut total = 0usize;
     for path in case_files() {

@@ -2,11 +2,13 @@
 //! trees, the simplified controller must behave like the original (SPEC §11),
 //! simplification must be idempotent, and it should rarely grow a tree.
 //!
-//! Trees come from a seeded ramped half-and-half generator (FULL to depth 8,
-//! GROW to depth 17, terminals R C P V A and integer constants 1..=100, all
-//! seven functions). Each tree runs on its own random finite trace and the
-//! outputs are compared cycle by cycle from k = 0. A difference is explained
-//! only if it falls in one of two categories, checked independently:
+//! Trees come from the GP's builders, seeded and ramped over depths
+//! (`testkit::trees::gp_tree`: FULL to depth 8, GROW to depth 17, terminals
+//! R C P V A and integer constants 1..=100, all seven functions). Each tree
+//! runs on its own random finite input sequence and the outputs are
+//! compared cycle by cycle from k = 0. A difference is explained only if it
+//! falls in one of two categories (`testkit::classify`), checked
+//! independently:
 //!
 //! - *non-finite*: an intermediate value of either tree was ±∞ or NaN up to
 //!   the first differing cycle (then `x − x → 0` and friends legitimately
@@ -22,54 +24,32 @@
 
 use std::fmt::Write as _;
 
-use crate::simplify_support::{Verdict, random_trace, verdict};
-use codegen::{Canonical, Node, Signal, Signals, Tree, parse, simplify};
+use codegen::{Canonical, Signals, Tree, parse, simplify};
 use rand::{RngExt, SeedableRng};
-use rand_xoshiro::Xoshiro256PlusPlus;
+use testkit::TestRng;
+use testkit::classify::{Verdict, verdict};
+use testkit::inputs::random_finite_inputs;
+use testkit::trees::{GpMethod, gp_tree};
 
 /// Trees in the corpus.
 const TREES: usize = 12_000;
 /// Trees larger than this are drawn again (keeps the test fast).
 const MAX_NODES: usize = 4_000;
 
-/// Draws one tree: FULL fills every level up to `depth`, GROW picks
-/// uniformly among functions and terminals until the depth forces a leaf.
-fn random_tree(rng: &mut Xoshiro256PlusPlus, depth: usize, full: bool) -> Tree {
-    let mut nodes = Vec::new();
-    // Depth levels still available for each subtree to be drawn.
-    let mut todo = vec![depth];
-    while let Some(levels) = todo.pop() {
-        let choices = Node::FUNCTIONS.len() + Signal::ALL.len() + 1;
-        let pick = if levels <= 1 {
-            Node::FUNCTIONS.len() + rng.random_range(0..choices - Node::FUNCTIONS.len())
-        } else if full {
-            rng.random_range(0..Node::FUNCTIONS.len())
-        } else {
-            rng.random_range(0..choices)
-        };
-        let node = if pick < Node::FUNCTIONS.len() {
-            Node::FUNCTIONS[pick]
-        } else if pick < Node::FUNCTIONS.len() + Signal::ALL.len() {
-            Node::Input(Signal::ALL[pick - Node::FUNCTIONS.len()])
-        } else {
-            Node::Const(f64::from(rng.random_range(1..=100u32)))
-        };
-        nodes.push(node);
-        todo.extend(std::iter::repeat_n(levels - 1, node.arity()));
-    }
-    Tree::from_prefix(nodes).expect("the generator builds complete trees")
-}
-
 /// A corpus tree: mostly the paper's initial depths 2..=6, a fifth deeper.
-fn corpus_tree(rng: &mut Xoshiro256PlusPlus) -> Tree {
+fn corpus_tree(rng: &mut TestRng) -> Tree {
     loop {
-        let full = rng.random_bool(0.5);
-        let depth = match (rng.random_bool(0.2), full) {
-            (false, _) => rng.random_range(2..=6),
-            (true, true) => rng.random_range(7..=8),
-            (true, false) => rng.random_range(7..=17),
+        let method = if rng.random_bool(0.5) {
+            GpMethod::Full
+        } else {
+            GpMethod::Grow
         };
-        let tree = random_tree(rng, depth, full);
+        let depth = match (rng.random_bool(0.2), method) {
+            (false, _) => rng.random_range(2..=6),
+            (true, GpMethod::Full) => rng.random_range(7..=8),
+            (true, GpMethod::Grow) => rng.random_range(7..=17),
+        };
+        let tree = gp_tree(rng, depth, method);
         if tree.len() <= MAX_NODES {
             return tree;
         }
@@ -79,8 +59,8 @@ fn corpus_tree(rng: &mut Xoshiro256PlusPlus) -> Tree {
 #[test]
 fn simplified_corpus_behaves_like_the_original() {
     // Separate streams: the corpus must not depend on how many checks ran.
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(0x5eed_c0de);
-    let mut check_rng = Xoshiro256PlusPlus::seed_from_u64(0xc4ec_c0de);
+    let mut rng = TestRng::seed_from_u64(0x5eed_c0de);
+    let mut check_rng = TestRng::seed_from_u64(0xc4ec_c0de);
     let (mut same, mut non_finite, mut ill, mut unexplained) = (0usize, 0usize, 0usize, 0usize);
     let mut not_idempotent = 0usize;
     let (mut nodes_before, mut nodes_after, mut shrunk_or_kept) = (0usize, 0usize, 0usize);
@@ -89,7 +69,7 @@ fn simplified_corpus_behaves_like_the_original() {
     let (mut mutants, mut mutants_caught) = (0usize, 0usize);
     for i in 0..TREES {
         let tree = corpus_tree(&mut rng);
-        let trace = random_trace(&mut rng);
+        let inputs = random_finite_inputs(&mut rng);
         let canon = simplify(&tree);
         let simple = canon.to_tree();
 
@@ -104,7 +84,7 @@ fn simplified_corpus_behaves_like_the_original() {
         nodes_after += simple.len();
         shrunk_or_kept += usize::from(simple.len() <= tree.len());
 
-        match verdict(&tree, &simple, &trace, &mut check_rng) {
+        match verdict(&tree, &simple, &inputs, &mut check_rng) {
             Verdict::Same => same += 1,
             Verdict::NonFinite => non_finite += 1,
             Verdict::IllConditioned => ill += 1,
@@ -122,7 +102,7 @@ fn simplified_corpus_behaves_like_the_original() {
             let mut wrong: Canonical = canon.clone();
             wrong.linear[0].delay += 1;
             mutants += 1;
-            if verdict(&tree, &wrong.to_tree(), &trace, &mut check_rng) == Verdict::Unexplained {
+            if verdict(&tree, &wrong.to_tree(), &inputs, &mut check_rng) == Verdict::Unexplained {
                 mutants_caught += 1;
             }
         }
@@ -181,20 +161,20 @@ fn deliberately_wrong_rewrites_are_caught() {
         ("(U (S V))", "(S V)"),             // a delay lost in N
         ("(U (U 5))", "(U 5)"),             // a delayed constant delayed once
     ];
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
-    let mut trace = random_trace(&mut rng);
+    let mut rng = TestRng::seed_from_u64(7);
+    let mut inputs = random_finite_inputs(&mut rng);
     // One all-zero cycle, so that protected division is exercised for sure.
-    trace[3] = Signals::default();
+    inputs[3] = Signals::default();
     for (original, bad) in wrong {
         let (o, b) = (parse(original).unwrap(), parse(bad).unwrap());
         assert_eq!(
-            verdict(&o, &b, &trace, &mut rng),
+            verdict(&o, &b, &inputs, &mut rng),
             Verdict::Unexplained,
             "{original} → {bad} went unnoticed"
         );
         // And the real simplifier gets each of them right.
         assert_eq!(
-            verdict(&o, &simplify(&o).to_tree(), &trace, &mut rng),
+            verdict(&o, &simplify(&o).to_tree(), &inputs, &mut rng),
             Verdict::Same,
             "{original}"
         );
@@ -203,21 +183,21 @@ fn deliberately_wrong_rewrites_are_caught() {
 
 #[test]
 fn known_legitimate_differences_land_in_their_categories() {
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
-    let trace = random_trace(&mut rng);
+    let mut rng = TestRng::seed_from_u64(11);
+    let inputs = random_finite_inputs(&mut rng);
     // x − x → 0, where x overflows to ∞ on finite inputs (∞ − ∞ is NaN).
     let overflow = parse("(- (/ (* 1e300 R) (* 1e-300 P)) (/ (* 1e300 R) (* 1e-300 P)))").unwrap();
     let simple = simplify(&overflow);
     assert_eq!(simple.to_string(), "0");
     assert_eq!(
-        verdict(&overflow, &simple.to_tree(), &trace, &mut rng),
+        verdict(&overflow, &simple.to_tree(), &inputs, &mut rng),
         Verdict::NonFinite
     );
     // sin of a huge argument amplifies a last-place change from reassociation.
     let chaotic = parse("(S (* 1e17 (* 3 (- R P))))").unwrap();
     let simple = simplify(&chaotic);
     assert_eq!(
-        verdict(&chaotic, &simple.to_tree(), &trace, &mut rng),
+        verdict(&chaotic, &simple.to_tree(), &inputs, &mut rng),
         Verdict::IllConditioned,
         "{simple}"
     );

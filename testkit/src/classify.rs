@@ -1,15 +1,15 @@
-//! The simplifier's difference classifier, shared by the corpus test and the
-//! differential fuzz target: a difference between a tree and its simplified
-//! form is explained only if an intermediate value was non-finite up to that
-//! cycle, or if either tree is ill-conditioned there (a relative 1e-12
-//! perturbation of its inputs or of its constants changes its output);
-//! anything else is unexplained.
-
-#![allow(dead_code, reason = "each user needs a different subset")]
+//! The simplifier's difference classifier, shared by the corpus test, the
+//! data-driven cases ([`close`]) and the differential fuzz target: a
+//! difference between a tree and its simplified form is explained only if
+//! an intermediate value was non-finite up to that cycle, or if either tree
+//! is ill-conditioned there (a relative 1e-12 perturbation of its inputs or
+//! of its constants changes its output); anything else is unexplained.
 
 use codegen::{Interpreter, Node, Signals, Tree};
 use rand::RngExt;
-use rand_xoshiro::Xoshiro256PlusPlus;
+
+use crate::TestRng;
+use crate::trees::map_constants;
 
 /// Same value up to rounding: NaN matches NaN, infinities must agree.
 pub fn close(a: f64, b: f64) -> bool {
@@ -22,21 +22,22 @@ pub fn close(a: f64, b: f64) -> bool {
     (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1.0)
 }
 
-pub fn outputs(tree: &Tree, trace: &[Signals]) -> Vec<f64> {
+/// The interpreter's outputs of `tree`, one per cycle of `inputs`.
+pub fn outputs(tree: &Tree, inputs: &[Signals]) -> Vec<f64> {
     let mut it = Interpreter::new(tree);
-    trace.iter().map(|s| it.eval(s)).collect()
+    inputs.iter().map(|s| it.eval(s)).collect()
 }
 
 /// For each cycle, whether any intermediate value of `tree` has been
 /// non-finite so far (a second evaluator with the same strict semantics that
 /// looks at every node's value).
-pub fn non_finite_so_far(tree: &Tree, trace: &[Signals]) -> Vec<bool> {
+pub fn non_finite_so_far(tree: &Tree, inputs: &[Signals]) -> Vec<bool> {
     let nodes = tree.nodes();
     let mut state = vec![0.0f64; tree.delay_count()];
     let mut stack: Vec<f64> = Vec::new();
     let mut seen = false;
-    let mut flags = Vec::with_capacity(trace.len());
-    for s in trace {
+    let mut flags = Vec::with_capacity(inputs.len());
+    for s in inputs {
         stack.clear();
         let mut slot = state.len();
         for n in nodes.iter().rev() {
@@ -82,15 +83,19 @@ pub fn non_finite_so_far(tree: &Tree, trace: &[Signals]) -> Vec<bool> {
 pub enum Verdict {
     /// The outputs agree up to rounding.
     Same,
+    /// They differ after an intermediate value of either tree was ±∞ or NaN.
     NonFinite,
+    /// They differ where a rounding-sized change of the inputs or of the
+    /// constants changes either tree's output.
     IllConditioned,
+    /// Nothing explains the difference: the simplification is wrong.
     Unexplained,
 }
 
-/// The same trace with every nonzero input scaled by 1 ± 1e-12.
-pub fn perturbed(trace: &[Signals], rng: &mut Xoshiro256PlusPlus) -> Vec<Signals> {
+/// The same input sequence with every nonzero input scaled by 1 ± 1e-12.
+pub fn perturbed(inputs: &[Signals], rng: &mut TestRng) -> Vec<Signals> {
     let mut jiggle = |x: f64| x * (1.0 + 1e-12 * rng.random_range(-1.0..1.0));
-    trace
+    inputs
         .iter()
         .map(|s| Signals {
             r: jiggle(s.r),
@@ -107,21 +112,19 @@ pub fn first_difference(a: &[f64], b: &[f64]) -> Option<usize> {
     a.iter().zip(b).position(|(x, y)| !close(*x, *y))
 }
 
-pub fn verdict(
-    original: &Tree,
-    simple: &Tree,
-    trace: &[Signals],
-    rng: &mut Xoshiro256PlusPlus,
-) -> Verdict {
-    let want = outputs(original, trace);
-    let got = outputs(simple, trace);
+/// Why the outputs of `simple` differ from those of `original` over
+/// `inputs`, judged at the first differing cycle; `rng` draws the
+/// perturbations.
+pub fn verdict(original: &Tree, simple: &Tree, inputs: &[Signals], rng: &mut TestRng) -> Verdict {
+    let want = outputs(original, inputs);
+    let got = outputs(simple, inputs);
     let Some(k) = first_difference(&want, &got) else {
         return Verdict::Same;
     };
-    if non_finite_so_far(original, trace)[k] || non_finite_so_far(simple, trace)[k] {
+    if non_finite_so_far(original, inputs)[k] || non_finite_so_far(simple, inputs)[k] {
         return Verdict::NonFinite;
     }
-    let shaken = perturbed(trace, rng);
+    let shaken = perturbed(inputs, rng);
     let sensitive = |tree: &Tree, base: &[f64]| {
         first_difference(base, &outputs(tree, &shaken)).is_some_and(|j| j <= k)
     };
@@ -131,9 +134,9 @@ pub fn verdict(
     // Constant folding rounds too: a value that cancels exactly to 0 from
     // constants alone (an `I` condition such as (x + 65)/87 at x = −65) is
     // rounding noise the input perturbation cannot reach.
-    let constants_sensitive = |tree: &Tree, base: &[f64], rng: &mut Xoshiro256PlusPlus| {
+    let constants_sensitive = |tree: &Tree, base: &[f64], rng: &mut TestRng| {
         let shaken = perturbed_constants(tree, rng);
-        first_difference(base, &outputs(&shaken, trace)).is_some_and(|j| j <= k)
+        first_difference(base, &outputs(&shaken, inputs)).is_some_and(|j| j <= k)
     };
     if constants_sensitive(original, &want, rng) || constants_sensitive(simple, &got, rng) {
         return Verdict::IllConditioned;
@@ -142,33 +145,6 @@ pub fn verdict(
 }
 
 /// `tree` with every constant scaled by 1 ± 1e-12.
-pub fn perturbed_constants(tree: &Tree, rng: &mut Xoshiro256PlusPlus) -> Tree {
-    let nodes = tree
-        .nodes()
-        .iter()
-        .map(|n| match *n {
-            Node::Const(c) => Node::Const(c * (1.0 + 1e-12 * rng.random_range(-1.0..1.0))),
-            other => other,
-        })
-        .collect();
-    Tree::from_prefix(nodes).expect("same shape as a valid tree")
-}
-
-/// A random finite trace in ±2 with exact zeros and small integers mixed in.
-pub fn random_trace(rng: &mut Xoshiro256PlusPlus) -> Vec<Signals> {
-    let len = rng.random_range(50..=200);
-    let mut sample = || match rng.random_range(0..20) {
-        0 => 0.0,
-        1 => f64::from(rng.random_range(-2..=2i32)),
-        _ => rng.random_range(-2.0..2.0),
-    };
-    (0..len)
-        .map(|_| Signals {
-            r: sample(),
-            c: sample(),
-            p: sample(),
-            v: sample(),
-            a: sample(),
-        })
-        .collect()
+pub fn perturbed_constants(tree: &Tree, rng: &mut TestRng) -> Tree {
+    map_constants(tree, |c| c * (1.0 + 1e-12 * rng.random_range(-1.0..1.0)))
 }

@@ -1,0 +1,23 @@
+//! Test generators and checks written once for every suite that needs them:
+//! codegen's tests, the cross-crate tests and the fuzzer (`servogp-fuzz`).
+//! [`trees`] draws random trees, [`inputs`] random values and input
+//! sequences (what a controller reads, cycle by cycle), [`jit`] steps the
+//! JIT and the reference interpreter in lockstep, and [`classify`] explains
+//! differences between a tree and its simplified form.
+//!
+//! A crate of its own rather than a `testing` feature of `codegen`: it needs
+//! nothing but codegen's public API, so the helpers see what every caller
+//! sees; no normal build compiles it (only dev-dependencies and the fuzzer
+//! name it, so `cargo build --release -p gp` does not); and codegen is
+//! compiled once for the `servogp` binary and the tests alike, where a
+//! feature that only the tests switch on would compile it a second time,
+//! with different code. It depends on codegen alone, never on the GP or the
+//! simulator, so that codegen's own tests can use it.
+
+pub mod classify;
+pub mod inputs;
+pub mod jit;
+pub mod trees;
+
+/// The seeded random number generator that every draw of testkit takes.
+pub type TestRng = rand_xoshiro::Xoshiro256PlusPlus;
