@@ -3,7 +3,8 @@
 //! [`trees`] draws random trees, [`inputs`] random values and input
 //! sequences (what a controller reads, cycle by cycle), [`jit`] steps the
 //! JIT and the reference interpreter in lockstep, and [`classify`] explains
-//! differences between a tree and its simplified form.
+//! differences between a tree and its simplified form. [`update_expect`]
+//! reads the one bless switch every snapshot and data-driven test honours.
 //!
 //! A crate of its own rather than a `testing` feature of `codegen`: it needs
 //! nothing but codegen's public API, so the helpers see what every caller
@@ -21,3 +22,11 @@ pub mod trees;
 
 /// The seeded random number generator that every draw of testkit takes.
 pub type TestRng = rand_xoshiro::Xoshiro256PlusPlus;
+
+/// Whether the tests should rewrite their expectations instead of failing
+/// on a mismatch: `UPDATE_EXPECT=1`, the variable expect-test reads for its
+/// snapshots, tested as expect-test tests it (set at all), so that one
+/// variable blesses every snapshot and every data-driven expectation.
+pub fn update_expect() -> bool {
+    std::env::var("UPDATE_EXPECT").is_ok()
+}

@@ -5,8 +5,9 @@
 //! a fixed input sequence (which includes exact zeros, so protected division
 //! and `x/x` are exercised) from the first cycle on.
 //!
-//! With `SIMPLIFY_BLESS=1` the runner rewrites the expectations in place and
-//! prints a unified diff instead of failing on a mismatch.
+//! With `UPDATE_EXPECT=1` (the variable that blesses every snapshot, see
+//! `testkit::update_expect`) the runner rewrites the expectations in place
+//! and prints a unified diff instead of failing on a mismatch.
 
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -73,7 +74,7 @@ fn parse_cases(path: &Path, text: &str) -> Vec<Case> {
 
 #[test]
 fn simplifier_cases() {
-    let bless = std::env::var_os("SIMPLIFY_BLESS").is_some_and(|v| v == "1");
+    let bless = testkit::update_expect();
     let inputs = finite_inputs(&mut TestRng::seed_from_u64(0x2545_f491_4f6c_dd1d), 64);
     assert!(
         Signal::ALL
