@@ -3,8 +3,9 @@
 //! [`trees`] draws random trees, [`inputs`] random values and input
 //! sequences (what a controller reads, cycle by cycle), [`jit`] steps the
 //! JIT and the reference interpreter in lockstep, and [`classify`] explains
-//! differences between a tree and its simplified form. [`update_expect`]
-//! reads the one bless switch every snapshot and data-driven test honours.
+//! differences between a tree and its simplified form. [`long_tests`] and
+//! [`update_expect`] read the two switches the tests take from the
+//! environment, each in one place.
 //!
 //! A crate of its own rather than a `testing` feature of `codegen`: it needs
 //! nothing but codegen's public API, so the helpers see what every caller
@@ -22,6 +23,14 @@ pub mod trees;
 
 /// The seeded random number generator that every draw of testkit takes.
 pub type TestRng = rand_xoshiro::Xoshiro256PlusPlus;
+
+/// Whether `SERVOGP_LONG_TESTS=1`. The tests sized by it (each says how)
+/// then run at full size; unset, or set to anything else, they run on a
+/// sample that keeps `cargo test` fast. The checks are the same at both
+/// sizes; only the number of trees or batches changes.
+pub fn long_tests() -> bool {
+    std::env::var_os("SERVOGP_LONG_TESTS").is_some_and(|v| v == "1")
+}
 
 /// Whether the tests should rewrite their expectations instead of failing
 /// on a mismatch: `UPDATE_EXPECT=1`, the variable expect-test reads for its

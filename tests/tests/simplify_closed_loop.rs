@@ -7,8 +7,8 @@
 //! own constants (they amplify any rounding difference, in the plant, in
 //! their own feedback through C, or by cancellation).
 //!
-//! `SERVOGP_LONG_TESTS=1` runs the full corpus of 10 000 trees; the default
-//! is a smaller sample so the suite stays fast.
+//! Sized by `testkit::long_tests`: a sample of 400 trees, or with long tests
+//! the full corpus of 10 000.
 
 use codegen::{Interpreter, Tree};
 use gp::engine::EngineRng;
@@ -91,8 +91,7 @@ fn corpus(count: usize) -> Vec<Tree> {
 
 #[test]
 fn simplified_controllers_keep_their_closed_loop_j() {
-    let long = std::env::var_os("SERVOGP_LONG_TESTS").is_some();
-    let count = if long { 10_000 } else { 400 };
+    let count = if testkit::long_tests() { 10_000 } else { 400 };
     let params = ServoParams::default();
     let scenario = Scenario::new(&params).unwrap();
     let probes = probes(&params);

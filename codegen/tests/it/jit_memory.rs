@@ -2,9 +2,9 @@
 //! code memory and must unmap it on drop (`JITModule::free_memory`), or a
 //! GP run that compiles one batch per generation would grow without bound.
 //!
-//! Sized by `SERVOGP_LONG_TESTS`: unset, 200 batches of 100 trees; set to 1,
-//! the full 1000 batches of 1000 trees. The other tests of this binary run
-//! on threads of the same process, so the measurement runs in a child
+//! Sized by `testkit::long_tests`: 200 batches of 100 trees, or with long
+//! tests the full 1000 batches of 1000 trees. The other tests of this binary
+//! run on threads of the same process, so the measurement runs in a child
 //! process that runs only this test: nothing else moves its resident set.
 
 use std::process::Command;
@@ -65,8 +65,11 @@ fn compiling_and_dropping_batches_keeps_memory_flat() {
 }
 
 fn measure_alone() {
-    let long = std::env::var("SERVOGP_LONG_TESTS").is_ok_and(|v| v == "1");
-    let (batches, per_batch) = if long { (1000, 1000) } else { (200, 100) };
+    let (batches, per_batch) = if testkit::long_tests() {
+        (1000, 1000)
+    } else {
+        (200, 100)
+    };
     let warm_up = 20;
 
     let mut rng = TestRng::seed_from_u64(0x3e3);
