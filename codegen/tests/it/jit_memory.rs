@@ -2,16 +2,19 @@
 //! code memory and must unmap it on drop (`JITModule::free_memory`), or a
 //! GP run that compiles one batch per generation would grow without bound.
 //!
-//! Sized by `SERVOGP_LONG_TESTS`: unset, 200 batches of 100 trees; set to 1,
-//! the full 1000 batches of 1000 trees. This file holds a single test so that
-//! no other test thread moves the resident set while it measures.
+//! Sized by `testkit::long_tests`: 200 batches of 100 trees, or with long
+//! tests the full 1000 batches of 1000 trees. The other tests of this binary
+//! run on threads of the same process, so the measurement runs in a child
+//! process that runs only this test: nothing else moves its resident set.
 
-mod jit_support;
+use std::process::Command;
 
 use codegen::Tree;
 use codegen::jit::JitBatch;
-use jit_support::{TestRng, random_trace, random_tree};
 use rand::SeedableRng;
+use testkit::TestRng;
+use testkit::inputs::corner_inputs;
+use testkit::trees::random_tree;
 
 /// Resident set size of this process in bytes, from `/proc/self/statm`.
 fn resident_bytes() -> usize {
@@ -26,23 +29,60 @@ fn resident_bytes() -> usize {
     pages * 4096
 }
 
+/// Set in the child process that measures alone.
+const ALONE: &str = "SERVOGP_JIT_MEMORY_ALONE";
+
 #[test]
 fn compiling_and_dropping_batches_keeps_memory_flat() {
-    let long = std::env::var("SERVOGP_LONG_TESTS").is_ok_and(|v| v == "1");
-    let (batches, per_batch) = if long { (1000, 1000) } else { (200, 100) };
+    if std::env::var_os(ALONE).is_some() {
+        measure_alone();
+        return;
+    }
+    // This test's name within the binary: its module path without the crate.
+    let (_, module) = module_path!()
+        .split_once("::")
+        .expect("a module of the test binary");
+    let name = format!("{module}::compiling_and_dropping_batches_keeps_memory_flat");
+    let out = Command::new(std::env::current_exe().expect("the test binary's path"))
+        .args([&name, "--exact", "--nocapture", "--test-threads=1"])
+        .env(ALONE, "1")
+        .output()
+        .expect("the test binary runs again");
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr),
+    );
+    eprint!("{stderr}");
+    assert!(
+        out.status.success(),
+        "the measurement failed:\n{stdout}\n{stderr}"
+    );
+    // A wrong name would run no test and pass: the child must have run this one.
+    assert!(
+        stdout.contains("test result: ok. 1 passed"),
+        "the child process did not run {name}:\n{stdout}"
+    );
+}
+
+fn measure_alone() {
+    let (batches, per_batch) = if testkit::long_tests() {
+        (1000, 1000)
+    } else {
+        (200, 100)
+    };
     let warm_up = 20;
 
     let mut rng = TestRng::seed_from_u64(0x3e3);
     // One fixed pool of trees, so the test measures the JIT and not the generator.
     let trees: Vec<Tree> = (0..per_batch).map(|_| random_tree(&mut rng, 100)).collect();
     let refs: Vec<&Tree> = trees.iter().collect();
-    let trace = random_trace(&mut rng, 4);
+    let inputs = corner_inputs(&mut rng, 4);
 
     let run_batch = |k: usize| {
         let batch = JitBatch::compile(&refs).expect("compiles");
         // Run one function per batch so the code is really used.
         let mut controller = batch.function(k % per_batch).controller();
-        for s in &trace {
+        for s in &inputs {
             std::hint::black_box(codegen::Controller::step(&mut controller, s));
         }
         batch
