@@ -5,7 +5,7 @@
 //! statistics, counts, timing) and the champion as `best.sexp`. Both are
 //! written atomically, so a directory never holds a half-written result.
 //!
-//! While it runs, a run also writes a [`checkpoint`](crate::runs::checkpoint) every
+//! While it runs, a run also writes a [`checkpoint`] every
 //! `checkpoint_every` generations; [`resume`] continues from it, and the
 //! resumed run's `run.json` equals an uninterrupted run's apart from
 //! `timing`. When the run finishes, `run.json` is written first and the
