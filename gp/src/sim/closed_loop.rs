@@ -30,7 +30,7 @@ use std::io::Write;
 use codegen::{Controller, Signals};
 
 use crate::sim::fitness::{Outcome, Score};
-use crate::sim::plant::{Kernel, LanePlant};
+use crate::sim::plant::{Kernel, LanePlant, PlantState};
 use crate::sim::scenario::Scenario;
 use crate::sim::sensor::Sensor;
 
@@ -196,11 +196,7 @@ fn run<const L: usize, G: LaneControllers + ?Sized>(
             if stopped[lane] {
                 continue;
             }
-            let (p, v, a) = (
-                plant.state.p[lane],
-                plant.state.v[lane],
-                plant.state.a[lane],
-            );
+            let PlantState { p, v, a } = plant.state.lane(lane);
             let reading = sensors[lane].read(p, v, a);
             if windowed {
                 scores[lane].add_error(r_k, p);
@@ -254,11 +250,7 @@ fn run<const L: usize, G: LaneControllers + ?Sized>(
             outcomes[lane] = Outcome::invalid(scores[lane].zero_crossings());
             continue;
         }
-        let (p, v, a) = (
-            plant.state.p[lane],
-            plant.state.v[lane],
-            plant.state.a[lane],
-        );
+        let PlantState { p, v, a } = plant.state.lane(lane);
         if in_window[k] {
             scores[lane].add_error(reference[k], p);
         }

@@ -101,6 +101,28 @@ pub struct LaneState<const L: usize> {
     pub a: [f64; L],
 }
 
+impl<const L: usize> LaneState<L> {
+    /// The state of lane `i`.
+    #[inline]
+    pub fn lane(&self, i: usize) -> PlantState {
+        PlantState {
+            p: self.p[i],
+            v: self.v[i],
+            a: self.a[i],
+        }
+    }
+}
+
+impl From<PlantState> for LaneState<1> {
+    fn from(s: PlantState) -> Self {
+        LaneState {
+            p: [s.p],
+            v: [s.v],
+            a: [s.a],
+        }
+    }
+}
+
 impl<const L: usize> Default for LaneState<L> {
     fn default() -> Self {
         LaneState {
@@ -339,19 +361,9 @@ impl Plant {
     /// `n` sub-steps under a force held constant (one control period with `n = N`).
     #[inline]
     pub fn advance(&mut self, force: f64, n: u32) {
-        let PlantState { p, v, a } = self.state;
-        self.lane.state = LaneState {
-            p: [p],
-            v: [v],
-            a: [a],
-        };
+        self.lane.state = self.state.into();
         self.lane.advance(&[force], n);
-        let LaneState { p, v, a } = self.lane.state;
-        self.state = PlantState {
-            p: p[0],
-            v: v[0],
-            a: a[0],
-        };
+        self.state = self.lane.state.lane(0);
     }
 }
 
