@@ -9,12 +9,14 @@
 //! in `fuzz/corpus/TARGET/` (for `rs`, the emitter's snapshots in
 //! `codegen/tests/it/emitted/`; checkpoints are built in-process, so they never
 //! go stale) with byte and token mutations drawn from a seeded RNG; any panic
-//! or failed round trip is a finding. Target `differential` draws random trees and
-//! input sequences (`testkit`'s, as the tests draw them) and requires the JIT (single trees, and pairs reading subtrees of R
-//! alone from traces) to match the interpreter bit for bit and the
-//! simplified form to match within rounding, as the simplifier's corpus test
-//! classifies differences. Each target runs for `--seconds` or `--execs`,
-//! whichever ends first; the sequence of inputs depends only on `--seed`.
+//! or failed round trip is a finding. Target `differential` draws random
+//! trees and input sequences with the tests' generators (`testkit`) and
+//! requires the JIT (single trees, and pairs reading subtrees of R alone from
+//! traces) to match the interpreter bit for bit and the simplified form to
+//! match within rounding, as `testkit::classify` (the simplifier corpus
+//! test's classifier) classifies differences. Each target runs for
+//! `--seconds` or `--execs`, whichever ends first; the sequence of inputs
+//! depends only on `--seed`.
 //! With `--exact` the time is only a guard: a target must complete its
 //! `--execs`, so the inputs tried do not depend on the machine's speed
 //! (CI runs this way). Exit code 1 when something was found, 2 when an
