@@ -1,27 +1,26 @@
-//! The servo controller language and its compiler.
+//! The servo controller language and its compilers.
 //!
 //! A controller is an expression tree over the primitives of the paper's
-//! Table 1 ([`tree`]), written as an s-expression ([`sexpr`]) and given its
-//! meaning by the reference [`interp`]reter. Every other back end (the
-//! simplified form, the Cranelift JIT, the emitted Rust) is checked against
-//! the interpreter.
+//! Table 1, written as an s-expression and given its meaning by the
+//! reference interpreter ([`lang`]). Every other back end (the simplified
+//! form of [`simplify`], the Cranelift [`jit`], the emitted Rust of
+//! [`rust`]) is checked against the interpreter. [`compare`] shows two
+//! canonical forms side by side, and [`trace`] computes the subtrees of R
+//! alone a column at a time.
 
-pub mod controller;
-pub mod diff;
-pub mod emit;
-pub mod emit_pid;
-pub mod interp;
+pub mod compare;
 pub mod jit;
-pub mod ops;
-pub mod pretty;
-pub mod read;
-pub mod sexpr;
+pub mod lang;
+pub mod rust;
 pub mod simplify;
 pub mod trace;
-pub mod tree;
 
-pub use controller::Controller;
-pub use interp::Interpreter;
-pub use sexpr::{ParseError, parse, print};
+/// The preamble of every emitted module names `codegen::interp::Interpreter`
+/// as its reference, and emitted text never changes, so that path stays.
+pub use lang::interp;
+
+pub use lang::controller::Controller;
+pub use lang::interp::Interpreter;
+pub use lang::sexpr::{ParseError, parse, print};
+pub use lang::tree::{Node, Signal, Signals, Tree};
 pub use simplify::{Canonical, LinearTerm, simplify};
-pub use tree::{Node, Signal, Signals, Tree};

@@ -12,14 +12,14 @@
 //! of recomputing it in every loop.
 //!
 //! [`reference_trace`] evaluates a subtree a whole column at a time, with
-//! the operations of [`crate::ops`] in the interpreter's operand order, so
+//! the operations of [`crate::lang::ops`] in the interpreter's operand order, so
 //! each value is the interpreter's bit for bit (the tests check it).
 
 use std::collections::HashSet;
 use std::ops::Range;
 
-use crate::ops;
-use crate::tree::{Node, Signal, Tree};
+use crate::lang::ops;
+use crate::lang::tree::{Node, Signal, Tree};
 
 /// The most columns [`reference_trace`] may hold at once for a subtree
 /// [`reference_subtrees`] returns (each is a whole trace, e.g. 80 kB for
@@ -181,16 +181,16 @@ fn map(cycles: usize, operands: &[&Column], f: impl Fn(&[f64]) -> f64) -> Column
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::controller::Controller;
-    use crate::interp::Interpreter;
-    use crate::sexpr::parse;
-    use crate::tree::Signals;
+    use crate::lang::controller::Controller;
+    use crate::lang::interp::Interpreter;
+    use crate::lang::sexpr::parse;
+    use crate::lang::tree::Signals;
 
     fn subtrees(expr: &str) -> Vec<String> {
         let tree = parse(expr).unwrap();
         reference_subtrees(&tree)
             .into_iter()
-            .map(|r| crate::sexpr::print(&tree.subtree_tree(r.start)))
+            .map(|r| crate::lang::sexpr::print(&tree.subtree_tree(r.start)))
             .collect()
     }
 

@@ -1,9 +1,9 @@
 //! The canonical diff: equality, the linear table and the nonlinear unified diff.
 
-use codegen::diff::diff;
+use codegen::compare::diff::diff;
+use codegen::lang::tree::Signal;
 use codegen::parse;
 use codegen::simplify::{Canonical, LinearTerm};
-use codegen::tree::Signal;
 use expect_test::expect;
 
 fn term(signal: Signal, delay: u32, coef: f64) -> LinearTerm {

@@ -6,7 +6,7 @@
 //! The modules are also the emitter's snapshots: a change in the emitter
 //! shows up in review as a diff of these files.
 
-use codegen::emit::{EmitOptions, Provenance, emit};
+use codegen::rust::emit::{EmitOptions, Provenance, emit};
 use codegen::{Interpreter, Signals, Tree, parse};
 use expect_test::{ExpectFile, expect_file};
 use rand::{RngExt, SeedableRng};
@@ -119,7 +119,7 @@ fn emitted_files_are_fresh() {
 fn emitted_files_read_back_to_their_trees() {
     for fixture in fixtures() {
         let text = emit(&tree(&fixture), &options(&fixture)).unwrap();
-        let module = codegen::read::read_module(&text).unwrap();
+        let module = codegen::rust::read::read_module(&text).unwrap();
         assert_eq!(module.tree, tree(&fixture), "{}", fixture.name);
         assert_eq!((module.control_min, module.control_max), (-10.0, 10.0));
     }

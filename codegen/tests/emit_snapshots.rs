@@ -2,8 +2,8 @@
 //! `tests/emitted/`: constant spelling, the body of `step` for edge-case
 //! trees, the preamble, and errors. Bless with `UPDATE_EXPECT=1`.
 
-use codegen::emit::{EmitError, EmitOptions, Provenance, emit};
 use codegen::parse;
+use codegen::rust::emit::{EmitError, EmitOptions, Provenance, emit};
 use expect_test::{Expect, expect};
 
 fn options() -> EmitOptions {

@@ -1,9 +1,9 @@
 //! The reader rejects text outside the emitted subset, and its message names
 //! the construct and the line where it is.
 
-use codegen::emit::{EmitOptions, Provenance, emit};
 use codegen::parse;
-use codegen::read::{ReadError, read_module};
+use codegen::rust::emit::{EmitOptions, Provenance, emit};
+use codegen::rust::read::{ReadError, read_module};
 
 /// A module using every kind of statement: arithmetic, `I`, a delay, `sin`,
 /// protected division and `C`.

@@ -4,8 +4,8 @@
 
 use std::time::Instant;
 
-use codegen::emit::{EmitOptions, Provenance, emit};
-use codegen::read::read_module;
+use codegen::rust::emit::{EmitOptions, Provenance, emit};
+use codegen::rust::read::read_module;
 use codegen::{Node, Signal, Tree};
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;

@@ -34,8 +34,8 @@ use clap::Parser;
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use codegen::emit::{EmitOptions, Provenance, emit};
 use codegen::jit::{JitBatch, PairBatch};
+use codegen::rust::emit::{EmitOptions, Provenance, emit};
 use codegen::{Node, Tree};
 use gp::config::RunConfig;
 use gp::engine::{Engine, Evaluator, NoObserver};
@@ -339,7 +339,7 @@ fn checkpoint(input: &[u8]) -> Result<(), String> {
 
 fn rs(input: &[u8]) -> Result<(), String> {
     let text = String::from_utf8_lossy(input);
-    if let Ok(m) = codegen::read::read_module(&text) {
+    if let Ok(m) = codegen::rust::read::read_module(&text) {
         let options = EmitOptions {
             name: "fuzz".into(),
             control_min: m.control_min,
@@ -347,7 +347,8 @@ fn rs(input: &[u8]) -> Result<(), String> {
             provenance: Provenance::default(),
         };
         let emitted = emit(&m.tree, &options).map_err(|e| format!("cannot re-emit: {e}"))?;
-        let back = codegen::read::read_module(&emitted).map_err(|e| format!("re-read: {e}"))?;
+        let back =
+            codegen::rust::read::read_module(&emitted).map_err(|e| format!("re-read: {e}"))?;
         if back.tree != m.tree {
             return Err("emit/read changed the tree".into());
         }

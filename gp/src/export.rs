@@ -10,8 +10,8 @@
 use serde::{Deserialize, Serialize};
 
 use codegen::Tree;
-use codegen::emit::{EmitOptions, Provenance, emit};
-use codegen::emit_pid::{PidModule, emit_pid};
+use codegen::rust::emit::{EmitOptions, Provenance, emit};
+use codegen::rust::emit_pid::{PidModule, emit_pid};
 
 use crate::config::RunConfig;
 use crate::params::PlantParams;
@@ -37,7 +37,7 @@ pub enum ExportError {
     #[error("controller `{name}`: {source}")]
     Emit {
         name: String,
-        source: codegen::emit::EmitError,
+        source: codegen::rust::emit::EmitError,
     },
     /// Two entries share a name.
     #[error("two controllers are named `{0}`")]
@@ -53,7 +53,7 @@ pub fn champion_module(
     name: &str,
     plant: &PlantParams,
     record: Option<&RunRecord>,
-) -> Result<String, codegen::emit::EmitError> {
+) -> Result<String, codegen::rust::emit::EmitError> {
     let provenance = record.map(|r| Origin {
         configuration: r.config.name.clone(),
         seed: r.seed,
@@ -76,7 +76,7 @@ fn module_with_origin(
     name: &str,
     plant: &PlantParams,
     origin: Option<&Origin>,
-) -> Result<String, codegen::emit::EmitError> {
+) -> Result<String, codegen::rust::emit::EmitError> {
     let canon = codegen::simplify(tree);
     let provenance = Provenance {
         configuration: origin.map(|o| o.configuration.clone()),

@@ -45,7 +45,7 @@ use cranelift_codegen::ir::{FuncRef, Function, InstBuilder, MemFlagsData, Value,
 use cranelift_codegen::isa::TargetFrontendConfig;
 use cranelift_frontend::{FunctionBuilder, FunctionBuilderContext};
 
-use crate::tree::{Node, Signal, Tree, same_nodes};
+use crate::lang::tree::{Node, Signal, Tree, same_nodes};
 
 /// Bytes per f64 slot in the input and state buffers.
 const SLOT_BYTES: usize = std::mem::size_of::<f64>();

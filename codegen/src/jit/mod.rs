@@ -46,9 +46,9 @@ use cranelift_frontend::FunctionBuilderContext;
 use cranelift_jit::{JITBuilder, JITModule};
 use cranelift_module::{Linkage, Module, ModuleError, default_libcall_names};
 
-use crate::controller::Controller;
-use crate::ops;
-use crate::tree::{Signals, Tree};
+use crate::lang::controller::Controller;
+use crate::lang::ops;
+use crate::lang::tree::{Signals, Tree};
 
 /// The symbol under which compiled code imports [`ops::sin_extern`].
 const SIN_SYMBOL: &str = "servogp_sin_extern";

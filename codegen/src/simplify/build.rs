@@ -15,7 +15,7 @@ use std::collections::HashMap;
 
 use super::dag::{Dag, Id};
 use super::form::{Form, Term};
-use crate::tree::Node;
+use crate::lang::tree::Node;
 
 /// One summand of a level, before signs and factoring.
 #[derive(Clone, Copy, Debug)]

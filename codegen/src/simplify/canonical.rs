@@ -10,8 +10,8 @@ use std::fmt::Write as _;
 
 use super::form_of;
 use super::rules::Simplifier;
-use crate::sexpr::{format_constant, print};
-use crate::tree::{Signal, Tree};
+use crate::lang::sexpr::{format_constant, print};
+use crate::lang::tree::{Signal, Tree};
 
 /// One linear term `coef · z^-delay signal`.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]

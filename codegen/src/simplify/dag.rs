@@ -13,7 +13,7 @@ use std::cmp::Ordering;
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
 
-use crate::tree::{Node, Tree};
+use crate::lang::tree::{Node, Tree};
 
 /// The index of a DAG node.
 pub(crate) type Id = u32;

@@ -14,7 +14,7 @@ use std::collections::BTreeMap;
 use std::collections::btree_map::Entry;
 
 use super::dag::Id;
-use crate::tree::Signal;
+use crate::lang::tree::Signal;
 
 /// One term of a form, with its actual delay and coefficient.
 #[derive(Clone, Copy, Debug, PartialEq)]

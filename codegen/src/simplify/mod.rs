@@ -24,7 +24,7 @@ mod rules;
 
 pub use canonical::{Canonical, LinearTerm};
 
-use crate::tree::Tree;
+use crate::lang::tree::Tree;
 use form::{Form, Term};
 use rules::Simplifier;
 

@@ -4,7 +4,7 @@
 //! [`Form`]s (the interpreter's evaluation order), so nesting depth costs
 //! heap, never call stack. Each node combines its children's forms:
 //!
-//! - constants fold with [`crate::ops`], bit-identical to the interpreter;
+//! - constants fold with [`crate::lang::ops`], bit-identical to the interpreter;
 //! - `+`, `-` and multiplication or division by a constant stay linear and
 //!   collect like terms (`R − R → 0`, `(S V) + (S V) → 2·(S V)`);
 //! - `U` shifts every delay by one, turning the constant into a delayed step;
@@ -20,8 +20,8 @@
 use super::build::build;
 use super::dag::{Dag, Id};
 use super::form::{Form, Term};
-use crate::ops;
-use crate::tree::{Node, Tree};
+use crate::lang::ops;
+use crate::lang::tree::{Node, Tree};
 
 /// The simplifier's state: the DAG and the id of the step core `1`.
 #[derive(Debug)]

@@ -4,9 +4,9 @@
 use expect_test::expect;
 
 use super::simplify;
-use crate::interp::Interpreter;
-use crate::sexpr::parse;
-use crate::tree::{Node, Signal, Signals, Tree};
+use crate::lang::interp::Interpreter;
+use crate::lang::sexpr::parse;
+use crate::lang::tree::{Node, Signal, Signals, Tree};
 
 fn canon(src: &str) -> super::Canonical {
     simplify(&parse(src).expect("test expression parses"))

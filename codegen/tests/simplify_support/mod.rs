@@ -45,7 +45,7 @@ pub fn non_finite_so_far(tree: &Tree, trace: &[Signals]) -> Vec<bool> {
                 Node::Input(sig) => s.get(sig),
                 Node::Sin => {
                     let a = stack.pop().expect("operand");
-                    codegen::ops::sin(a)
+                    codegen::lang::ops::sin(a)
                 }
                 Node::Delay => {
                     slot -= 1;
@@ -56,7 +56,7 @@ pub fn non_finite_so_far(tree: &Tree, trace: &[Signals]) -> Vec<bool> {
                     let a = stack.pop().expect("operand");
                     let b = stack.pop().expect("operand");
                     let c = stack.pop().expect("operand");
-                    codegen::ops::if_positive(a, b, c)
+                    codegen::lang::ops::if_positive(a, b, c)
                 }
                 op => {
                     let a = stack.pop().expect("operand");
@@ -65,7 +65,7 @@ pub fn non_finite_so_far(tree: &Tree, trace: &[Signals]) -> Vec<bool> {
                         Node::Add => a + b,
                         Node::Sub => a - b,
                         Node::Mul => a * b,
-                        _ => codegen::ops::div(a, b),
+                        _ => codegen::lang::ops::div(a, b),
                     }
                 }
             };

@@ -27,7 +27,7 @@ pub fn run(a: DiffArgs) -> anyhow::Result<ExitCode> {
         codegen::simplify(&left.tree),
         codegen::simplify(&right.tree),
     );
-    let d = codegen::diff::diff(&ca, &cb, &left.label, &right.label);
+    let d = codegen::compare::diff::diff(&ca, &cb, &left.label, &right.label);
     if a.json {
         let terms: Vec<_> = d
             .terms

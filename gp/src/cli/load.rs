@@ -34,7 +34,7 @@ pub fn load(spec: &str) -> anyhow::Result<Loaded> {
         let text = std::fs::read_to_string(path)
             .with_context(|| format!("cannot read {}", path.display()))?;
         let tree = if path.extension().is_some_and(|e| e == "rs") {
-            codegen::read::read_module(&text)
+            codegen::rust::read::read_module(&text)
                 .with_context(|| path.display().to_string())?
                 .tree
         } else {

@@ -4,17 +4,17 @@
 //! agree up to a coefficient or a small nonlinear term; this is what
 //! `servogp diff` shows. The linear parts are compared term by term in a
 //! table (coefficient of each side and B − A), the nonlinear parts as a
-//! unified diff of their one-node-per-line outlines ([`crate::pretty`]).
+//! unified diff of their one-node-per-line outlines ([`crate::compare::pretty`]).
 
 use std::collections::BTreeMap;
 use std::fmt;
 
 use similar::TextDiff;
 
-use crate::pretty::pretty;
-use crate::sexpr::format_constant;
+use crate::compare::pretty::pretty;
+use crate::lang::sexpr::format_constant;
+use crate::lang::tree::Signal;
 use crate::simplify::{Canonical, LinearTerm};
-use crate::tree::Signal;
 
 /// One row of the linear table: a term `coef · z^-delay signal` and its
 /// coefficient on each side (`None` where the side has no such term).

@@ -1,5 +1,5 @@
 //! The reader of emitted modules: recovers the expression tree from the Rust
-//! text written by [`crate::emit`].
+//! text written by [`crate::rust::emit`].
 //!
 //! A committed controller file is the artefact people review and compile; the
 //! reader closes the loop so tools can check it (`read_module(emit(t)) == t`),
@@ -17,8 +17,8 @@ use quote::{ToTokens, quote};
 use syn::spanned::Spanned;
 use syn::{BinOp, Expr, FnArg, ImplItem, Item, Lit, Pat, Stmt, UnOp};
 
-use crate::emit;
-use crate::tree::{Node, Signal, Tree};
+use crate::lang::tree::{Node, Signal, Tree};
+use crate::rust::emit;
 
 /// An emitted module read back.
 #[derive(Clone, Debug, PartialEq)]

@@ -8,7 +8,7 @@
 //! order, so it computes bit-identical values and any tree size works without
 //! nesting. The text goes `quote!` → `syn::File` → `prettyplease::unparse`,
 //! so the output depends only on locked crate versions, never on rustfmt.
-//! [`crate::read`] reads such a module back into the tree.
+//! [`crate::rust::read`] reads such a module back into the tree.
 
 use std::collections::HashMap;
 use std::str::FromStr;
@@ -16,8 +16,8 @@ use std::str::FromStr;
 use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::{format_ident, quote};
 
-use crate::sexpr::{format_constant, print};
-use crate::tree::{Node, Signal, Tree};
+use crate::lang::sexpr::{format_constant, print};
+use crate::lang::tree::{Node, Signal, Tree};
 
 /// Where an emitted controller came from; every field is optional except the
 /// tool, and absent fields are left out of the preamble.
@@ -625,7 +625,7 @@ mod tests {
 
     #[test]
     fn bad_names_and_limits_are_errors() {
-        let tree = crate::sexpr::parse("R").unwrap();
+        let tree = crate::lang::sexpr::parse("R").unwrap();
         assert!(matches!(
             emit(&tree, &options("", -1.0, 1.0)),
             Err(EmitError::InvalidName { .. })

@@ -1,7 +1,7 @@
 //! A multi-line outline of a tree: one node per line, indented by depth.
 //!
 //! The one-line s-expression is hard to compare by eye and a line diff of it
-//! is useless; with one node per line a unified diff (see [`crate::diff`])
+//! is useless; with one node per line a unified diff (see [`crate::compare::diff`])
 //! points at the changed subtree. The printer is iterative, so any depth
 //! works; past [`MAX_INDENT_LEVELS`] levels the indentation stops growing and
 //! the depth is written as a number instead, so the output stays linear in
@@ -9,8 +9,8 @@
 
 use std::fmt::Write as _;
 
-use crate::sexpr::format_constant;
-use crate::tree::{Node, Tree};
+use crate::lang::sexpr::format_constant;
+use crate::lang::tree::{Node, Tree};
 
 /// Indentation grows two spaces per level up to this depth.
 pub const MAX_INDENT_LEVELS: usize = 32;
@@ -65,7 +65,7 @@ pub fn pretty(tree: &Tree) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sexpr::parse;
+    use crate::lang::sexpr::parse;
 
     #[test]
     fn one_node_per_line_indented_by_depth() {
@@ -79,7 +79,7 @@ mod tests {
     #[test]
     fn deep_trees_stay_linear() {
         let mut nodes = vec![Node::Sin; 100_000];
-        nodes.push(Node::Input(crate::tree::Signal::V));
+        nodes.push(Node::Input(crate::lang::tree::Signal::V));
         let text = pretty(&Tree::from_prefix(nodes).unwrap());
         assert_eq!(text.lines().count(), 100_001);
         assert!(text.ends_with("[depth 100000] V\n"));

@@ -9,7 +9,7 @@
 
 use quote::quote;
 
-use crate::emit::{
+use crate::rust::emit::{
     EmitError, check_limits, check_name, constant_tokens, doc_line, format_fitness, separate_items,
 };
 

@@ -5,9 +5,9 @@
 //! every cycle and is exactly z⁻¹ (0 at k = 0). The JIT, the simplified form
 //! and the emitted Rust are all checked against this implementation.
 
-use crate::controller::Controller;
-use crate::ops;
-use crate::tree::{Node, Signal, Signals, Tree};
+use crate::lang::controller::Controller;
+use crate::lang::ops;
+use crate::lang::tree::{Node, Signal, Signals, Tree};
 
 /// One postfix instruction.
 #[derive(Clone, Copy, Debug)]
@@ -135,7 +135,7 @@ impl Controller for Interpreter {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sexpr::parse;
+    use crate::lang::sexpr::parse;
 
     fn run(expr: &str, inputs: &[Signals]) -> Vec<f64> {
         let mut it = Interpreter::new(&parse(expr).unwrap());

@@ -8,7 +8,7 @@
 
 use std::fmt::Write as _;
 
-use crate::tree::{Node, Signal, Tree};
+use crate::lang::tree::{Node, Signal, Tree};
 
 /// Where in the input an error was found (1-based line and column, 0-based byte offset).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

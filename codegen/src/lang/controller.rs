@@ -1,6 +1,6 @@
 //! The one interface every controller implementation offers to the closed loop.
 
-use crate::tree::Signals;
+use crate::lang::tree::Signals;
 
 /// A discrete-time controller run once per control cycle.
 ///
