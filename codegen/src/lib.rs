@@ -5,15 +5,15 @@
 //! reference interpreter ([`lang`]). Every other back end (the simplified
 //! form of [`simplify`], the Cranelift [`jit`], the emitted Rust of
 //! [`rust`]) is checked against the interpreter. [`compare`] shows two
-//! canonical forms side by side, and [`trace`] computes the subtrees of R
-//! alone a column at a time.
+//! canonical forms side by side, and [`open_loop`] computes the subtrees
+//! that do not depend on the feedback a column at a time.
 
 pub mod compare;
 pub mod jit;
 pub mod lang;
+pub mod open_loop;
 pub mod rust;
 pub mod simplify;
-pub mod trace;
 
 /// The preamble of every emitted module names `codegen::interp::Interpreter`
 /// as its reference, and emitted text never changes, so that path stays.

@@ -6,7 +6,7 @@
 mod jit_support;
 
 use codegen::jit::PairBatch;
-use codegen::trace::distinct_reference_subtrees;
+use codegen::open_loop::distinct_open_loop_subtrees;
 use codegen::{Signals, Tree};
 use jit_support::{TestRng, assert_pair_matches, mostly_reference, random_trace, random_tree};
 use rand::{RngExt, SeedableRng};
@@ -55,11 +55,11 @@ fn traced_subtrees_match_interpreter() {
         let a = mostly_reference(&mut rng, &a, 0.7);
         let b = partner(&mut rng, &a, 80);
         let b = mostly_reference(&mut rng, &b, 0.7);
-        let traced = distinct_reference_subtrees(&[&a, &b]);
+        let traced = distinct_open_loop_subtrees(&[&a, &b]);
         traced_total += traced.len();
         let traced_refs: Vec<&Tree> = traced.iter().collect();
-        let batch = PairBatch::compile_traced(&[[&a, &b]], &traced_refs).unwrap();
-        assert_eq!(batch.trace_count(), traced.len());
+        let batch = PairBatch::compile_reading_open_loop(&[[&a, &b]], &traced_refs).unwrap();
+        assert_eq!(batch.open_loop_count(), traced.len());
         let mut traces = [random_trace(&mut rng, 30), random_trace(&mut rng, 30)];
         let [first, second] = &mut traces;
         for (s0, s1) in first.iter().zip(second.iter_mut()) {
@@ -75,7 +75,7 @@ fn traced_subtrees_match_interpreter() {
 fn a_short_trace_row_is_refused() {
     let a = codegen::parse("(+ (S R) P)").unwrap();
     let traced = codegen::parse("(S R)").unwrap();
-    let batch = PairBatch::compile_traced(&[[&a, &a]], &[&traced]).unwrap();
+    let batch = PairBatch::compile_reading_open_loop(&[[&a, &a]], &[&traced]).unwrap();
     let signals = Signals::default();
     batch.controller(0).step([&signals, &signals], &[]);
 }
@@ -138,7 +138,7 @@ fn traced_values_come_from_the_row() {
     let a = codegen::parse("(+ (S R) P)").unwrap();
     let b = codegen::parse("(* (S R) (U (S R)))").unwrap();
     let traced = codegen::parse("(S R)").unwrap();
-    let batch = PairBatch::compile_traced(&[[&a, &b]], &[&traced]).unwrap();
+    let batch = PairBatch::compile_reading_open_loop(&[[&a, &b]], &[&traced]).unwrap();
     let mut pair = batch.controller(0);
     let signals = Signals {
         p: 2.0,

@@ -401,9 +401,9 @@ fn differential_pair(
     corners: Vec<codegen::Signals>,
 ) -> Result<(), String> {
     let partner = jit_support::mostly_reference(rng, tree, 0.7);
-    let traced = codegen::trace::distinct_reference_subtrees(&[tree, &partner]);
+    let traced = codegen::open_loop::distinct_open_loop_subtrees(&[tree, &partner]);
     let traced_refs: Vec<&Tree> = traced.iter().collect();
-    let pairs = PairBatch::compile_traced(&[[tree, &partner]], &traced_refs)
+    let pairs = PairBatch::compile_reading_open_loop(&[[tree, &partner]], &traced_refs)
         .map_err(|e| format!("pair JIT refused {tree} with {partner}: {e}"))?;
     let mut loops = [corners, jit_support::random_trace(rng, 48)];
     let [first, second] = &mut loops;

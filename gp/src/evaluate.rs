@@ -357,7 +357,7 @@ fn simulate_chunk(scn: &Scenario, trees: &[&Tree], store: &TraceStore) -> Vec<Ou
         .collect();
     let pairs: Vec<[&Tree; 2]> = lanes.iter().map(|&[i, j]| [trees[i], trees[j]]).collect();
     let traces = ChunkTraces::of(trees, store);
-    match PairBatch::compile_traced(&pairs, &traces.subtrees()) {
+    match PairBatch::compile_reading_open_loop(&pairs, &traces.subtrees()) {
         Ok(batch) => {
             let mut group = PairedLanes {
                 pairs: (0..batch.len()).map(|p| batch.controller(p)).collect(),

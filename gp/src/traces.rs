@@ -1,7 +1,7 @@
 //! Reference traces for the fast path: what every loop of a chunk shares.
 //!
 //! All the loops of one evaluation run on the same trajectory, so a subtree
-//! of R alone (see [`codegen::trace`]) has, at cycle k, the same value in
+//! of R alone (an open-loop subtree, see [`codegen::open_loop`]) has, at cycle k, the same value in
 //! every loop. A chunk's pair functions are compiled to read such subtrees
 //! from a table with one row per cycle ([`ChunkTraces`]) instead of
 //! computing them in each loop; a [`TraceStore`] keeps the traces across
@@ -11,7 +11,7 @@
 use std::sync::{Arc, Mutex};
 
 use codegen::Tree;
-use codegen::trace::{distinct_reference_subtrees, reference_trace};
+use codegen::open_loop::{distinct_open_loop_subtrees, open_loop_column};
 
 use crate::cache::{BoundedCache, TreeKey};
 use crate::sim::Scenario;
@@ -57,7 +57,7 @@ impl TraceStore {
     fn trace(&self, key: &TreeKey, subtree: &Tree) -> Arc<[f64]> {
         let held = self.lock().get(key);
         held.unwrap_or_else(|| {
-            let trace: Arc<[f64]> = reference_trace(subtree, &self.reference).into();
+            let trace: Arc<[f64]> = open_loop_column(subtree, &self.reference).into();
             self.lock().insert(key.clone(), trace.clone());
             trace
         })
@@ -81,7 +81,7 @@ impl ChunkTraces {
     /// [`MAX_CHUNK_TRACES`]), with its trace over the store's scenario (from
     /// `store` where it holds it).
     pub fn of(trees: &[&Tree], store: &TraceStore) -> ChunkTraces {
-        let mut subtrees = distinct_reference_subtrees(trees);
+        let mut subtrees = distinct_open_loop_subtrees(trees);
         subtrees.truncate(MAX_CHUNK_TRACES);
         let columns: Vec<Arc<[f64]>> = subtrees
             .iter()

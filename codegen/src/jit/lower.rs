@@ -50,7 +50,7 @@ use crate::lang::tree::{Node, Signal, Tree, same_nodes};
 /// Bytes per f64 slot in the input and state buffers.
 const SLOT_BYTES: usize = std::mem::size_of::<f64>();
 
-/// The largest number of delay slots (or trace-row entries) whose byte
+/// The largest number of delay slots (or open-loop-row entries) whose byte
 /// offsets fit Cranelift's 32-bit load/store offsets.
 pub(super) const MAX_DELAY_SLOTS: usize = i32::MAX as usize / SLOT_BYTES;
 
@@ -107,44 +107,45 @@ struct Layout {
     has_delay: Vec<bool>,
     /// Whether each subtree holds an `S` node (a call) that is emitted.
     has_sin: Vec<bool>,
-    /// The reference trace each node's subtree is read from, if any ([`NOT_TRACED`] otherwise).
-    trace: Vec<u32>,
+    /// The open-loop-row entry each node's subtree is read from, if any
+    /// ([`COMPUTED`] otherwise).
+    open_loop: Vec<u32>,
 }
 
-/// [`Layout::trace`] of a node computed in the function itself.
-const NOT_TRACED: u32 = u32::MAX;
+/// [`Layout::open_loop`] of a node computed in the function itself.
+const COMPUTED: u32 = u32::MAX;
 
-/// The subtrees a pair function reads from its trace row instead of
-/// computing them: trace j is `trees[j]`, found by structural hash.
-pub(super) struct Traced<'a> {
+/// The open-loop subtrees a pair function reads from its open-loop row
+/// instead of computing them: entry j is `trees[j]`, found by structural hash.
+pub(super) struct OpenLoopSubtrees<'a> {
     trees: &'a [&'a Tree],
     by_hash: ByHash<Vec<u32>>,
 }
 
-impl<'a> Traced<'a> {
-    /// No traces: everything is computed.
-    pub(super) fn none() -> Traced<'static> {
-        Traced {
+impl<'a> OpenLoopSubtrees<'a> {
+    /// None: everything is computed.
+    pub(super) fn none() -> OpenLoopSubtrees<'static> {
+        OpenLoopSubtrees {
             trees: &[],
             by_hash: ByHash::default(),
         }
     }
 
-    pub(super) fn new(trees: &'a [&'a Tree]) -> Traced<'a> {
+    pub(super) fn new(trees: &'a [&'a Tree]) -> OpenLoopSubtrees<'a> {
         let mut by_hash: ByHash<Vec<u32>> = ByHash::default();
         for (j, tree) in trees.iter().enumerate() {
-            let hash = Layout::new(tree.nodes(), &Traced::none()).hash[0];
+            let hash = Layout::new(tree.nodes(), &OpenLoopSubtrees::none()).hash[0];
             by_hash.entry(hash).or_default().push(j as u32);
         }
-        Traced { trees, by_hash }
+        OpenLoopSubtrees { trees, by_hash }
     }
 
-    /// Number of traces (the length of the row the function may read).
+    /// Number of open-loop subtrees (the length of the row the function may read).
     pub(super) fn len(&self) -> usize {
         self.trees.len()
     }
 
-    /// The trace identical to the subtree `nodes[range]` (structural hash `hash`), if any.
+    /// The entry identical to the subtree `nodes[range]` (structural hash `hash`), if any.
     fn find(&self, nodes: &[Node], range: std::ops::Range<usize>, hash: u64) -> Option<u32> {
         let subtree = &nodes[range];
         self.by_hash
@@ -156,9 +157,9 @@ impl<'a> Traced<'a> {
 }
 
 impl Layout {
-    /// The layout of `nodes`; a subtree found in `traced` counts as a leaf
+    /// The layout of `nodes`; a subtree found in `open_loop` counts as a leaf
     /// that needs no register and calls nothing.
-    fn new(nodes: &[Node], traced: &Traced<'_>) -> Layout {
+    fn new(nodes: &[Node], open_loop: &OpenLoopSubtrees<'_>) -> Layout {
         let n = nodes.len();
         let mut end = vec![0u32; n];
         let mut need = vec![0u32; n];
@@ -176,7 +177,7 @@ impl Layout {
         let mut hash = vec![0u64; n];
         let mut has_delay = vec![false; n];
         let mut has_sin = vec![false; n];
-        let mut trace = vec![NOT_TRACED; n];
+        let mut read_from_row = vec![COMPUTED; n];
         for i in (0..n).rev() {
             let arity = nodes[i].arity();
             let mut child_needs = [0u32; 3];
@@ -200,14 +201,14 @@ impl Layout {
                 end[last_child as usize]
             };
             if arity > 0 {
-                trace[i] = traced
+                read_from_row[i] = open_loop
                     .find(nodes, i..end[i] as usize, h)
-                    .unwrap_or(NOT_TRACED);
+                    .unwrap_or(COMPUTED);
             }
-            has_sin[i] = sin && trace[i] == NOT_TRACED;
+            has_sin[i] = sin && read_from_row[i] == COMPUTED;
             need[i] = match nodes[i] {
-                // Constants, inputs and traces occupy no register of their own.
-                _ if trace[i] != NOT_TRACED => 0,
+                // Constants, inputs and open-loop values occupy no register of their own.
+                _ if read_from_row[i] != COMPUTED => 0,
                 Node::Const(_) | Node::Input(_) => 0,
                 _ => {
                     let needs = &mut child_needs[..arity];
@@ -230,7 +231,7 @@ impl Layout {
             hash,
             has_delay,
             has_sin,
-            trace,
+            open_loop: read_from_row,
         }
     }
 
@@ -307,7 +308,7 @@ pub(super) fn lower_tree(
 ) {
     lower_forest(
         &[tree],
-        &Traced::none(),
+        &OpenLoopSubtrees::none(),
         Width::Scalar,
         func,
         builder_context,
@@ -329,12 +330,12 @@ pub(super) fn lower_tree(
 /// more than the scalar operation and has no effect, because a node's only
 /// effect is on its own delay slot.
 ///
-/// A subtree identical to trace j of `traced` is not computed: its value
-/// for this cycle is `traces[j]` (the fourth parameter), the same on both
+/// A subtree identical to entry j of `open_loop` is not computed: its value
+/// for this cycle is `open_loop_row[j]` (the fourth parameter), the same on both
 /// lanes.
 pub(super) fn lower_pair(
     trees: [&Tree; 2],
-    traced: &Traced<'_>,
+    open_loop: &OpenLoopSubtrees<'_>,
     func: &mut Function,
     builder_context: &mut FunctionBuilderContext,
     sin: FuncRef,
@@ -342,7 +343,7 @@ pub(super) fn lower_pair(
 ) {
     lower_forest(
         &trees,
-        traced,
+        open_loop,
         Width::Pair,
         func,
         builder_context,
@@ -363,7 +364,7 @@ fn signals_used(trees: &[&Tree]) -> Vec<Signal> {
 /// [`Width::Pair`]) into `func`.
 fn lower_forest(
     trees: &[&Tree],
-    traced: &Traced<'_>,
+    open_loop: &OpenLoopSubtrees<'_>,
     width: Width,
     func: &mut Function,
     builder_context: &mut FunctionBuilderContext,
@@ -378,7 +379,7 @@ fn lower_forest(
         nodes.extend_from_slice(tree.nodes());
     }
     let nodes = &nodes[..];
-    let layout = Layout::new(nodes, traced);
+    let layout = Layout::new(nodes, open_loop);
     let (value_type, bits_type, slot_bytes) = match width {
         Width::Scalar => (types::F64, types::I64, SLOT_BYTES),
         Width::Pair => (types::F64X2, types::I64X2, 2 * SLOT_BYTES),
@@ -397,13 +398,13 @@ fn lower_forest(
         b.ins().bitcast(value_type, MemFlagsData::new(), bits)
     };
 
-    // A traced subtree's value: the scalar of this cycle's trace row, on both lanes.
-    let trace_value = |b: &mut FunctionBuilder, i: usize| {
-        let j = layout.trace[i];
-        (j != NOT_TRACED).then(|| {
-            let traces_ptr = b.block_params(entry)[3];
+    // An open-loop subtree's value: the scalar of this cycle's open-loop row, on both lanes.
+    let open_loop_value = |b: &mut FunctionBuilder, i: usize| {
+        let j = layout.open_loop[i];
+        (j != COMPUTED).then(|| {
+            let open_loop_ptr = b.block_params(entry)[3];
             let offset = (j as usize * SLOT_BYTES) as i32;
-            let bits = b.ins().load(types::I64, flags, traces_ptr, offset);
+            let bits = b.ins().load(types::I64, flags, open_loop_ptr, offset);
             let x = b.ins().bitcast(types::F64, MemFlagsData::new(), bits);
             Operand::Value(b.ins().splat(types::F64X2, x))
         })
@@ -463,7 +464,7 @@ fn lower_forest(
         });
     };
     // Sets the value of subtree i without emitting it, if it can: that of an
-    // identical subtree already emitted (where allowed), or its trace.
+    // identical subtree already emitted (where allowed), or its open-loop value.
     let known =
         |b: &mut FunctionBuilder, results: &mut [Operand], emitted: &ByHash<Vec<u32>>, i: usize| {
             let earlier = reusable(i)
@@ -471,7 +472,7 @@ fn lower_forest(
                 .flatten();
             let value = match earlier {
                 Some(m) => Some(results[m]),
-                None => trace_value(b, i),
+                None => open_loop_value(b, i),
             };
             if let Some(value) = value {
                 results[i] = value;

@@ -78,9 +78,10 @@ pub enum JitError {
         delays: usize,
         limit: usize,
     },
-    /// More traced subtrees than 32-bit trace-row offsets can address.
+    /// More open-loop subtrees than 32-bit open-loop-row offsets can address
+    /// (the message predates the name and stays as it is).
     #[error("{count} traced subtrees, more than the JIT limit of {limit}")]
-    TooManyTraces { count: usize, limit: usize },
+    TooManyOpenLoopSubtrees { count: usize, limit: usize },
     /// Cranelift failed to compile tree `index` (e.g. the code is too large).
     #[error("Cranelift failed to compile tree {index} of the batch: {message}")]
     Compile { index: usize, message: String },
@@ -238,9 +239,9 @@ pub fn disassemble_pair(trees: [&Tree; 2], options: &JitOptions) -> Result<Strin
 }
 
 /// Cranelift's listing of the machine code of one unit.
-fn listing(unit: Unit<'_>, traced: &[&Tree], options: &JitOptions) -> Result<String, JitError> {
+fn listing(unit: Unit<'_>, open_loop: &[&Tree], options: &JitOptions) -> Result<String, JitError> {
     let mut listing = String::new();
-    compile_units(&[unit], traced, options, true, |_, ctx| {
+    compile_units(&[unit], open_loop, options, true, |_, ctx| {
         if let Some(text) = ctx.compiled_code().and_then(|c| c.vcode.as_ref()) {
             listing.push_str(text);
         }
@@ -338,12 +339,12 @@ impl Controller for JitController<'_> {
 /// internal: two values per `U` node of the pair, with a `U` subtree that
 /// occurs twice using only the first one's slot.
 ///
-/// Compiled with [`PairBatch::compile_traced`], the functions do not compute
-/// the given subtrees of R alone (see [`crate::trace`]) but read their
-/// values for the cycle from a *trace row* passed to each step.
+/// Compiled with [`PairBatch::compile_reading_open_loop`], the functions do
+/// not compute the given open-loop subtrees (see [`crate::open_loop`]) but
+/// read their values for the cycle from an *open-loop row* passed to each step.
 pub struct PairBatch {
     code: native::NativeCode,
-    traces: usize,
+    open_loop_len: usize,
 }
 
 impl fmt::Debug for PairBatch {
@@ -359,35 +360,40 @@ impl PairBatch {
     /// The limits of [`JitOptions`] apply to a pair as a whole: an error's
     /// `index` is the pair's, and its node and delay counts are the pair's sums.
     pub fn compile(pairs: &[[&Tree; 2]]) -> Result<PairBatch, JitError> {
-        PairBatch::compile_traced(pairs, &[])
+        PairBatch::compile_reading_open_loop(pairs, &[])
     }
 
     /// Like [`PairBatch::compile`], with every subtree identical to
-    /// `traced[j]` read from entry j of the step's trace row instead of
-    /// computed. `traced[j]` must read no signal but R (as
-    /// [`crate::trace::reference_subtrees`] finds them), and the row of cycle k
-    /// must hold [`crate::trace::reference_trace`]`(traced[j], …)[k]` at j for
+    /// `open_loop[j]` read from entry j of the step's open-loop row instead
+    /// of computed. `open_loop[j]` must read no signal but R (as
+    /// [`crate::open_loop::open_loop_subtrees`] finds them), and the row of
+    /// cycle k must hold
+    /// [`crate::open_loop::open_loop_column`]`(open_loop[j], …)[k]` at j for
     /// the outputs to be the interpreter's.
-    pub fn compile_traced(pairs: &[[&Tree; 2]], traced: &[&Tree]) -> Result<PairBatch, JitError> {
+    pub fn compile_reading_open_loop(
+        pairs: &[[&Tree; 2]],
+        open_loop: &[&Tree],
+    ) -> Result<PairBatch, JitError> {
         let limit = lower::MAX_DELAY_SLOTS;
-        if traced.len() > limit {
-            return Err(JitError::TooManyTraces {
-                count: traced.len(),
+        if open_loop.len() > limit {
+            return Err(JitError::TooManyOpenLoopSubtrees {
+                count: open_loop.len(),
                 limit,
             });
         }
         let units: Vec<Unit<'_>> = pairs.iter().map(|&p| Unit::Pair(p)).collect();
         let options = JitOptions::default();
-        let code = compile_units(&units, traced, &options, false, |_, _| {})?;
+        let code = compile_units(&units, open_loop, &options, false, |_, _| {})?;
         Ok(PairBatch {
             code,
-            traces: traced.len(),
+            open_loop_len: open_loop.len(),
         })
     }
 
-    /// Length of the trace row each step reads (0 unless compiled with traces).
-    pub fn trace_count(&self) -> usize {
-        self.traces
+    /// Length of the open-loop row each step reads (0 unless compiled with
+    /// open-loop subtrees).
+    pub fn open_loop_count(&self) -> usize {
+        self.open_loop_len
     }
 
     /// Number of compiled pairs.
@@ -440,20 +446,22 @@ impl PairController<'_> {
     }
 
     /// One control cycle of both loops: `inputs[i]` are loop i's signals
-    /// and `traces` the cycle's trace row (empty for a batch compiled
-    /// without traces); returns `[first tree's output, second tree's output]`.
+    /// and `open_loop_row` the cycle's open-loop row (empty for a batch
+    /// compiled without open-loop subtrees); returns `[first tree's output,
+    /// second tree's output]`.
     ///
     /// # Panics
-    /// If `traces` is shorter than the batch's [`PairBatch::trace_count`].
+    /// If `open_loop_row` is shorter than the batch's [`PairBatch::open_loop_count`].
     #[inline]
-    pub fn step(&mut self, inputs: [&Signals; 2], traces: &[f64]) -> [f64; 2] {
+    pub fn step(&mut self, inputs: [&Signals; 2], open_loop_row: &[f64]) -> [f64; 2] {
         let [x, y] = inputs.map(Signals::as_array);
         let mut interleaved = [0.0; 10];
         for s in 0..5 {
             interleaved[2 * s] = x[s];
             interleaved[2 * s + 1] = y[s];
         }
-        self.entry.call_pair(&interleaved, &mut self.state, traces)
+        self.entry
+            .call_pair(&interleaved, &mut self.state, open_loop_row)
     }
 }
 
@@ -476,12 +484,12 @@ impl<'t> Unit<'t> {
 }
 
 /// Compiles one function per unit into one module, pair units reading
-/// `traced` from their trace row, calling `inspect(i, ctx)` after function
+/// `open_loop` from their open-loop row, calling `inspect(i, ctx)` after function
 /// `i` is compiled (while `ctx` still holds its compiled code, with its
 /// listing if `listing`).
 fn compile_units(
     units: &[Unit<'_>],
-    traced: &[&Tree],
+    open_loop: &[&Tree],
     options: &JitOptions,
     listing: bool,
     mut inspect: impl FnMut(usize, &cranelift_codegen::Context),
@@ -549,7 +557,7 @@ fn compile_units(
     let mut ctx = module.make_context();
     ctx.set_disasm(listing);
     let mut builder_context = FunctionBuilderContext::new();
-    let traced = lower::Traced::new(traced);
+    let open_loop = lower::OpenLoopSubtrees::new(open_loop);
     let mut functions = Vec::with_capacity(units.len());
     for (index, unit) in units.iter().enumerate() {
         let signature = match unit {
@@ -570,14 +578,14 @@ fn compile_units(
             Unit::Pair(trees) => {
                 lower::lower_pair(
                     trees,
-                    &traced,
+                    &open_loop,
                     &mut ctx.func,
                     &mut builder_context,
                     sin,
                     target,
                 );
                 native::Abi::Pair {
-                    traces: traced.len(),
+                    open_loop: open_loop.len(),
                 }
             }
         };

@@ -18,7 +18,7 @@ use cranelift_module::{FuncId, ModuleError};
 type RawFn = unsafe extern "C" fn(*const f64, *mut f64) -> f64;
 
 /// The ABI of a compiled pair of controllers (`super::PairBatch`):
-/// `extern "C" fn(inputs: *const f64 /* [r0, r1, c0, c1, …, a1] */, state: *mut f64, out: *mut f64, traces: *const f64)`.
+/// `extern "C" fn(inputs: *const f64 /* [r0, r1, c0, c1, …, a1] */, state: *mut f64, out: *mut f64, open_loop_row: *const f64)`.
 type RawPairFn = unsafe extern "C" fn(*const f64, *mut f64, *mut f64, *const f64);
 
 /// Which ABI a function was built with.
@@ -27,8 +27,8 @@ pub(super) enum Abi {
     /// [`RawFn`]: one controller; `delay_slots` f64 values of state.
     Single,
     /// [`RawPairFn`]: two controllers; `delay_slots` pairs of f64 values of
-    /// state; reads at most `traces` values of its trace row.
-    Pair { traces: usize },
+    /// state; reads at most `open_loop` values of its open-loop row.
+    Pair { open_loop: usize },
 }
 
 /// A function's code, typed by its ABI.
@@ -39,12 +39,12 @@ enum RawCode {
 }
 
 /// A code address with the number of delay slots its function reads and
-/// writes and the length of the trace row it may read.
+/// writes and the length of the open-loop row it may read.
 #[derive(Clone, Copy)]
 struct RawEntry {
     code: RawCode,
     delay_slots: usize,
-    trace_slots: usize,
+    open_loop_slots: usize,
 }
 
 /// A JIT module that frees its memory when dropped.
@@ -78,7 +78,7 @@ impl OwnedModule {
     /// signature, accessing exactly `delay_slots` f64 values of its state
     /// argument) or `super::lower::lower_pair` ([`Abi::Pair`]: the
     /// [`RawPairFn`] signature, accessing `2 · delay_slots` state values,
-    /// two outputs and at most `traces` trace values), in the host's default calling convention. On error the
+    /// two outputs and at most `open_loop` values of its open-loop row), in the host's default calling convention. On error the
     /// memory is freed.
     pub(super) fn finalize(
         mut self,
@@ -103,14 +103,14 @@ impl OwnedModule {
                         }
                     }
                 };
-                let trace_slots = match abi {
+                let open_loop_slots = match abi {
                     Abi::Single => 0,
-                    Abi::Pair { traces } => traces,
+                    Abi::Pair { open_loop } => open_loop,
                 };
                 RawEntry {
                     code,
                     delay_slots,
-                    trace_slots,
+                    open_loop_slots,
                 }
             })
             .collect();
@@ -200,28 +200,29 @@ impl Entry<'_> {
 
     /// Runs one control cycle of a pair function: `inputs` interleaved
     /// (signal s of loop i at `2s + i`), `state` two values per delay slot,
-    /// `traces` this cycle's trace row; returns the two outputs.
+    /// `open_loop_row` this cycle's open-loop row; returns the two outputs.
     ///
     /// Panics if `state` does not hold exactly `2 ·` [`Self::delay_slots`]
-    /// values, if `traces` is shorter than the row the function was
+    /// values, if `open_loop_row` is shorter than the row the function was
     /// compiled for, or if the function was built for the single ABI.
     #[inline]
     pub(super) fn call_pair(
         &self,
         inputs: &[f64; 10],
         state: &mut [f64],
-        traces: &[f64],
+        open_loop_row: &[f64],
     ) -> [f64; 2] {
         assert_eq!(
             state.len(),
             2 * self.raw.delay_slots,
             "JIT pair state buffer has the wrong length"
         );
+        // The message keeps its original wording, like every message.
         assert!(
-            traces.len() >= self.raw.trace_slots,
+            open_loop_row.len() >= self.raw.open_loop_slots,
             "JIT pair trace row holds {} values, the function reads {}",
-            traces.len(),
-            self.raw.trace_slots
+            open_loop_row.len(),
+            self.raw.open_loop_slots
         );
         let RawCode::Pair(code) = self.raw.code else {
             panic!("a single controller called as a pair function");
@@ -229,14 +230,14 @@ impl Entry<'_> {
         let mut out = [0.0; 2];
         // SAFETY: the code is alive for `'a`; it reads the 10 inputs,
         // reads/writes exactly `2 · delay_slots` values of `state` and reads
-        // at most `trace_slots` of `traces`, whose lengths were just
+        // at most `open_loop_slots` of `open_loop_row`, whose lengths were just
         // checked, and writes the 2 outputs.
         unsafe {
             code(
                 inputs.as_ptr(),
                 state.as_mut_ptr(),
                 out.as_mut_ptr(),
-                traces.as_ptr(),
+                open_loop_row.as_ptr(),
             )
         };
         out

@@ -5,7 +5,7 @@
 #![allow(dead_code, reason = "each test binary uses a different subset")]
 
 use codegen::jit::{JitController, JitOptLevel, JitOptions, JitRegalloc, PairController};
-use codegen::trace::reference_trace;
+use codegen::open_loop::open_loop_column;
 use codegen::{Controller, Interpreter, Node, Signal, Signals, Tree, print};
 use rand::RngExt;
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -172,7 +172,7 @@ pub fn assert_pair_matches(
     let reference: Vec<f64> = traces[0].iter().map(|s| s.r).collect();
     let columns: Vec<Vec<f64>> = traced
         .iter()
-        .map(|t| reference_trace(t, &reference))
+        .map(|t| open_loop_column(t, &reference))
         .collect();
     let mut interps = trees.map(Interpreter::new);
     for round in 0..2 {

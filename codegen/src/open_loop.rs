@@ -1,17 +1,17 @@
-//! Reference traces: subtrees that are functions of the cycle alone.
+//! Open-loop subtrees: subtrees that are functions of the cycle alone.
 //!
 //! A subtree whose only signal is the reference R (constants and delays
-//! allowed) has the same value at cycle k in every closed loop that runs on
-//! the same trajectory, whatever the plant does: R_k is fixed in advance and,
-//! under strict semantics, its `U` nodes start from 0 and see the same
-//! inputs every cycle. Evolved trees hold many such subtrees, often under
-//! `sin` (16 % of the sine calls the pair functions of late-generation
-//! trees make), so the fitness evaluator computes each distinct one once
-//! per trajectory, as a
-//! *trace* of K values, and the pair JIT loads the value of cycle k instead
-//! of recomputing it in every loop.
+//! allowed) does not depend on the feedback: it has the same value at cycle
+//! k in every closed loop that runs on the same trajectory, whatever the
+//! plant does, since R_k is fixed in advance and, under strict semantics,
+//! its `U` nodes start from 0 and see the same inputs every cycle. Evolved
+//! trees hold many such *open-loop subtrees*, often under `sin` (16 % of
+//! the sine calls the pair functions of late-generation trees make), so the
+//! fitness evaluator computes each distinct one once per trajectory, as its
+//! *open-loop column* of K values, and the pair JIT loads the value of
+//! cycle k instead of recomputing it in every loop.
 //!
-//! [`reference_trace`] evaluates a subtree a whole column at a time, with
+//! [`open_loop_column`] evaluates a subtree a whole column at a time, with
 //! the operations of [`crate::lang::ops`] in the interpreter's operand order, so
 //! each value is the interpreter's bit for bit (the tests check it).
 
@@ -21,19 +21,19 @@ use std::ops::Range;
 use crate::lang::ops;
 use crate::lang::tree::{Node, Signal, Tree};
 
-/// The most columns [`reference_trace`] may hold at once for a subtree
-/// [`reference_subtrees`] returns (each is a whole trace, e.g. 80 kB for
+/// The most columns [`open_loop_column`] may hold at once for a subtree
+/// [`open_loop_subtrees`] returns (each is a whole column, e.g. 80 kB for
 /// 10 000 cycles), so that no tree shape can make it allocate without bound.
-pub const MAX_TRACE_COLUMNS: u32 = 16;
+pub const MAX_HELD_COLUMNS: u32 = 16;
 
 /// The maximal subtrees of `tree` that read no signal but R, are not leaves
-/// and evaluate within [`MAX_TRACE_COLUMNS`], as prefix ranges in order;
+/// and evaluate within [`MAX_HELD_COLUMNS`], as prefix ranges in order;
 /// none contains another.
-pub fn reference_subtrees(tree: &Tree) -> Vec<Range<usize>> {
+pub fn open_loop_subtrees(tree: &Tree) -> Vec<Range<usize>> {
     let nodes = tree.nodes();
     let n = nodes.len();
     // One reverse pass: each subtree's end, whether it reads only R, and
-    // the columns `reference_trace` holds at most while evaluating it
+    // the columns `open_loop_column` holds at most while evaluating it
     // (children are finished last first, each on top of its later siblings).
     let mut end = vec![0usize; n];
     let mut only_r = vec![false; n];
@@ -61,7 +61,7 @@ pub fn reference_subtrees(tree: &Tree) -> Vec<Range<usize>> {
     let mut found = Vec::new();
     let mut i = 0;
     while i < n {
-        if only_r[i] && nodes[i].arity() > 0 && columns[i] <= MAX_TRACE_COLUMNS {
+        if only_r[i] && nodes[i].arity() > 0 && columns[i] <= MAX_HELD_COLUMNS {
             found.push(i..end[i]);
             i = end[i];
         } else {
@@ -71,13 +71,13 @@ pub fn reference_subtrees(tree: &Tree) -> Vec<Range<usize>> {
     found
 }
 
-/// The subtrees [`reference_subtrees`] finds in `trees`, each distinct one
+/// The subtrees [`open_loop_subtrees`] finds in `trees`, each distinct one
 /// once (constants compared bitwise), in order of first appearance.
-pub fn distinct_reference_subtrees(trees: &[&Tree]) -> Vec<Tree> {
+pub fn distinct_open_loop_subtrees(trees: &[&Tree]) -> Vec<Tree> {
     let mut seen: HashSet<Tree> = HashSet::new();
     let mut found = Vec::new();
     for tree in trees {
-        for range in reference_subtrees(tree) {
+        for range in open_loop_subtrees(tree) {
             let subtree = tree.subtree_tree(range.start);
             if !seen.contains(&subtree) {
                 seen.insert(subtree.clone());
@@ -103,14 +103,14 @@ impl Column {
     }
 }
 
-/// The values of `subtree` at cycles `0..reference.len()` of a closed loop
+/// The open-loop column of `subtree`: its values at cycles `0..reference.len()` of a closed loop
 /// whose reference signal is `reference` (R_k = `reference[k]`, delays 0 at
 /// cycle 0): the interpreter's outputs, bit for bit.
 ///
 /// # Panics
 /// If `subtree` reads a signal other than R (a caller's error: pass only
-/// what [`reference_subtrees`] returns).
-pub fn reference_trace(subtree: &Tree, reference: &[f64]) -> Vec<f64> {
+/// what [`open_loop_subtrees`] returns).
+pub fn open_loop_column(subtree: &Tree, reference: &[f64]) -> Vec<f64> {
     let cycles = reference.len();
     // Postfix from reversed prefix: the first child ends up on top.
     let mut stack: Vec<Column> = Vec::new();
@@ -118,6 +118,7 @@ pub fn reference_trace(subtree: &Tree, reference: &[f64]) -> Vec<f64> {
         let column = match *node {
             Node::Const(c) => Column::Const(c),
             Node::Input(Signal::R) => Column::Values(reference.to_vec()),
+            // The message keeps its original wording, like every message.
             Node::Input(s) => panic!("a reference trace reads only R, not {}", s.name()),
             Node::Sin => {
                 let x = stack.pop().expect("operand");
@@ -188,7 +189,7 @@ mod tests {
 
     fn subtrees(expr: &str) -> Vec<String> {
         let tree = parse(expr).unwrap();
-        reference_subtrees(&tree)
+        open_loop_subtrees(&tree)
             .into_iter()
             .map(|r| crate::lang::sexpr::print(&tree.subtree_tree(r.start)))
             .collect()
@@ -216,14 +217,14 @@ mod tests {
     }
 
     #[test]
-    fn the_columns_a_trace_holds_are_bounded() {
+    fn the_columns_an_evaluation_holds_are_bounded() {
         // A chain growing to the left holds one column per level; growing to
         // the right, two at most.
         let deep = left_chain(40, "(S R)");
         let found = subtrees(&deep);
         assert!(!found.is_empty() && found.iter().all(|s| s.len() < deep.len()));
         for s in &found {
-            assert!(s.matches('+').count() <= MAX_TRACE_COLUMNS as usize);
+            assert!(s.matches('+').count() <= MAX_HELD_COLUMNS as usize);
         }
         let mut right = "R".to_string();
         for _ in 0..40 {
@@ -239,14 +240,14 @@ mod tests {
                 ..Signals::default()
             });
             assert_eq!(
-                reference_trace(&tree, &reference)[k].to_bits(),
+                open_loop_column(&tree, &reference)[k].to_bits(),
                 want.to_bits()
             );
         }
     }
 
     #[test]
-    fn traces_are_the_interpreters_values() {
+    fn open_loop_columns_are_the_interpreters_values() {
         let reference: Vec<f64> = (0..200)
             .map(|k| match k {
                 17 => f64::NAN,
@@ -266,7 +267,7 @@ mod tests {
             "(I R 1 (/ R 0))",
         ] {
             let tree = parse(expr).unwrap();
-            let trace = reference_trace(&tree, &reference);
+            let column = open_loop_column(&tree, &reference);
             let mut interpreter = Interpreter::new(&tree);
             for (k, &r) in reference.iter().enumerate() {
                 let inputs = Signals {
@@ -278,7 +279,7 @@ mod tests {
                 };
                 let expected = interpreter.step(&inputs);
                 assert_eq!(
-                    trace[k].to_bits(),
+                    column[k].to_bits(),
                     expected.to_bits(),
                     "{expr} at cycle {k}"
                 );
@@ -289,6 +290,6 @@ mod tests {
     #[test]
     #[should_panic(expected = "reads only R")]
     fn another_signal_is_a_callers_error() {
-        reference_trace(&parse("(+ R P)").unwrap(), &[0.0]);
+        open_loop_column(&parse("(+ R P)").unwrap(), &[0.0]);
     }
 }
