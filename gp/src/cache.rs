@@ -22,34 +22,20 @@ use std::collections::HashMap;
 use std::collections::hash_map::Entry;
 use std::sync::Arc;
 
-use codegen::{Node, Tree};
+use codegen::Tree;
 
 /// A canonical tree as a word sequence: one word per node, plus the bit
-/// pattern of each constant. Prefix order with fixed arities makes the
-/// encoding injective.
+/// pattern of each constant ([`codegen::lang::tree::NodeKey::push_words`]).
+/// Prefix order with fixed arities makes the encoding injective.
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
 pub struct TreeKey(Box<[u64]>);
-
-/// Tag words; an input's signal index sits above the tag byte.
-const TAG_CONST: u64 = 7;
-const TAG_INPUT: u64 = 8;
 
 impl TreeKey {
     /// The key of `tree`.
     pub fn of(tree: &Tree) -> TreeKey {
         let mut words = Vec::with_capacity(tree.len() + tree.len() / 2);
         for node in tree.nodes() {
-            match *node {
-                Node::Add => words.push(0),
-                Node::Sub => words.push(1),
-                Node::Mul => words.push(2),
-                Node::Div => words.push(3),
-                Node::If => words.push(4),
-                Node::Sin => words.push(5),
-                Node::Delay => words.push(6),
-                Node::Const(c) => words.extend([TAG_CONST, c.to_bits()]),
-                Node::Input(s) => words.push(TAG_INPUT | ((s.index() as u64) << 8)),
-            }
+            node.key().push_words(&mut words);
         }
         TreeKey(words.into_boxed_slice())
     }
@@ -183,6 +169,8 @@ impl<V: CachedValue> BoundedCache<V> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use codegen::Node;
+    use codegen::lang::tree::NodeKey;
 
     fn key(s: &str) -> TreeKey {
         TreeKey::of(&codegen::parse(s).unwrap())
@@ -224,7 +212,7 @@ mod tests {
         // The bit pattern 8 (an input tag word) as a constant, against an input.
         let tricky = Tree::from_prefix(vec![
             Node::Add,
-            Node::Const(f64::from_bits(TAG_INPUT)),
+            Node::Const(f64::from_bits(u64::from(NodeKey::INPUT))),
             Node::Input(codegen::Signal::R),
         ])
         .unwrap();

@@ -12,7 +12,7 @@ use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
 use std::ops::Range;
 
-use crate::lang::tree::{Node, Tree, same_nodes};
+use crate::lang::tree::{Node, NodeKey, Tree, same_nodes};
 
 /// Bytes per f64 slot in the input and state buffers.
 pub(super) const SLOT_BYTES: usize = std::mem::size_of::<f64>();
@@ -239,10 +239,11 @@ impl Layout {
 
 /// A node's own contribution to its subtree's hash.
 fn node_hash(node: &Node) -> u64 {
-    let word = match *node {
-        Node::Const(c) => c.to_bits() ^ 0x9e37_79b9_7f4a_7c15,
-        Node::Input(s) => 16 + s.index() as u64,
-        ref op => Node::FUNCTIONS.iter().position(|o| o == op).unwrap_or(0) as u64,
+    let key = node.key();
+    let word = match key.tag {
+        NodeKey::CONST => key.payload ^ 0x9e37_79b9_7f4a_7c15,
+        NodeKey::INPUT => 16 + key.payload,
+        function => u64::from(function),
     };
     mix(word)
 }

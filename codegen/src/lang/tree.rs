@@ -167,11 +167,73 @@ impl Node {
         Node::Delay,
     ];
 
+    /// The node's [`NodeKey`].
+    #[inline]
+    pub fn key(self) -> NodeKey {
+        match self {
+            Node::Add => NodeKey::function(0),
+            Node::Sub => NodeKey::function(1),
+            Node::Mul => NodeKey::function(2),
+            Node::Div => NodeKey::function(3),
+            Node::If => NodeKey::function(4),
+            Node::Sin => NodeKey::function(5),
+            Node::Delay => NodeKey::function(6),
+            // Bits, so that 0 and -0 (and NaN payloads) stay distinct.
+            Node::Const(c) => NodeKey {
+                tag: NodeKey::CONST,
+                payload: c.to_bits(),
+            },
+            Node::Input(s) => NodeKey {
+                tag: NodeKey::INPUT,
+                payload: s.index() as u64,
+            },
+        }
+    }
+
     /// Bitwise equality, so that `Const(NaN) == Const(NaN)` and `0 != -0`.
+    #[inline]
     pub fn same(&self, other: &Node) -> bool {
-        match (self, other) {
-            (Node::Const(a), Node::Const(b)) => a.to_bits() == b.to_bits(),
-            (a, b) => a == b,
+        self.key() == other.key()
+    }
+}
+
+/// A node as a tag and a payload: the one encoding of a node that every
+/// structural hash and exact comparison of nodes is built on.
+///
+/// Tags 0–6 are the function nodes in Table 1 order ([`Node::FUNCTIONS`])
+/// with payload 0; [`NodeKey::CONST`] is a constant, its payload the bit
+/// pattern (so 0 and −0, and NaN payloads, stay distinct);
+/// [`NodeKey::INPUT`] an input, its payload the [`Signal::index`]. Two nodes
+/// have equal keys exactly when [`Node::same`] holds, and the derived order
+/// (tag, then payload) is the order the simplifier sorts operands by.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct NodeKey {
+    /// Which kind of node.
+    pub tag: u8,
+    /// A constant's bits, an input's signal index, 0 otherwise.
+    pub payload: u64,
+}
+
+impl NodeKey {
+    /// The tag of a constant.
+    pub const CONST: u8 = 7;
+    /// The tag of an input.
+    pub const INPUT: u8 = 8;
+
+    const fn function(tag: u8) -> NodeKey {
+        NodeKey { tag, payload: 0 }
+    }
+
+    /// Appends the key as words to a tree's word sequence: one word per
+    /// node (an input's signal index above the tag byte), then a constant's
+    /// bit pattern. With fixed arities in prefix order the sequence is
+    /// injective, so comparing two trees' words compares the trees.
+    pub fn push_words(self, words: &mut Vec<u64>) {
+        let tag = u64::from(self.tag);
+        match self.tag {
+            NodeKey::CONST => words.extend([tag, self.payload]),
+            NodeKey::INPUT => words.push(tag | (self.payload << 8)),
+            _ => words.push(tag),
         }
     }
 }
@@ -203,12 +265,7 @@ impl Eq for Tree {}
 impl std::hash::Hash for Tree {
     fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
         for n in &self.nodes {
-            std::mem::discriminant(n).hash(state);
-            match n {
-                Node::Const(c) => c.to_bits().hash(state),
-                Node::Input(s) => s.hash(state),
-                _ => {}
-            }
+            n.key().hash(state);
         }
     }
 }

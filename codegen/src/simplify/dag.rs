@@ -13,7 +13,7 @@ use std::cmp::Ordering;
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
 
-use crate::lang::tree::{Node, Tree};
+use crate::lang::tree::{Node, NodeKey, Tree};
 
 /// The index of a DAG node.
 pub(crate) type Id = u32;
@@ -29,8 +29,8 @@ struct Entry {
     hash: u64,
 }
 
-/// The identity of a node for hash-consing: operator tag, leaf payload, children.
-type InternKey = (u8, u64, [Id; 3]);
+/// The identity of a node for hash-consing: its key and its children.
+type InternKey = (NodeKey, [Id; 3]);
 
 /// Hash-consed nodes; structurally equal subtrees share one [`Id`].
 #[derive(Debug, Default)]
@@ -70,22 +70,6 @@ impl Hasher for KeyHasher {
     }
 }
 
-/// The tag and payload that identify a node apart from its children.
-fn node_key(node: Node) -> (u8, u64) {
-    match node {
-        Node::Add => (0, 0),
-        Node::Sub => (1, 0),
-        Node::Mul => (2, 0),
-        Node::Div => (3, 0),
-        Node::If => (4, 0),
-        Node::Sin => (5, 0),
-        Node::Delay => (6, 0),
-        // Bits, so that 0 and -0 (and NaN payloads) stay distinct.
-        Node::Const(c) => (7, c.to_bits()),
-        Node::Input(s) => (8, s.index() as u64),
-    }
-}
-
 /// SplitMix64's finaliser: a cheap, well-mixing, platform-independent hash step.
 fn mix(mut x: u64) -> u64 {
     x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
@@ -104,12 +88,12 @@ impl Dag {
         debug_assert_eq!(node.arity(), kids.len());
         let mut padded = [0; 3];
         padded[..kids.len()].copy_from_slice(kids);
-        let (tag, payload) = node_key(node);
-        let key = (tag, payload, padded);
+        let node_key = node.key();
+        let key = (node_key, padded);
         if let Some(&id) = self.index.get(&key) {
             return id;
         }
-        let mut hash = mix(u64::from(tag) ^ mix(payload));
+        let mut hash = mix(u64::from(node_key.tag) ^ mix(node_key.payload));
         let mut size = 1u64;
         for &k in kids {
             let e = &self.entries[k as usize];
@@ -158,8 +142,7 @@ impl Dag {
     pub(crate) fn order(&self, a: Id, b: Id) -> Ordering {
         let key = |id: Id| {
             let e = &self.entries[id as usize];
-            let (tag, payload) = node_key(e.node);
-            (e.size, tag, payload, e.hash, id)
+            (e.size, e.node.key(), e.hash, id)
         };
         key(a).cmp(&key(b))
     }
