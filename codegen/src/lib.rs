@@ -5,10 +5,12 @@
 //! reference interpreter ([`lang`]). Every other back end (the simplified
 //! form of [`simplify`], the Cranelift [`jit`], the emitted Rust of
 //! [`rust`]) is checked against the interpreter. [`compare`] shows two
-//! canonical forms side by side, and [`open_loop`] computes the subtrees
-//! that do not depend on the feedback a column at a time.
+//! canonical forms side by side, [`open_loop`] computes the subtrees that do
+//! not depend on the feedback a column at a time, and [`hash`] holds the
+//! project's stable hash functions.
 
 pub mod compare;
+pub mod hash;
 pub mod jit;
 pub mod lang;
 pub mod open_loop;

@@ -324,7 +324,7 @@ fn checkpoint(input: &[u8]) -> Result<(), String> {
         "servogp-checkpoint {} {} {:016x}\n",
         gp::checkpoint::CHECKPOINT_FORMAT,
         body.len(),
-        gp::checkpoint::fnv1a64(body)
+        codegen::hash::fnv1a64(body)
     )
     .into_bytes();
     repaired.extend_from_slice(body);

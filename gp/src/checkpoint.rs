@@ -12,6 +12,7 @@
 
 use std::path::{Path, PathBuf};
 
+use codegen::hash::fnv1a64;
 use serde::{Deserialize, Serialize};
 
 use crate::atomic_file::write_atomic;
@@ -94,16 +95,6 @@ struct Payload {
     seed: u64,
     elapsed_s: f64,
     engine: Engine,
-}
-
-/// FNV-1a, 64 bits: a small, stable checksum against damage (not tampering).
-pub fn fnv1a64(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
 }
 
 /// The checkpoint path of a run directory.

@@ -10,6 +10,7 @@
 use std::path::Path;
 
 use codegen::Signal;
+use codegen::hash::{fnv1a64, splitmix64};
 use serde::{Deserialize, Serialize};
 
 use crate::engine::GpParams;
@@ -291,19 +292,8 @@ fn merge(base: &mut toml::Table, top: toml::Table) {
 /// seeded with `experiment_seed`: a stable hash (FNV-1a over the name, mixed
 /// with SplitMix64), identical on every platform and release.
 pub fn repetition_seed(experiment_seed: u64, config: &str, rep: u32) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in config.bytes() {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    splitmix64(splitmix64(experiment_seed ^ h) ^ u64::from(rep))
-}
-
-fn splitmix64(x: u64) -> u64 {
-    let mut z = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
+    let name = fnv1a64(config.as_bytes());
+    splitmix64(splitmix64(experiment_seed ^ name) ^ u64::from(rep))
 }
 
 #[cfg(test)]
@@ -428,6 +418,9 @@ mod tests {
     #[test]
     fn repetition_seeds_are_stable_and_distinct() {
         assert_eq!(repetition_seed(1, "NA02", 0), repetition_seed(1, "NA02", 0));
+        // The values themselves are fixed: experiments rerun with the same seeds.
+        assert_eq!(repetition_seed(1, "NA02", 0), 0x13e7_49fd_acd8_d09d);
+        assert_eq!(repetition_seed(7, "F01a", 3), 0x8335_9221_1aa6_a21a);
         let mut seen = std::collections::HashSet::new();
         for name in preset_names() {
             for rep in 0..100 {

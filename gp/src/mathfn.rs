@@ -121,7 +121,7 @@ mod tests {
         // A deterministic sweep over the whole normal range plus the plant's
         // typical arguments −(v/v_s)² ∈ [−50, 0].
         let mut worst = 0;
-        let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut state: u64 = codegen::hash::GOLDEN_GAMMA;
         for i in 0..400_000u32 {
             state ^= state << 13;
             state ^= state >> 7;

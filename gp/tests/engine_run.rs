@@ -15,14 +15,14 @@ use rayon::prelude::*;
 /// A deterministic pseudo-random J in [0, 1) from the tree's structure,
 /// with about one tree in 16 invalid (+∞) to exercise that path.
 fn hashed_fitness(tree: &Tree) -> f64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut h = codegen::hash::FNV1A64_OFFSET;
     for node in tree.nodes() {
         let code = match node {
             Node::Const(c) => c.to_bits(),
             Node::Input(s) => 1000 + s.index() as u64,
             other => other.symbol().map_or(0, |s| s.as_bytes()[0] as u64),
         };
-        h = (h ^ code).wrapping_mul(0x0000_0100_0000_01b3);
+        h = codegen::hash::fnv1a64_step(h, code);
     }
     // MurmurHash3's finalizer, so that the low bits mix too.
     h ^= h >> 33;

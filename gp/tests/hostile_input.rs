@@ -577,7 +577,7 @@ fn cases() -> Vec<Case> {
             let mut c = format!(
                 "servogp-checkpoint 1 {} {:016x}\n",
                 body.len(),
-                gp::checkpoint::fnv1a64(body)
+                codegen::hash::fnv1a64(body)
             )
             .into_bytes();
             c.extend_from_slice(body);

@@ -9,10 +9,11 @@
 //! recorded earlier (by hash, then node for node).
 
 use std::collections::HashMap;
-use std::hash::{BuildHasherDefault, Hasher};
+use std::hash::BuildHasherDefault;
 use std::ops::Range;
 
-use crate::lang::tree::{Node, NodeKey, Tree, same_nodes};
+use crate::hash::{self, PreHashed};
+use crate::lang::tree::{Node, Tree, same_nodes};
 
 /// Bytes per f64 slot in the input and state buffers.
 pub(super) const SLOT_BYTES: usize = std::mem::size_of::<f64>();
@@ -22,27 +23,8 @@ pub(super) const SLOT_BYTES: usize = std::mem::size_of::<f64>();
 pub(super) const MAX_DELAY_SLOTS: usize = i32::MAX as usize / SLOT_BYTES;
 
 /// Maps keyed by [`Layout::hash`] values, which are already well mixed
-/// (SplitMix64), so the key itself is the bucket hash.
+/// structural hashes, so the key itself is the bucket hash.
 type ByHash<V> = HashMap<u64, V, BuildHasherDefault<PreHashed>>;
-
-/// The identity hasher of [`ByHash`].
-#[derive(Default)]
-struct PreHashed(u64);
-
-impl Hasher for PreHashed {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        // Only `u64` keys are hashed; fold anything else in for completeness.
-        for &b in bytes {
-            self.0 = mix(self.0 ^ u64::from(b));
-        }
-    }
-    fn write_u64(&mut self, n: u64) {
-        self.0 = n;
-    }
-}
 
 /// The trees of one function side by side in one prefix array.
 pub(super) struct Forest {
@@ -153,14 +135,14 @@ impl Layout {
             let arity = nodes[i].arity();
             let mut child_needs = [0u32; 3];
             let mut last_child = i as u32;
-            let mut h = node_hash(&nodes[i]);
+            let mut h = hash::of_node(nodes[i].key());
             let mut delay = matches!(nodes[i], Node::Delay);
             let mut sin = matches!(nodes[i], Node::Sin);
             for need_slot in child_needs.iter_mut().take(arity) {
                 let child = finished.pop().expect("complete prefix tree");
                 *need_slot = need[child as usize];
                 last_child = child;
-                h = mix(h ^ hash[child as usize]);
+                h = hash::with_child(h, hash[child as usize]);
                 delay |= has_delay[child as usize];
                 sin |= has_sin[child as usize];
             }
@@ -235,25 +217,6 @@ impl Layout {
         order[..arity].sort_by_key(|&c| std::cmp::Reverse(key(c)));
         order
     }
-}
-
-/// A node's own contribution to its subtree's hash.
-fn node_hash(node: &Node) -> u64 {
-    let key = node.key();
-    let word = match key.tag {
-        NodeKey::CONST => key.payload ^ 0x9e37_79b9_7f4a_7c15,
-        NodeKey::INPUT => 16 + key.payload,
-        function => u64::from(function),
-    };
-    mix(word)
-}
-
-/// A 64-bit finalizer (SplitMix64): spreads every input bit over the word.
-fn mix(mut x: u64) -> u64 {
-    x = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    x ^ (x >> 31)
 }
 
 /// Subtrees of a forest recorded by structural hash, so that a later

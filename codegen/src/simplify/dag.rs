@@ -11,8 +11,9 @@
 
 use std::cmp::Ordering;
 use std::collections::HashMap;
-use std::hash::{BuildHasherDefault, Hasher};
+use std::hash::BuildHasherDefault;
 
+use crate::hash::{self, WordHasher};
 use crate::lang::tree::{Node, NodeKey, Tree};
 
 /// The index of a DAG node.
@@ -36,45 +37,7 @@ type InternKey = (NodeKey, [Id; 3]);
 #[derive(Debug, Default)]
 pub(crate) struct Dag {
     entries: Vec<Entry>,
-    index: HashMap<InternKey, Id, BuildHasherDefault<KeyHasher>>,
-}
-
-/// A fast hasher for intern keys (small integers), built on [`mix`];
-/// interning needs no protection against adversarial collisions.
-#[derive(Debug, Default)]
-struct KeyHasher(u64);
-
-impl Hasher for KeyHasher {
-    fn finish(&self) -> u64 {
-        mix(self.0)
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        // Eight bytes at a time: the children `[Id; 3]` arrive here as one slice.
-        for chunk in bytes.chunks(8) {
-            let mut word = [0u8; 8];
-            word[..chunk.len()].copy_from_slice(chunk);
-            self.write_u64(u64::from_le_bytes(word));
-        }
-    }
-    fn write_u8(&mut self, n: u8) {
-        self.write_u64(u64::from(n));
-    }
-    fn write_u32(&mut self, n: u32) {
-        self.write_u64(u64::from(n));
-    }
-    fn write_u64(&mut self, n: u64) {
-        self.0 = (self.0.rotate_left(23) ^ n).wrapping_mul(0x9e37_79b9_7f4a_7c15);
-    }
-    fn write_usize(&mut self, n: usize) {
-        self.write_u64(n as u64);
-    }
-}
-
-/// SplitMix64's finaliser: a cheap, well-mixing, platform-independent hash step.
-fn mix(mut x: u64) -> u64 {
-    x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    x ^ (x >> 31)
+    index: HashMap<InternKey, Id, BuildHasherDefault<WordHasher>>,
 }
 
 impl Dag {
@@ -93,11 +56,11 @@ impl Dag {
         if let Some(&id) = self.index.get(&key) {
             return id;
         }
-        let mut hash = mix(u64::from(node_key.tag) ^ mix(node_key.payload));
+        let mut hash = hash::of_node(node_key);
         let mut size = 1u64;
         for &k in kids {
             let e = &self.entries[k as usize];
-            hash = mix(hash.rotate_left(17) ^ e.hash);
+            hash = hash::with_child(hash, e.hash);
             size = size.saturating_add(e.size);
         }
         let id = Id::try_from(self.entries.len()).expect("fewer than 2^32 simplified nodes");

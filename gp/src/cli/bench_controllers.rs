@@ -10,6 +10,7 @@
 
 use std::time::Instant;
 
+use codegen::hash::{FNV1A64_OFFSET, fnv1a64_step};
 use codegen::jit::JitBatch;
 use codegen::{Controller, Interpreter, Signals, Tree};
 use rand::{RngExt, SeedableRng};
@@ -52,8 +53,8 @@ fn input_trace(seed: u64) -> Vec<Signals> {
 /// Steps `controller` through `trace` from its reset state; FNV-1a of the output bits.
 fn run_trace(controller: &mut impl Controller, trace: &[Signals]) -> u64 {
     controller.reset();
-    trace.iter().fold(0xcbf2_9ce4_8422_2325, |hash, inputs| {
-        (hash ^ controller.step(inputs).to_bits()).wrapping_mul(0x0000_0100_0000_01b3)
+    trace.iter().fold(FNV1A64_OFFSET, |hash, inputs| {
+        fnv1a64_step(hash, controller.step(inputs).to_bits())
     })
 }
 

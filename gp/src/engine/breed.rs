@@ -227,14 +227,14 @@ mod tests {
 
     /// A cheap deterministic stand-in for fitness.
     fn fake_fitness(tree: &Tree) -> f64 {
-        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        let mut h = codegen::hash::FNV1A64_OFFSET;
         for node in tree.nodes() {
             let code = match node {
                 Node::Const(c) => c.to_bits(),
                 Node::Input(s) => 100 + s.index() as u64,
                 other => other.arity() as u64 * 7 + other.symbol().map_or(0, |s| s.len() as u64),
             };
-            h = (h ^ code).wrapping_mul(0x0000_0100_0000_01b3);
+            h = codegen::hash::fnv1a64_step(h, code);
         }
         (h >> 11) as f64 / (1u64 << 53) as f64
     }
