@@ -190,7 +190,7 @@ struct Lowering<'l> {
     bits_type: Type,
     slot_bytes: usize,
     /// The entry-block value of each input the forest reads.
-    inputs: [Option<Value>; 5],
+    inputs: [Option<Value>; Signal::COUNT],
     /// Which loops need each sine (bit t: tree t holds it), so that a sine
     /// only one tree holds is computed on that lane alone (pairs only).
     sine_lanes: Vec<u8>,
@@ -236,7 +236,7 @@ impl<'l> Lowering<'l> {
             value_type,
             bits_type,
             slot_bytes,
-            inputs: [None; 5],
+            inputs: [None; Signal::COUNT],
             sine_lanes,
             results: vec![Operand::Const(0.0); nodes.len()],
             emitted: SubtreeSet::default(),

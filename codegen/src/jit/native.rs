@@ -13,6 +13,8 @@ use std::sync::Mutex;
 use cranelift_jit::JITModule;
 use cranelift_module::{FuncId, ModuleError};
 
+use crate::lang::tree::Signal;
+
 /// The ABI of a compiled controller:
 /// `extern "C" fn(inputs: *const f64 /* [r, c, p, v, a] */, state: *mut f64) -> f64`.
 type RawFn = unsafe extern "C" fn(*const f64, *mut f64) -> f64;
@@ -183,7 +185,7 @@ impl Entry<'_> {
     /// (a programming error: callers size the buffer from `delay_slots`).
     /// Panics also if the function was built for the pair ABI.
     #[inline]
-    pub(super) fn call(&self, inputs: &[f64; 5], state: &mut [f64]) -> f64 {
+    pub(super) fn call(&self, inputs: &[f64; Signal::COUNT], state: &mut [f64]) -> f64 {
         assert_eq!(
             state.len(),
             self.raw.delay_slots,
@@ -193,7 +195,7 @@ impl Entry<'_> {
             panic!("a pair function called as a single controller");
         };
         // SAFETY: the code is alive for `'a` (the borrow of `NativeCode`);
-        // it reads the 5 inputs and reads/writes exactly `delay_slots`
+        // it reads the `Signal::COUNT` inputs and reads/writes exactly `delay_slots`
         // values of `state`, whose lengths were just checked.
         unsafe { code(inputs.as_ptr(), state.as_mut_ptr()) }
     }
@@ -208,7 +210,7 @@ impl Entry<'_> {
     #[inline]
     pub(super) fn call_pair(
         &self,
-        inputs: &[f64; 10],
+        inputs: &[f64; 2 * Signal::COUNT],
         state: &mut [f64],
         open_loop_row: &[f64],
     ) -> [f64; 2] {
@@ -228,7 +230,7 @@ impl Entry<'_> {
             panic!("a single controller called as a pair function");
         };
         let mut out = [0.0; 2];
-        // SAFETY: the code is alive for `'a`; it reads the 10 inputs,
+        // SAFETY: the code is alive for `'a`; it reads the `2 · Signal::COUNT` inputs,
         // reads/writes exactly `2 · delay_slots` values of `state` and reads
         // at most `open_loop_slots` of `open_loop_row`, whose lengths were just
         // checked, and writes the 2 outputs.

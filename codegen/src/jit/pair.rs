@@ -10,7 +10,7 @@ use super::layout::MAX_DELAY_SLOTS;
 use super::module::{Unit, compile_units};
 use super::native;
 use super::options::{JitError, JitOptions};
-use crate::lang::tree::{Signals, Tree};
+use crate::lang::tree::{Signal, Signals, Tree};
 
 /// Native code for pairs of trees: each pair is one function that runs both
 /// controllers at once, on two closed loops, with `f64x2` arithmetic.
@@ -139,8 +139,8 @@ impl PairController<'_> {
     #[inline]
     pub fn step(&mut self, inputs: [&Signals; 2], open_loop_row: &[f64]) -> [f64; 2] {
         let [x, y] = inputs.map(Signals::as_array);
-        let mut interleaved = [0.0; 10];
-        for s in 0..5 {
+        let mut interleaved = [0.0; 2 * Signal::COUNT];
+        for s in 0..Signal::COUNT {
             interleaved[2 * s] = x[s];
             interleaved[2 * s + 1] = y[s];
         }

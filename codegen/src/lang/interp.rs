@@ -89,7 +89,7 @@ impl Interpreter {
         for op in &self.ops {
             let v = match *op {
                 Op::Const(c) => c,
-                Op::Input(s) => inputs.get(s),
+                Op::Input(s) => inputs[s],
                 Op::Sin => {
                     let a = stack.pop().expect("operand");
                     ops::sin(a)

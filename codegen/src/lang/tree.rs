@@ -7,9 +7,13 @@
 //! never overflow the stack.
 
 use std::fmt;
-use std::ops::Range;
+use std::ops::{Index, Range};
 
-/// One of the five controller inputs (SPEC §8, Table 1).
+/// One of the controller inputs (SPEC §8, Table 1).
+///
+/// Adding an input means a variant here (and in [`Signal::ALL`] and
+/// [`Signals`]) and one match arm per back end; arrays of per-signal values
+/// are `[T; Signal::COUNT]`, indexed by [`Signal::index`].
 #[derive(
     Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize,
 )]
@@ -27,8 +31,12 @@ pub enum Signal {
 }
 
 impl Signal {
-    /// All signals in their canonical order.
-    pub const ALL: [Signal; 5] = [Signal::R, Signal::C, Signal::P, Signal::V, Signal::A];
+    /// The number of signals.
+    pub const COUNT: usize = 5;
+
+    /// All signals in their canonical order: `Signal::ALL[s.index()] == s`.
+    pub const ALL: [Signal; Signal::COUNT] =
+        [Signal::R, Signal::C, Signal::P, Signal::V, Signal::A];
 
     /// The one-letter name used in s-expressions.
     pub fn name(self) -> &'static str {
@@ -46,11 +54,21 @@ impl Signal {
         Signal::ALL.into_iter().find(|sig| sig.name() == s)
     }
 
-    /// Index into [`Signals::as_array`].
-    pub fn index(self) -> usize {
+    /// Index into [`Signals::as_array`] and every `[T; Signal::COUNT]`.
+    #[inline]
+    pub const fn index(self) -> usize {
         self as usize
     }
 }
+
+// `Signal::ALL` lists every signal once, at its index.
+const _: () = {
+    let mut i = 0;
+    while i < Signal::COUNT {
+        assert!(Signal::ALL[i].index() == i);
+        i += 1;
+    }
+};
 
 impl fmt::Display for Signal {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -58,7 +76,8 @@ impl fmt::Display for Signal {
     }
 }
 
-/// The values of the five inputs in one control cycle.
+/// The values of the inputs in one control cycle (`signals[Signal::P]` is
+/// the position reading).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Signals {
     pub r: f64,
@@ -72,18 +91,28 @@ impl Signals {
     /// The value of one signal.
     #[inline]
     pub fn get(&self, s: Signal) -> f64 {
-        match s {
-            Signal::R => self.r,
-            Signal::C => self.c,
-            Signal::P => self.p,
-            Signal::V => self.v,
-            Signal::A => self.a,
-        }
+        self[s]
     }
 
     /// The signals in [`Signal::ALL`] order.
-    pub fn as_array(&self) -> [f64; 5] {
+    #[inline]
+    pub fn as_array(&self) -> [f64; Signal::COUNT] {
         [self.r, self.c, self.p, self.v, self.a]
+    }
+}
+
+impl Index<Signal> for Signals {
+    type Output = f64;
+
+    #[inline]
+    fn index(&self, s: Signal) -> &f64 {
+        match s {
+            Signal::R => &self.r,
+            Signal::C => &self.c,
+            Signal::P => &self.p,
+            Signal::V => &self.v,
+            Signal::A => &self.a,
+        }
     }
 }
 

@@ -211,6 +211,22 @@ pub(crate) fn check_limits(min: f64, max: f64) -> Result<(), EmitError> {
     Ok(())
 }
 
+/// The signals `step` takes as parameters, in [`Signal::ALL`] order: all
+/// but `C`, which the controller keeps itself.
+pub(crate) const STEP_PARAMETERS: [Signal; Signal::COUNT - 1] = {
+    let mut parameters = [Signal::R; Signal::COUNT - 1];
+    let mut next = 0;
+    let mut i = 0;
+    while i < Signal::COUNT {
+        if !matches!(Signal::ALL[i], Signal::C) {
+            parameters[next] = Signal::ALL[i];
+            next += 1;
+        }
+        i += 1;
+    }
+    parameters
+};
+
 /// The name of the `step` parameter carrying `signal`, `_`-prefixed when the
 /// tree does not read it (so the module compiles without warnings).
 fn parameter(signal: Signal, used: bool) -> Ident {
@@ -380,8 +396,7 @@ fn step_body(tree: &Tree, constants: &mut ConstantTokens) -> Result<StepBody, Em
 /// `pub fn step(..)`: the tree's statements, then the clamp.
 fn step_fn(tree: &Tree, body: StepBody) -> TokenStream {
     let used = tree.signals_used();
-    let [r, p, v, a] = [Signal::R, Signal::P, Signal::V, Signal::A]
-        .map(|signal| parameter(signal, used.contains(&signal)));
+    let parameters = STEP_PARAMETERS.map(|signal| parameter(signal, used.contains(&signal)));
     let c_alias = if used.contains(&Signal::C) {
         quote!(let c = self.c;)
     } else {
@@ -395,7 +410,7 @@ fn step_fn(tree: &Tree, body: StepBody) -> TokenStream {
         /// `[CONTROL_MIN, CONTROL_MAX]`, remembers it as the next cycle's `C`
         /// and returns it. A NaN result stays NaN (`f64::clamp` passes NaN
         /// through); ±∞ become the limits.
-        pub fn step(&mut self, #r: f64, #p: f64, #v: f64, #a: f64) -> f64 {
+        pub fn step(&mut self, #(#parameters: f64),*) -> f64 {
             #c_alias
             #(#statements)*
             #[comment = " clamp (a NaN stays NaN)"]

@@ -14,6 +14,7 @@ use super::items::describe_item;
 use super::syntax::{constant_value, describe_expr, doc_text, line_of, path_text};
 use super::{ReadError, unsupported};
 use crate::lang::tree::{Node, Signal, Tree};
+use crate::rust::emit::STEP_PARAMETERS;
 
 /// The line of a statement of `step`, cheaply for the common ones.
 fn stmt_line(stmt: &Stmt) -> usize {
@@ -253,10 +254,8 @@ impl StepReader {
                 FnArg::Receiver(_) => names.clear(),
             }
         }
-        let expected_shape = names.len() == 4 && {
-            let [r, p, v, a] = [&names[0], &names[1], &names[2], &names[3]];
-            let expected =
-                quote!(pub fn step(&mut self, #r: f64, #p: f64, #v: f64, #a: f64) -> f64);
+        let expected_shape = names.len() == STEP_PARAMETERS.len() && {
+            let expected = quote!(pub fn step(&mut self, #(#names: f64),*) -> f64);
             let vis = &step.vis;
             quote!(#vis #sig).to_string() == expected.to_string()
         };
@@ -267,10 +266,7 @@ impl StepReader {
                 "`step` is `pub fn step(&mut self, r: f64, p: f64, v: f64, a: f64) -> f64`, without attributes",
             ));
         }
-        for (ident, signal) in names
-            .iter()
-            .zip([Signal::R, Signal::P, Signal::V, Signal::A])
-        {
+        for (ident, signal) in names.iter().zip(STEP_PARAMETERS) {
             self.bind(&ident.to_string(), Binding::Signal(signal), line)?;
         }
         Ok(())
