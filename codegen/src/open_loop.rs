@@ -18,7 +18,7 @@
 use std::collections::HashSet;
 use std::ops::Range;
 
-use crate::lang::ops;
+use crate::lang::ops::{self, Binary};
 use crate::lang::tree::{Node, Signal, Tree};
 
 /// The most columns [`open_loop_column`] may hold at once for a subtree
@@ -142,13 +142,8 @@ pub fn open_loop_column(subtree: &Tree, reference: &[f64]) -> Vec<f64> {
             Node::Add | Node::Sub | Node::Mul | Node::Div => {
                 let a = stack.pop().expect("operand");
                 let b = stack.pop().expect("operand");
-                let f = match *node {
-                    Node::Add => |x: f64, y: f64| x + y,
-                    Node::Sub => |x, y| x - y,
-                    Node::Mul => |x, y| x * y,
-                    _ => ops::div,
-                };
-                map(cycles, &[&a, &b], |v| f(v[0], v[1]))
+                let op = Binary::of(*node).expect("a binary node");
+                map(cycles, &[&a, &b], |v| op.apply(v[0], v[1]))
             }
         };
         stack.push(column);

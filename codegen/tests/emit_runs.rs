@@ -297,3 +297,43 @@ fn delays_start_at_zero_and_reset_restores_the_start() {
     assert_eq!(linear.step(-1e9, 0.0, 0.0, 0.0), linear::CONTROL_MIN);
     assert!(linear.step(f64::NAN, 0.0, 0.0, 0.0).is_nan());
 }
+
+#[test]
+fn protected_division_by_signed_zero_and_nan_matches_the_interpreter() {
+    // `nonlinear` divides by (U V) while R > P and by R - R otherwise: V = ±0
+    // and NaN one cycle earlier, and R = ±∞, reach both divisions.
+    let fixtures = fixtures();
+    let fixture = fixtures.iter().find(|f| f.name == nonlinear::NAME).unwrap();
+    let mut interp = Interpreter::new(&tree(fixture));
+    let mut emitted = nonlinear::Controller::new();
+    let nan = f64::from_bits(0x7ff8_0000_0000_0001);
+    let inputs = [
+        (1.0, 0.0, -0.0),
+        (1.0, 0.0, 0.0),
+        (1.0, 0.0, nan),
+        (1.0, 0.0, 2.0),
+        (-1.0, 0.0, 0.0),
+        (f64::INFINITY, 0.0, 0.0),
+        (f64::NEG_INFINITY, 0.0, -0.0),
+        (1.0, 0.0, 1.0),
+    ];
+    let mut c = 0.0;
+    let mut outputs = Vec::new();
+    for (k, &(r, p, v)) in inputs.iter().enumerate() {
+        let expected = interp
+            .eval(&Signals { r, c, p, v, a: 0.0 })
+            .clamp(nonlinear::CONTROL_MIN, nonlinear::CONTROL_MAX);
+        let got = emitted.step(r, p, v, 0.0);
+        assert!(
+            same_value(got, expected),
+            "cycle {k}: emitted {got:e}, interpreter {expected:e}"
+        );
+        outputs.push(got);
+        c = expected;
+    }
+    // A divisor of −0 (cycle 1) and of +0 (cycle 2) gives +0 exactly; a NaN
+    // divisor (cycle 3) gives NaN.
+    assert_eq!(outputs[1].to_bits(), 0.0f64.to_bits());
+    assert_eq!(outputs[2].to_bits(), 0.0f64.to_bits());
+    assert!(outputs[3].is_nan());
+}

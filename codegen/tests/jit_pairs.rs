@@ -147,3 +147,52 @@ fn traced_values_come_from_the_row() {
     assert_eq!(pair.step([&signals, &signals], &[5.0]), [7.0, 0.0]);
     assert_eq!(pair.step([&signals, &signals], &[-1.0]), [1.0, -5.0]);
 }
+
+#[test]
+fn protected_division_by_signed_zero_and_nan_matches_interpreter() {
+    // A divisor of either sign of zero gives +0, a NaN operand gives NaN,
+    // any other divisor is IEEE division.
+    let (a, b) = (
+        codegen::parse("(/ R P)").unwrap(),
+        codegen::parse("(/ P R)").unwrap(),
+    );
+    let batch = PairBatch::compile(&[[&a, &b]]).unwrap();
+    let sig = |r: f64, p: f64| Signals {
+        r,
+        p,
+        ..Signals::default()
+    };
+    let nan = f64::from_bits(0xfff8_dead_beef_0001);
+    let loop0 = vec![
+        sig(1.0, 0.0),
+        sig(-1.0, -0.0),
+        sig(0.0, 0.0),
+        sig(1.0, nan),
+        sig(6.0, 2.0),
+    ];
+    let loop1 = vec![
+        sig(-0.0, 3.0),
+        sig(nan, 0.0),
+        sig(0.0, -0.0),
+        sig(2.0, 8.0),
+        sig(f64::INFINITY, -0.0),
+    ];
+    let got: Vec<[f64; 2]> = {
+        let mut pair = batch.controller(0);
+        loop0
+            .iter()
+            .zip(&loop1)
+            .map(|(x, y)| pair.step([x, y], &[]))
+            .collect()
+    };
+    assert_eq!(got[0][0].to_bits(), 0.0f64.to_bits(), "1 / +0");
+    assert_eq!(got[1][0].to_bits(), 0.0f64.to_bits(), "-1 / -0");
+    assert_eq!(got[0][1].to_bits(), 0.0f64.to_bits(), "3 / -0");
+    assert_eq!(
+        got[4][1].to_bits(),
+        (-0.0f64).to_bits(),
+        "-0 / inf, unprotected"
+    );
+    assert!(got[1][1].is_nan() && got[3][0].is_nan());
+    assert_pair_matches(&mut batch.controller(0), [&a, &b], &[loop0, loop1], &[]);
+}

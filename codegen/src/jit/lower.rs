@@ -49,6 +49,7 @@ use cranelift_frontend::{FunctionBuilder, FunctionBuilderContext};
 use super::layout::{
     COMPUTED, Forest, Layout, OpenLoopSubtrees, SLOT_BYTES, SubtreeSet, sine_lanes,
 };
+use crate::lang::ops::Binary;
 use crate::lang::tree::{Node, Signal, Tree};
 
 /// The value of an evaluated node: a constant is kept symbolic and only
@@ -385,15 +386,11 @@ impl<'l> Lowering<'l> {
         match self.nodes[node] {
             Node::Const(c) => Operand::Const(c),
             Node::Input(s) => Operand::Value(self.input(s)),
-            op @ (Node::Add | Node::Sub | Node::Mul | Node::Div) => {
+            function @ (Node::Add | Node::Sub | Node::Mul | Node::Div) => {
+                let op = Binary::of(function).expect("a binary node");
                 let x = self.operand(first);
                 let y = self.operand(second);
-                Operand::Value(match op {
-                    Node::Add => self.b.ins().fadd(x, y),
-                    Node::Sub => self.b.ins().fsub(x, y),
-                    Node::Mul => self.b.ins().fmul(x, y),
-                    _ => self.protected_div(x, y),
-                })
+                Operand::Value(self.binary(op, x, y))
             }
             Node::If => {
                 let condition = self.operand(first);
@@ -412,6 +409,17 @@ impl<'l> Lowering<'l> {
     /// The entry-block value of an input the forest reads.
     fn input(&self, signal: Signal) -> Value {
         self.inputs[signal.index()].expect("every signal the tree reads is loaded at entry")
+    }
+
+    /// [`Binary::apply`] in Cranelift IR: the IEEE instruction, or the
+    /// protected division.
+    fn binary(&mut self, op: Binary, x: Value, y: Value) -> Value {
+        match op {
+            Binary::Add => self.b.ins().fadd(x, y),
+            Binary::Sub => self.b.ins().fsub(x, y),
+            Binary::Mul => self.b.ins().fmul(x, y),
+            Binary::Div => self.protected_div(x, y),
+        }
     }
 
     /// [`ops::div`](crate::lang::ops::div) in Cranelift IR:

@@ -6,7 +6,7 @@
 //! and the emitted Rust are all checked against this implementation.
 
 use crate::lang::controller::Controller;
-use crate::lang::ops;
+use crate::lang::ops::{self, Binary};
 use crate::lang::tree::{Node, Signal, Signals, Tree};
 
 /// One postfix instruction.
@@ -14,10 +14,7 @@ use crate::lang::tree::{Node, Signal, Signals, Tree};
 enum Op {
     Const(f64),
     Input(Signal),
-    Add,
-    Sub,
-    Mul,
-    Div,
+    Binary(Binary),
     If,
     Sin,
     /// Push the slot's stored value and store the child's value in its place.
@@ -49,10 +46,9 @@ impl Interpreter {
             let op = match *n {
                 Node::Const(c) => Op::Const(c),
                 Node::Input(s) => Op::Input(s),
-                Node::Add => Op::Add,
-                Node::Sub => Op::Sub,
-                Node::Mul => Op::Mul,
-                Node::Div => Op::Div,
+                Node::Add | Node::Sub | Node::Mul | Node::Div => {
+                    Op::Binary(Binary::of(*n).expect("a binary node"))
+                }
                 Node::If => Op::If,
                 Node::Sin => Op::Sin,
                 Node::Delay => {
@@ -105,15 +101,10 @@ impl Interpreter {
                     let c = stack.pop().expect("operand");
                     ops::if_positive(a, b, c)
                 }
-                Op::Add | Op::Sub | Op::Mul | Op::Div => {
+                Op::Binary(op) => {
                     let a = stack.pop().expect("operand");
                     let b = stack.pop().expect("operand");
-                    match *op {
-                        Op::Add => a + b,
-                        Op::Sub => a - b,
-                        Op::Mul => a * b,
-                        _ => ops::div(a, b),
-                    }
+                    op.apply(a, b)
                 }
             };
             stack.push(v);

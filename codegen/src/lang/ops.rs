@@ -1,8 +1,17 @@
 //! The arithmetic of the controller language, defined once.
 //!
-//! The interpreter, the simplifier's constant folding, the JIT (through the
-//! `sin` symbol it imports) and the emitted Rust all use these definitions,
-//! so every back end computes bit-identical values.
+//! This file states what each operation of Table 1 computes: `+ − ×` are
+//! IEEE double operations with the first child as the first operand
+//! ([`Binary::apply`]), `/` is protected division ([`div`]), `I` picks a
+//! branch on a strictly positive condition ([`if_positive`]), `S` is
+//! [`sin`], and `U` (a unit delay) outputs its child's value of the
+//! previous cycle, 0 at k = 0. The interpreter, the open-loop columns and
+//! the simplifier's constant folding call these functions; the JIT imports
+//! [`sin_extern`], and each compiling back end spells every other operation
+//! in one function of its own that names the definition here (the
+//! emitter's `protected_division` and `if_positive`, the JIT lowering's
+//! `binary`, `protected_div` and `if_positive`), so every back end computes
+//! bit-identical values (the tests compare each with the interpreter).
 //!
 //! The sine is the `libm` crate's, not std's: std's `f64::sin` is the
 //! system libm, whose last bit depends on the platform and even on the CPU
@@ -10,6 +19,49 @@
 //! evolved controllers are so sensitive to it that such a bit changes the J
 //! of many of them, and with it a whole run. `libm::sin` is plain Rust
 //! arithmetic (musl's algorithm, within one ulp), the same bits everywhere.
+
+use crate::lang::tree::Node;
+
+/// The binary operators of the language, dispatched once for every back end
+/// that evaluates numbers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Binary {
+    /// `(+ a b)`.
+    Add,
+    /// `(- a b)`.
+    Sub,
+    /// `(* a b)`.
+    Mul,
+    /// `(/ a b)`, protected ([`div`]).
+    Div,
+}
+
+impl Binary {
+    /// The operator of a binary node; `None` for any other node.
+    #[inline]
+    pub fn of(node: Node) -> Option<Binary> {
+        match node {
+            Node::Add => Some(Binary::Add),
+            Node::Sub => Some(Binary::Sub),
+            Node::Mul => Some(Binary::Mul),
+            Node::Div => Some(Binary::Div),
+            _ => None,
+        }
+    }
+
+    /// `a op b`, `a` the first child's value: `a + b`, `a - b`, `a * b`
+    /// (IEEE, so a NaN operand's payload is what the hardware keeps), or
+    /// [`div`]`(a, b)`.
+    #[inline]
+    pub fn apply(self, a: f64, b: f64) -> f64 {
+        match self {
+            Binary::Add => a + b,
+            Binary::Sub => a - b,
+            Binary::Mul => a * b,
+            Binary::Div => div(a, b),
+        }
+    }
+}
 
 /// Protected division (Table 1): `a / b`, and `+0.0` when `b == 0` (either sign).
 #[inline]

@@ -16,6 +16,7 @@ use std::str::FromStr;
 use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::{format_ident, quote};
 
+use crate::lang::ops::Binary;
 use crate::lang::sexpr::{format_constant, print};
 use crate::lang::tree::{Node, Signal, Tree};
 
@@ -345,25 +346,19 @@ fn step_body(tree: &Tree, constants: &mut ConstantTokens) -> Result<StepBody, Em
             function => {
                 let name = format_ident!("{}_{}", temporary_prefix(function), index);
                 let statement = match function {
-                    Node::Add | Node::Sub | Node::Mul => {
+                    Node::Add | Node::Sub | Node::Mul | Node::Div => {
                         let a = pop(&mut operands)?;
                         let b = pop(&mut operands)?;
-                        match function {
-                            Node::Add => quote!(let #name = #a + #b;),
-                            Node::Sub => quote!(let #name = #a - #b;),
-                            _ => quote!(let #name = #a * #b;),
-                        }
-                    }
-                    Node::Div => {
-                        let a = pop(&mut operands)?;
-                        let b = pop(&mut operands)?;
-                        quote!(let #name = if #b == 0.0 { 0.0 } else { #a / #b };)
+                        let op = Binary::of(function).expect("a binary node");
+                        let value = binary(op, &a, &b);
+                        quote!(let #name = #value;)
                     }
                     Node::If => {
                         let a = pop(&mut operands)?;
                         let b = pop(&mut operands)?;
                         let c = pop(&mut operands)?;
-                        quote!(let #name = if #a > 0.0 { #b } else { #c };)
+                        let value = if_positive(&a, &b, &c);
+                        quote!(let #name = #value;)
                     }
                     Node::Sin => {
                         let a = pop(&mut operands)?;
@@ -391,6 +386,29 @@ fn step_body(tree: &Tree, constants: &mut ConstantTokens) -> Result<StepBody, Em
     }
     let root = pop(&mut operands)?;
     Ok(StepBody { statements, root })
+}
+
+/// `a op b` in Rust ([`Binary::apply`]): the operator itself, or the
+/// protected division.
+fn binary(op: Binary, a: &TokenStream, b: &TokenStream) -> TokenStream {
+    match op {
+        Binary::Add => quote!(#a + #b),
+        Binary::Sub => quote!(#a - #b),
+        Binary::Mul => quote!(#a * #b),
+        Binary::Div => protected_division(a, b),
+    }
+}
+
+/// [`ops::div`](crate::lang::ops::div) in Rust (the reader accepts exactly
+/// this form).
+fn protected_division(a: &TokenStream, b: &TokenStream) -> TokenStream {
+    quote!(if #b == 0.0 { 0.0 } else { #a / #b })
+}
+
+/// [`ops::if_positive`](crate::lang::ops::if_positive) in Rust (the reader
+/// accepts exactly this form).
+fn if_positive(a: &TokenStream, b: &TokenStream, c: &TokenStream) -> TokenStream {
+    quote!(if #a > 0.0 { #b } else { #c })
 }
 
 /// `pub fn step(..)`: the tree's statements, then the clamp.
