@@ -20,6 +20,7 @@ use std::ops::Range;
 
 use crate::lang::ops::{self, Binary};
 use crate::lang::tree::{Node, Signal, Tree};
+use crate::lang::walk;
 
 /// The most columns [`open_loop_column`] may hold at once for a subtree
 /// [`open_loop_subtrees`] returns (each is a whole column, e.g. 80 kB for
@@ -32,43 +33,58 @@ pub const MAX_HELD_COLUMNS: u32 = 16;
 pub fn open_loop_subtrees(tree: &Tree) -> Vec<Range<usize>> {
     let nodes = tree.nodes();
     let n = nodes.len();
-    // One reverse pass: each subtree's end, whether it reads only R, and
-    // the columns `open_loop_column` holds at most while evaluating it
+    // One walk in the interpreter's order gives every subtree's facts
     // (children are finished last first, each on top of its later siblings).
-    let mut end = vec![0usize; n];
-    let mut only_r = vec![false; n];
-    let mut columns = vec![0u32; n];
-    let mut finished: Vec<usize> = Vec::new();
-    for i in (0..n).rev() {
-        let mut reads_only_r = match nodes[i] {
-            Node::Input(s) => s == Signal::R,
-            _ => true,
+    let mut facts = vec![SubtreeFacts::default(); n];
+    walk::fold(nodes, |i, node, mut children| {
+        let arity = node.arity();
+        let mut own = SubtreeFacts {
+            end: i + 1,
+            only_r: match node {
+                Node::Input(s) => s == Signal::R,
+                _ => true,
+            },
+            columns: 1,
         };
-        end[i] = i + 1;
-        let arity = nodes[i].arity();
-        let mut peak = 1u32;
         for j in 0..arity {
-            let child = finished.pop().expect("complete prefix tree");
-            reads_only_r &= only_r[child];
-            end[i] = end[child];
+            let child: SubtreeFacts = children.child();
+            own.only_r &= child.only_r;
+            own.end = child.end;
             // Child j (0 = first) is evaluated above the arity − 1 − j later ones.
-            peak = peak.max(columns[child].saturating_add((arity - 1 - j) as u32));
+            own.columns = own
+                .columns
+                .max(child.columns.saturating_add((arity - 1 - j) as u32));
         }
-        only_r[i] = reads_only_r;
-        columns[i] = peak;
-        finished.push(i);
-    }
+        facts[i] = own;
+        own
+    });
     let mut found = Vec::new();
     let mut i = 0;
     while i < n {
-        if only_r[i] && nodes[i].arity() > 0 && columns[i] <= MAX_HELD_COLUMNS {
-            found.push(i..end[i]);
-            i = end[i];
+        let SubtreeFacts {
+            end,
+            only_r,
+            columns,
+        } = facts[i];
+        if only_r && nodes[i].arity() > 0 && columns <= MAX_HELD_COLUMNS {
+            found.push(i..end);
+            i = end;
         } else {
             i += 1;
         }
     }
     found
+}
+
+/// What [`open_loop_subtrees`] knows of each subtree.
+#[derive(Clone, Copy, Debug, Default)]
+struct SubtreeFacts {
+    /// One past its last node.
+    end: usize,
+    /// Whether it reads no signal but R.
+    only_r: bool,
+    /// The most columns [`open_loop_column`] holds at once evaluating it.
+    columns: u32,
 }
 
 /// The subtrees [`open_loop_subtrees`] finds in `trees`, each distinct one
@@ -112,43 +128,39 @@ impl Column {
 /// what [`open_loop_subtrees`] returns).
 pub fn open_loop_column(subtree: &Tree, reference: &[f64]) -> Vec<f64> {
     let cycles = reference.len();
-    // Postfix from reversed prefix: the first child ends up on top.
-    let mut stack: Vec<Column> = Vec::new();
-    for node in subtree.nodes().iter().rev() {
-        let column = match *node {
-            Node::Const(c) => Column::Const(c),
-            Node::Input(Signal::R) => Column::Values(reference.to_vec()),
-            // The message keeps its original wording, like every message.
-            Node::Input(s) => panic!("a reference trace reads only R, not {}", s.name()),
-            Node::Sin => {
-                let x = stack.pop().expect("operand");
-                map(cycles, &[&x], |v| ops::sin(v[0]))
-            }
-            Node::Delay => {
-                // U: 0 at cycle 0, then the child's value one cycle late.
-                let x = stack.pop().expect("operand");
-                let mut delayed = Vec::with_capacity(cycles);
-                delayed.extend((0..cycles).map(|k| if k == 0 { 0.0 } else { x.at(k - 1) }));
-                Column::Values(delayed)
-            }
-            Node::If => {
-                let a = stack.pop().expect("operand");
-                let b = stack.pop().expect("operand");
-                let c = stack.pop().expect("operand");
-                map(cycles, &[&a, &b, &c], |v| {
-                    ops::if_positive(v[0], v[1], v[2])
-                })
-            }
-            Node::Add | Node::Sub | Node::Mul | Node::Div => {
-                let a = stack.pop().expect("operand");
-                let b = stack.pop().expect("operand");
-                let op = Binary::of(*node).expect("a binary node");
-                map(cycles, &[&a, &b], |v| op.apply(v[0], v[1]))
-            }
-        };
-        stack.push(column);
-    }
-    match stack.pop().expect("result") {
+    // The interpreter's order, so every operation sees the interpreter's operands.
+    let root = walk::fold(subtree.nodes(), |_, node, mut operands| match node {
+        Node::Const(c) => Column::Const(c),
+        Node::Input(Signal::R) => Column::Values(reference.to_vec()),
+        // The message keeps its original wording, like every message.
+        Node::Input(s) => panic!("a reference trace reads only R, not {}", s.name()),
+        Node::Sin => {
+            let x = operands.child();
+            map(cycles, &[&x], |v| ops::sin(v[0]))
+        }
+        Node::Delay => {
+            // U: 0 at cycle 0, then the child's value one cycle late.
+            let x = operands.child();
+            let mut delayed = Vec::with_capacity(cycles);
+            delayed.extend((0..cycles).map(|k| if k == 0 { 0.0 } else { x.at(k - 1) }));
+            Column::Values(delayed)
+        }
+        Node::If => {
+            let a = operands.child();
+            let b = operands.child();
+            let c = operands.child();
+            map(cycles, &[&a, &b, &c], |v| {
+                ops::if_positive(v[0], v[1], v[2])
+            })
+        }
+        Node::Add | Node::Sub | Node::Mul | Node::Div => {
+            let a = operands.child();
+            let b = operands.child();
+            let op = Binary::of(node).expect("a binary node");
+            map(cycles, &[&a, &b], |v| op.apply(v[0], v[1]))
+        }
+    });
+    match root {
         Column::Const(c) => vec![c; cycles],
         Column::Values(v) => v,
     }

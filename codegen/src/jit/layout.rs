@@ -14,6 +14,7 @@ use std::ops::Range;
 
 use crate::hash::{self, PreHashed};
 use crate::lang::tree::{Node, Tree, same_nodes};
+use crate::lang::walk;
 
 /// Bytes per f64 slot in the input and state buffers.
 pub(super) const SLOT_BYTES: usize = std::mem::size_of::<f64>();
@@ -124,29 +125,28 @@ impl Layout {
                 delays += 1;
             }
         }
-        // Reverse prefix order visits children before parents; the stack
-        // holds the roots of finished subtrees, the first child on top.
-        let mut finished: Vec<u32> = Vec::new();
-        let mut hash = vec![0u64; n];
+        // A walk in the interpreter's order hands each node the indices of
+        // its finished children, first child first.
+        let mut hashes = vec![0u64; n];
         let mut has_delay = vec![false; n];
         let mut has_sin = vec![false; n];
         let mut read_from_row = vec![COMPUTED; n];
-        for i in (0..n).rev() {
-            let arity = nodes[i].arity();
+        walk::fold(nodes, |i, node, mut children| {
+            let arity = node.arity();
             let mut child_needs = [0u32; 3];
             let mut last_child = i as u32;
-            let mut h = hash::of_node(nodes[i].key());
-            let mut delay = matches!(nodes[i], Node::Delay);
-            let mut sin = matches!(nodes[i], Node::Sin);
+            let mut h = hash::of_node(node.key());
+            let mut delay = matches!(node, Node::Delay);
+            let mut sin = matches!(node, Node::Sin);
             for need_slot in child_needs.iter_mut().take(arity) {
-                let child = finished.pop().expect("complete prefix tree");
+                let child: u32 = children.child();
                 *need_slot = need[child as usize];
                 last_child = child;
-                h = hash::with_child(h, hash[child as usize]);
+                h = hash::with_child(h, hashes[child as usize]);
                 delay |= has_delay[child as usize];
                 sin |= has_sin[child as usize];
             }
-            hash[i] = h;
+            hashes[i] = h;
             has_delay[i] = delay;
             end[i] = if arity == 0 {
                 i as u32 + 1
@@ -159,7 +159,7 @@ impl Layout {
                     .unwrap_or(COMPUTED);
             }
             has_sin[i] = sin && read_from_row[i] == COMPUTED;
-            need[i] = match nodes[i] {
+            need[i] = match node {
                 // Constants, inputs and open-loop values occupy no register of their own.
                 _ if read_from_row[i] != COMPUTED => 0,
                 Node::Const(_) | Node::Input(_) => 0,
@@ -175,13 +175,13 @@ impl Layout {
                     children.max(1)
                 }
             };
-            finished.push(i as u32);
-        }
+            i as u32
+        });
         Layout {
             end,
             need,
             slot,
-            hash,
+            hash: hashes,
             has_delay,
             has_sin,
             open_loop: read_from_row,

@@ -16,8 +16,8 @@
 //!   folding skips every operation whose result is a NaN, so neither
 //!   optimization level changes bits (the tests check both).
 //!
-//! The walk is iterative (explicit stacks, no recursion), because trees may
-//! be nested a million levels deep. Nodes are emitted in the order
+//! The walk is [`walk::walk`] (an explicit stack, no recursion), because
+//! trees may be nested a million levels deep. Nodes are emitted in the order
 //! [`Layout::emission_order`] gives, Sethi–Ullman order
 //! (the child needing more registers first, after children holding a sine)
 //! rather than plain postfix:
@@ -51,6 +51,7 @@ use super::layout::{
 };
 use crate::lang::ops::Binary;
 use crate::lang::tree::{Node, Signal, Tree};
+use crate::lang::walk::{self, Visitor};
 
 /// The value of an evaluated node: a constant is kept symbolic and only
 /// materialized by its consumer, so leaves cost no live register.
@@ -58,14 +59,6 @@ use crate::lang::tree::{Node, Signal, Tree};
 enum Operand {
     Const(f64),
     Value(Value),
-}
-
-/// A node whose children are being emitted, in the order chosen for them.
-struct Frame {
-    node: u32,
-    order: [u32; 3],
-    arity: u8,
-    next: u8,
 }
 
 /// How many closed loops one compiled function serves.
@@ -172,7 +165,7 @@ fn lower_forest(
     let mut lowering = Lowering::begin(&forest, &layout, width, func, builder_context, sin);
     lowering.load_inputs(trees);
     for &root in &forest.roots {
-        lowering.emit_subtree(root);
+        walk::walk(&forest.nodes, root, &mut lowering);
     }
     lowering.finish(target);
 }
@@ -344,41 +337,6 @@ impl<'l> Lowering<'l> {
         value.is_some()
     }
 
-    /// Emits the subtree at `root` (unless its value is known), children
-    /// before parents in emission order, with an explicit stack.
-    fn emit_subtree(&mut self, root: usize) {
-        if self.known(root) {
-            return;
-        }
-        let mut stack: Vec<Frame> = Vec::new();
-        let frame = |lowering: &Self, node: u32| {
-            let arity = lowering.nodes[node as usize].arity();
-            Frame {
-                node,
-                order: lowering.layout.emission_order(node as usize, arity),
-                arity: arity as u8,
-                next: 0,
-            }
-        };
-        stack.push(frame(self, root as u32));
-        while let Some(top) = stack.last_mut() {
-            if top.next < top.arity {
-                let child = top.order[top.next as usize];
-                top.next += 1;
-                if !self.known(child as usize) {
-                    stack.push(frame(self, child));
-                }
-                continue;
-            }
-            let node = top.node as usize;
-            stack.pop();
-            self.results[node] = self.emit_node(node);
-            if self.reusable(node) {
-                self.emitted.insert(self.layout, node);
-            }
-        }
-    }
-
     /// The operation of one node, on its children's values.
     fn emit_node(&mut self, node: usize) -> Operand {
         // Children in their natural (left-to-right) order.
@@ -507,5 +465,24 @@ impl<'l> Lowering<'l> {
             }
         }
         self.b.finalize(target);
+    }
+}
+
+/// The lowering walks each tree's subtrees in emission order, skipping those
+/// whose value is known, and emits each node once its children are.
+impl Visitor for Lowering<'_> {
+    fn child_order(&self, node: usize, arity: usize) -> [u32; 3] {
+        self.layout.emission_order(node, arity)
+    }
+
+    fn enter(&mut self, node: usize) -> bool {
+        !self.known(node)
+    }
+
+    fn leave(&mut self, node: usize) {
+        self.results[node] = self.emit_node(node);
+        if self.reusable(node) {
+            self.emitted.insert(self.layout, node);
+        }
     }
 }

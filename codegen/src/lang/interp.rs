@@ -8,6 +8,7 @@
 use crate::lang::controller::Controller;
 use crate::lang::ops::{self, Binary};
 use crate::lang::tree::{Node, Signal, Signals, Tree};
+use crate::lang::walk;
 
 /// One postfix instruction.
 #[derive(Clone, Copy, Debug)]
@@ -37,17 +38,19 @@ impl Interpreter {
     pub fn new(tree: &Tree) -> Interpreter {
         let nodes = tree.nodes();
         let delays = tree.delay_count();
-        // Number delay slots in prefix order while emitting postfix (reverse prefix).
+        // The postfix program is the walk in the interpreter's order (the
+        // prefix array backwards), so delay slots, numbered in prefix order,
+        // are handed out from the top.
         let mut slot = delays as u32;
         let mut ops = Vec::with_capacity(nodes.len());
         let mut depth = 0usize;
         let mut max_depth = 0usize;
-        for n in nodes.iter().rev() {
-            let op = match *n {
+        walk::fold(nodes, |_, node, _operands| {
+            let op = match node {
                 Node::Const(c) => Op::Const(c),
                 Node::Input(s) => Op::Input(s),
                 Node::Add | Node::Sub | Node::Mul | Node::Div => {
-                    Op::Binary(Binary::of(*n).expect("a binary node"))
+                    Op::Binary(Binary::of(node).expect("a binary node"))
                 }
                 Node::If => Op::If,
                 Node::Sin => Op::Sin,
@@ -56,10 +59,10 @@ impl Interpreter {
                     Op::Delay(slot)
                 }
             };
-            depth = depth + 1 - n.arity();
+            depth = depth + 1 - node.arity();
             max_depth = max_depth.max(depth);
             ops.push(op);
-        }
+        });
         Interpreter {
             ops,
             stack: Vec::with_capacity(max_depth),

@@ -2,8 +2,10 @@
 //!
 //! This room owns the prefix-order arena ([`tree`]), its s-expression text
 //! ([`sexpr`]), the arithmetic every back end shares ([`ops`]), the reference
-//! [`interp`]reter that defines the meaning and the [`controller`] interface
-//! the closed loop drives. It must not know any back end (Cranelift, the Rust text), the
+//! [`interp`]reter that defines the meaning, the [`controller`] interface
+//! the closed loop drives, and the post-order [`walk`] over the arena that
+//! the interpreter, the simplifier, the open-loop columns and both
+//! compilers use. It must not know any back end (Cranelift, the Rust text), the
 //! simplifier, or anything about servos.
 
 pub mod controller;
@@ -11,3 +13,4 @@ pub mod interp;
 pub mod ops;
 pub mod sexpr;
 pub mod tree;
+pub mod walk;

@@ -19,6 +19,7 @@ use quote::{format_ident, quote};
 use crate::lang::ops::Binary;
 use crate::lang::sexpr::{format_constant, print};
 use crate::lang::tree::{Node, Signal, Tree};
+use crate::lang::walk;
 
 /// Where an emitted controller came from; every field is optional except the
 /// tool, and absent fields are left out of the preamble.
@@ -324,20 +325,13 @@ struct StepBody {
     root: TokenStream,
 }
 
-/// One `let` per function node, in the interpreter's order: the prefix array
-/// read backwards, with an operand stack whose top is the first child.
+/// One `let` per function node, in the interpreter's order ([`walk::try_fold`]:
+/// the prefix array read backwards, children handed over first child first).
 fn step_body(tree: &Tree, constants: &mut ConstantTokens) -> Result<StepBody, EmitError> {
-    let nodes = tree.nodes();
     let mut slot = tree.delay_count();
-    let mut operands: Vec<TokenStream> = Vec::new();
     let mut statements = Vec::new();
-    fn pop(operands: &mut Vec<TokenStream>) -> Result<TokenStream, EmitError> {
-        operands
-            .pop()
-            .ok_or_else(|| EmitError::Internal("operand stack underflow".to_string()))
-    }
-    for (index, node) in nodes.iter().enumerate().rev() {
-        let operand = match *node {
+    let root = walk::try_fold(tree.nodes(), |index, node, mut operands| {
+        Ok(match node {
             Node::Const(c) => constants.get(c)?,
             Node::Input(signal) => {
                 let variable = Ident::new(signal_variable(signal), Span::call_site());
@@ -347,28 +341,28 @@ fn step_body(tree: &Tree, constants: &mut ConstantTokens) -> Result<StepBody, Em
                 let name = format_ident!("{}_{}", temporary_prefix(function), index);
                 let statement = match function {
                     Node::Add | Node::Sub | Node::Mul | Node::Div => {
-                        let a = pop(&mut operands)?;
-                        let b = pop(&mut operands)?;
+                        let a = operands.child();
+                        let b = operands.child();
                         let op = Binary::of(function).expect("a binary node");
                         let value = binary(op, &a, &b);
                         quote!(let #name = #value;)
                     }
                     Node::If => {
-                        let a = pop(&mut operands)?;
-                        let b = pop(&mut operands)?;
-                        let c = pop(&mut operands)?;
+                        let a = operands.child();
+                        let b = operands.child();
+                        let c = operands.child();
                         let value = if_positive(&a, &b, &c);
                         quote!(let #name = #value;)
                     }
                     Node::Sin => {
-                        let a = pop(&mut operands)?;
+                        let a = operands.child();
                         quote!(let #name = sin(#a);)
                     }
                     _ => {
                         // Node::Delay: slots are numbered in prefix order, so
                         // walking backwards hands them out from the top.
                         slot -= 1;
-                        let a = pop(&mut operands)?;
+                        let a = operands.child();
                         let j = Literal::usize_unsuffixed(slot);
                         let comment = format!(" z^-1 (U node {index}): slot {slot}");
                         quote! {
@@ -381,10 +375,8 @@ fn step_body(tree: &Tree, constants: &mut ConstantTokens) -> Result<StepBody, Em
                 statements.push(statement);
                 quote!(#name)
             }
-        };
-        operands.push(operand);
-    }
-    let root = pop(&mut operands)?;
+        })
+    })?;
     Ok(StepBody { statements, root })
 }
 

@@ -1,8 +1,8 @@
 //! The rewrite rules, applied bottom-up in one post-order pass.
 //!
-//! The pass walks the prefix arena from the end with an explicit stack of
-//! [`Form`]s (the interpreter's evaluation order), so nesting depth costs
-//! heap, never call stack. Each node combines its children's forms:
+//! The pass is one [`walk::fold`] over the prefix arena (the interpreter's
+//! evaluation order, with an explicit stack of [`Form`]s), so nesting depth
+//! costs heap, never call stack. Each node combines its children's forms:
 //!
 //! - constants fold with [`crate::lang::ops`], bit-identical to the interpreter;
 //! - `+`, `-` and multiplication or division by a constant stay linear and
@@ -22,6 +22,7 @@ use super::dag::{Dag, Id};
 use super::form::{Form, Term};
 use crate::lang::ops;
 use crate::lang::tree::{Node, Tree};
+use crate::lang::walk::{self, Operands};
 
 /// The simplifier's state: the DAG and the id of the step core `1`.
 #[derive(Debug)]
@@ -40,26 +41,26 @@ impl Simplifier {
 
     /// The form of `tree`, computed bottom-up without recursion.
     pub(crate) fn reduce(&mut self, tree: &Tree) -> Form {
-        let mut stack: Vec<Form> = Vec::new();
-        for &node in tree.nodes().iter().rev() {
-            // Children are popped first child first, as in the interpreter.
-            let form = match node {
+        // The interpreter's order; children arrive first child first.
+        walk::fold(
+            tree.nodes(),
+            |_, node, mut operands: Operands<Form>| match node {
                 Node::Const(c) => Form::constant(c),
                 Node::Input(s) => Form::signal(s),
-                Node::Delay => pop(&mut stack).delay(self.step),
+                Node::Delay => operands.child().delay(self.step),
                 Node::Sin => {
-                    let a = pop(&mut stack);
+                    let a = operands.child();
                     self.sin(a)
                 }
                 Node::If => {
-                    let c = pop(&mut stack);
-                    let a = pop(&mut stack);
-                    let b = pop(&mut stack);
+                    let c = operands.child();
+                    let a = operands.child();
+                    let b = operands.child();
                     self.if_positive(c, a, b)
                 }
                 Node::Add | Node::Sub | Node::Mul | Node::Div => {
-                    let a = pop(&mut stack);
-                    let b = pop(&mut stack);
+                    let a = operands.child();
+                    let b = operands.child();
                     match node {
                         Node::Add => a.add(b),
                         Node::Sub => a.add(b.negate()),
@@ -67,10 +68,8 @@ impl Simplifier {
                         _ => self.div(a, b),
                     }
                 }
-            };
-            stack.push(form);
-        }
-        pop(&mut stack)
+            },
+        )
     }
 
     /// The expression of a form, as a DAG node.
@@ -160,11 +159,4 @@ impl Simplifier {
         };
         Form::atom(self.dag.node(Node::If, &[ic, ia, ib]))
     }
-}
-
-/// Pops an operand; the tree invariant guarantees it is there.
-fn pop(stack: &mut Vec<Form>) -> Form {
-    stack
-        .pop()
-        .expect("a complete prefix tree leaves an operand for every child")
 }
