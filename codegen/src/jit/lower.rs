@@ -18,13 +18,13 @@
 //!
 //! The walk is [`walk::walk`] (an explicit stack, no recursion), because
 //! trees may be nested a million levels deep. Nodes are emitted in the order
-//! [`Layout::emission_order`] gives, Sethi–Ullman order
-//! (the child needing more registers first, after children holding a sine)
-//! rather than plain postfix:
-//! evaluation order is free under strict semantics (only the delay slots
-//! have state, and each slot is read and written once, by its own `U`), and
-//! it keeps the number of live values logarithmic in the tree size, so huge
-//! left-leaning trees do not drown the register allocator in spills.
+//! [`Layout::emission_order`] gives rather than plain postfix: children
+//! holding a sine first, then Sethi–Ullman order (the child needing more
+//! registers first). Evaluation order is free under strict semantics (only
+//! the delay slots have state, and each slot is read and written once, by
+//! its own `U`), and this order keeps the number of live values logarithmic
+//! in the tree size, so huge left-leaning trees do not drown the register
+//! allocator in spills.
 //!
 //! A delay-free operator subtree identical (node for node, constants
 //! bitwise) to one already emitted reuses its value: evolved trees repeat
