@@ -31,8 +31,8 @@ use clap::Parser;
 use rand::{RngExt, SeedableRng};
 
 use codegen::Tree;
-use codegen::emit::{EmitOptions, Provenance, emit};
 use codegen::jit::{JitBatch, PairBatch};
+use codegen::rust::emit::{EmitOptions, Provenance, emit};
 use gp::engine::{Engine, Evaluator, NoObserver};
 use gp::runs::config::RunConfig;
 use testkit::TestRng as Rng;
@@ -323,7 +323,7 @@ fn checkpoint(input: &[u8]) -> Result<(), String> {
         "servogp-checkpoint {} {} {:016x}\n",
         gp::runs::checkpoint::CHECKPOINT_FORMAT,
         body.len(),
-        gp::runs::checkpoint::fnv1a64(body)
+        codegen::hash::fnv1a64(body)
     )
     .into_bytes();
     repaired.extend_from_slice(body);
@@ -338,7 +338,7 @@ fn checkpoint(input: &[u8]) -> Result<(), String> {
 
 fn rs(input: &[u8]) -> Result<(), String> {
     let text = String::from_utf8_lossy(input);
-    if let Ok(m) = codegen::read::read_module(&text) {
+    if let Ok(m) = codegen::rust::read::read_module(&text) {
         let options = EmitOptions {
             name: "fuzz".into(),
             control_min: m.control_min,
@@ -346,7 +346,8 @@ fn rs(input: &[u8]) -> Result<(), String> {
             provenance: Provenance::default(),
         };
         let emitted = emit(&m.tree, &options).map_err(|e| format!("cannot re-emit: {e}"))?;
-        let back = codegen::read::read_module(&emitted).map_err(|e| format!("re-read: {e}"))?;
+        let back =
+            codegen::rust::read::read_module(&emitted).map_err(|e| format!("re-read: {e}"))?;
         if back.tree != m.tree {
             return Err("emit/read changed the tree".into());
         }
@@ -391,9 +392,9 @@ fn differential_pair(
     corners: Vec<codegen::Signals>,
 ) -> Result<(), String> {
     let partner = mostly_reference(rng, tree, 0.7);
-    let traced = codegen::trace::distinct_reference_subtrees(&[tree, &partner]);
+    let traced = codegen::open_loop::distinct_open_loop_subtrees(&[tree, &partner]);
     let traced_refs: Vec<&Tree> = traced.iter().collect();
-    let pairs = PairBatch::compile_traced(&[[tree, &partner]], &traced_refs)
+    let pairs = PairBatch::compile_reading_open_loop(&[[tree, &partner]], &traced_refs)
         .map_err(|e| format!("pair JIT refused {tree} with {partner}: {e}"))?;
     let mut loops = [corners, corner_inputs(rng, 48)];
     let [first, second] = &mut loops;

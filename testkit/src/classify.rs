@@ -46,7 +46,7 @@ pub fn non_finite_so_far(tree: &Tree, inputs: &[Signals]) -> Vec<bool> {
                 Node::Input(sig) => s.get(sig),
                 Node::Sin => {
                     let a = stack.pop().expect("operand");
-                    codegen::ops::sin(a)
+                    codegen::lang::ops::sin(a)
                 }
                 Node::Delay => {
                     slot -= 1;
@@ -57,7 +57,7 @@ pub fn non_finite_so_far(tree: &Tree, inputs: &[Signals]) -> Vec<bool> {
                     let a = stack.pop().expect("operand");
                     let b = stack.pop().expect("operand");
                     let c = stack.pop().expect("operand");
-                    codegen::ops::if_positive(a, b, c)
+                    codegen::lang::ops::if_positive(a, b, c)
                 }
                 op => {
                     let a = stack.pop().expect("operand");
@@ -66,7 +66,7 @@ pub fn non_finite_so_far(tree: &Tree, inputs: &[Signals]) -> Vec<bool> {
                         Node::Add => a + b,
                         Node::Sub => a - b,
                         Node::Mul => a * b,
-                        _ => codegen::ops::div(a, b),
+                        _ => codegen::lang::ops::div(a, b),
                     }
                 }
             };

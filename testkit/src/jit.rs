@@ -4,7 +4,7 @@
 //! lane against its own interpreter), and the compiler settings to try.
 
 use codegen::jit::{JitController, JitOptLevel, JitOptions, JitRegalloc, PairController};
-use codegen::trace::reference_trace;
+use codegen::open_loop::open_loop_column;
 use codegen::{Controller, Interpreter, Signals, Tree, print};
 
 /// Runs the interpreter and the JIT controller in lockstep over `inputs` and
@@ -65,7 +65,7 @@ pub fn assert_pair_matches(
     let reference: Vec<f64> = inputs[0].iter().map(|s| s.r).collect();
     let columns: Vec<Vec<f64>> = traced
         .iter()
-        .map(|t| reference_trace(t, &reference))
+        .map(|t| open_loop_column(t, &reference))
         .collect();
     let mut interps = trees.map(Interpreter::new);
     for round in 0..2 {

@@ -11,9 +11,10 @@
 
 use std::cmp::Ordering;
 use std::collections::HashMap;
-use std::hash::{BuildHasherDefault, Hasher};
+use std::hash::BuildHasherDefault;
 
-use crate::tree::{Node, Tree};
+use crate::hash::{self, WordHasher};
+use crate::lang::tree::{Node, NodeKey, Tree};
 
 /// The index of a DAG node.
 pub(crate) type Id = u32;
@@ -29,68 +30,14 @@ struct Entry {
     hash: u64,
 }
 
-/// The identity of a node for hash-consing: operator tag, leaf payload, children.
-type InternKey = (u8, u64, [Id; 3]);
+/// The identity of a node for hash-consing: its key and its children.
+type InternKey = (NodeKey, [Id; 3]);
 
 /// Hash-consed nodes; structurally equal subtrees share one [`Id`].
 #[derive(Debug, Default)]
 pub(crate) struct Dag {
     entries: Vec<Entry>,
-    index: HashMap<InternKey, Id, BuildHasherDefault<KeyHasher>>,
-}
-
-/// A fast hasher for intern keys (small integers), built on [`mix`];
-/// interning needs no protection against adversarial collisions.
-#[derive(Debug, Default)]
-struct KeyHasher(u64);
-
-impl Hasher for KeyHasher {
-    fn finish(&self) -> u64 {
-        mix(self.0)
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        // Eight bytes at a time: the children `[Id; 3]` arrive here as one slice.
-        for chunk in bytes.chunks(8) {
-            let mut word = [0u8; 8];
-            word[..chunk.len()].copy_from_slice(chunk);
-            self.write_u64(u64::from_le_bytes(word));
-        }
-    }
-    fn write_u8(&mut self, n: u8) {
-        self.write_u64(u64::from(n));
-    }
-    fn write_u32(&mut self, n: u32) {
-        self.write_u64(u64::from(n));
-    }
-    fn write_u64(&mut self, n: u64) {
-        self.0 = (self.0.rotate_left(23) ^ n).wrapping_mul(0x9e37_79b9_7f4a_7c15);
-    }
-    fn write_usize(&mut self, n: usize) {
-        self.write_u64(n as u64);
-    }
-}
-
-/// The tag and payload that identify a node apart from its children.
-fn node_key(node: Node) -> (u8, u64) {
-    match node {
-        Node::Add => (0, 0),
-        Node::Sub => (1, 0),
-        Node::Mul => (2, 0),
-        Node::Div => (3, 0),
-        Node::If => (4, 0),
-        Node::Sin => (5, 0),
-        Node::Delay => (6, 0),
-        // Bits, so that 0 and -0 (and NaN payloads) stay distinct.
-        Node::Const(c) => (7, c.to_bits()),
-        Node::Input(s) => (8, s.index() as u64),
-    }
-}
-
-/// SplitMix64's finaliser: a cheap, well-mixing, platform-independent hash step.
-fn mix(mut x: u64) -> u64 {
-    x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    x ^ (x >> 31)
+    index: HashMap<InternKey, Id, BuildHasherDefault<WordHasher>>,
 }
 
 impl Dag {
@@ -104,16 +51,16 @@ impl Dag {
         debug_assert_eq!(node.arity(), kids.len());
         let mut padded = [0; 3];
         padded[..kids.len()].copy_from_slice(kids);
-        let (tag, payload) = node_key(node);
-        let key = (tag, payload, padded);
+        let node_key = node.key();
+        let key = (node_key, padded);
         if let Some(&id) = self.index.get(&key) {
             return id;
         }
-        let mut hash = mix(u64::from(tag) ^ mix(payload));
+        let mut hash = hash::of_node(node_key);
         let mut size = 1u64;
         for &k in kids {
             let e = &self.entries[k as usize];
-            hash = mix(hash.rotate_left(17) ^ e.hash);
+            hash = hash::with_child(hash, e.hash);
             size = size.saturating_add(e.size);
         }
         let id = Id::try_from(self.entries.len()).expect("fewer than 2^32 simplified nodes");
@@ -158,8 +105,7 @@ impl Dag {
     pub(crate) fn order(&self, a: Id, b: Id) -> Ordering {
         let key = |id: Id| {
             let e = &self.entries[id as usize];
-            let (tag, payload) = node_key(e.node);
-            (e.size, tag, payload, e.hash, id)
+            (e.size, e.node.key(), e.hash, id)
         };
         key(a).cmp(&key(b))
     }

@@ -4,7 +4,7 @@
 //! everything) and whatever each loop's inputs are.
 
 use codegen::jit::PairBatch;
-use codegen::trace::distinct_reference_subtrees;
+use codegen::open_loop::distinct_open_loop_subtrees;
 use codegen::{Signals, Tree};
 use rand::{RngExt, SeedableRng};
 use testkit::TestRng;
@@ -56,11 +56,11 @@ fn traced_subtrees_match_interpreter() {
         let a = mostly_reference(&mut rng, &a, 0.7);
         let b = partner(&mut rng, &a, 80);
         let b = mostly_reference(&mut rng, &b, 0.7);
-        let traced = distinct_reference_subtrees(&[&a, &b]);
+        let traced = distinct_open_loop_subtrees(&[&a, &b]);
         traced_total += traced.len();
         let traced_refs: Vec<&Tree> = traced.iter().collect();
-        let batch = PairBatch::compile_traced(&[[&a, &b]], &traced_refs).unwrap();
-        assert_eq!(batch.trace_count(), traced.len());
+        let batch = PairBatch::compile_reading_open_loop(&[[&a, &b]], &traced_refs).unwrap();
+        assert_eq!(batch.open_loop_count(), traced.len());
         let mut inputs = [corner_inputs(&mut rng, 30), corner_inputs(&mut rng, 30)];
         let [first, second] = &mut inputs;
         for (s0, s1) in first.iter().zip(second.iter_mut()) {
@@ -76,7 +76,7 @@ fn traced_subtrees_match_interpreter() {
 fn a_short_trace_row_is_refused() {
     let a = codegen::parse("(+ (S R) P)").unwrap();
     let traced = codegen::parse("(S R)").unwrap();
-    let batch = PairBatch::compile_traced(&[[&a, &a]], &[&traced]).unwrap();
+    let batch = PairBatch::compile_reading_open_loop(&[[&a, &a]], &[&traced]).unwrap();
     let signals = Signals::default();
     batch.controller(0).step([&signals, &signals], &[]);
 }
@@ -139,7 +139,7 @@ fn traced_values_come_from_the_row() {
     let a = codegen::parse("(+ (S R) P)").unwrap();
     let b = codegen::parse("(* (S R) (U (S R)))").unwrap();
     let traced = codegen::parse("(S R)").unwrap();
-    let batch = PairBatch::compile_traced(&[[&a, &b]], &[&traced]).unwrap();
+    let batch = PairBatch::compile_reading_open_loop(&[[&a, &b]], &[&traced]).unwrap();
     let mut pair = batch.controller(0);
     let signals = Signals {
         p: 2.0,
@@ -147,4 +147,53 @@ fn traced_values_come_from_the_row() {
     };
     assert_eq!(pair.step([&signals, &signals], &[5.0]), [7.0, 0.0]);
     assert_eq!(pair.step([&signals, &signals], &[-1.0]), [1.0, -5.0]);
+}
+
+#[test]
+fn protected_division_by_signed_zero_and_nan_matches_interpreter() {
+    // A divisor of either sign of zero gives +0, a NaN operand gives NaN,
+    // any other divisor is IEEE division.
+    let (a, b) = (
+        codegen::parse("(/ R P)").unwrap(),
+        codegen::parse("(/ P R)").unwrap(),
+    );
+    let batch = PairBatch::compile(&[[&a, &b]]).unwrap();
+    let sig = |r: f64, p: f64| Signals {
+        r,
+        p,
+        ..Signals::default()
+    };
+    let nan = f64::from_bits(0xfff8_dead_beef_0001);
+    let loop0 = vec![
+        sig(1.0, 0.0),
+        sig(-1.0, -0.0),
+        sig(0.0, 0.0),
+        sig(1.0, nan),
+        sig(6.0, 2.0),
+    ];
+    let loop1 = vec![
+        sig(-0.0, 3.0),
+        sig(nan, 0.0),
+        sig(0.0, -0.0),
+        sig(2.0, 8.0),
+        sig(f64::INFINITY, -0.0),
+    ];
+    let got: Vec<[f64; 2]> = {
+        let mut pair = batch.controller(0);
+        loop0
+            .iter()
+            .zip(&loop1)
+            .map(|(x, y)| pair.step([x, y], &[]))
+            .collect()
+    };
+    assert_eq!(got[0][0].to_bits(), 0.0f64.to_bits(), "1 / +0");
+    assert_eq!(got[1][0].to_bits(), 0.0f64.to_bits(), "-1 / -0");
+    assert_eq!(got[0][1].to_bits(), 0.0f64.to_bits(), "3 / -0");
+    assert_eq!(
+        got[4][1].to_bits(),
+        (-0.0f64).to_bits(),
+        "-0 / inf, unprotected"
+    );
+    assert!(got[1][1].is_nan() && got[3][0].is_nan());
+    assert_pair_matches(&mut batch.controller(0), [&a, &b], &[loop0, loop1], &[]);
 }

@@ -327,7 +327,7 @@ fn simulate_chunk(scn: &Scenario, trees: &[&Tree], store: &OpenLoopStore) -> Vec
         .collect();
     let pairs: Vec<[&Tree; 2]> = lanes.iter().map(|&[i, j]| [trees[i], trees[j]]).collect();
     let open_loop = OpenLoopColumns::of(trees, store);
-    match PairBatch::compile_traced(&pairs, &open_loop.subtrees()) {
+    match PairBatch::compile_reading_open_loop(&pairs, &open_loop.subtrees()) {
         Ok(batch) => {
             let mut group = PairedLanes {
                 pairs: (0..batch.len()).map(|p| batch.controller(p)).collect(),

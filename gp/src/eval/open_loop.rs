@@ -1,7 +1,7 @@
 //! Open-loop columns for the fast path: what every loop of a chunk shares.
 //!
 //! All the loops of one evaluation run on the same trajectory, so an
-//! open-loop subtree (one that reads no signal but R, see [`codegen::trace`])
+//! open-loop subtree (one that reads no signal but R, see [`codegen::open_loop`])
 //! has, at cycle k, the same value in every loop: its open-loop column. A
 //! chunk's pair functions are compiled to read such subtrees from a table
 //! with one row per cycle ([`OpenLoopColumns`]) instead of computing them in
@@ -12,7 +12,7 @@
 use std::sync::{Arc, Mutex};
 
 use codegen::Tree;
-use codegen::trace::{distinct_reference_subtrees, reference_trace};
+use codegen::open_loop::{distinct_open_loop_subtrees, open_loop_column};
 
 use crate::eval::cache::{BoundedCache, TreeKey, lock_shared};
 use crate::sim::Scenario;
@@ -59,7 +59,7 @@ impl OpenLoopStore {
     fn column(&self, key: &TreeKey, subtree: &Tree) -> Arc<[f64]> {
         let held = self.lock().get(key);
         held.unwrap_or_else(|| {
-            let trace: Arc<[f64]> = reference_trace(subtree, &self.reference).into();
+            let trace: Arc<[f64]> = open_loop_column(subtree, &self.reference).into();
             self.lock().insert(key.clone(), trace.clone());
             trace
         })
@@ -83,7 +83,7 @@ impl OpenLoopColumns {
     /// [`MAX_OPEN_LOOP_SUBTREES`]), with its column over the store's scenario
     /// (from `store` where it holds it).
     pub fn of(trees: &[&Tree], store: &OpenLoopStore) -> OpenLoopColumns {
-        let mut subtrees = distinct_reference_subtrees(trees);
+        let mut subtrees = distinct_open_loop_subtrees(trees);
         subtrees.truncate(MAX_OPEN_LOOP_SUBTREES);
         let columns: Vec<Arc<[f64]>> = subtrees
             .iter()
@@ -138,7 +138,7 @@ mod tests {
         let r = scn.reference();
         for k in [0, 1, 500, scn.cycles() - 1] {
             let delayed = if k == 0 { 0.0 } else { r[k - 1] };
-            assert_eq!(columns.row(k), [codegen::ops::sin(2.0 * r[k]), delayed]);
+            assert_eq!(columns.row(k), [codegen::lang::ops::sin(2.0 * r[k]), delayed]);
         }
         assert_eq!(store.lock().len(), 2);
         // A second chunk finds them in the store (same values, no new entry).

@@ -5,19 +5,17 @@
 //! every cycle and is exactly z⁻¹ (0 at k = 0). The JIT, the simplified form
 //! and the emitted Rust are all checked against this implementation.
 
-use crate::controller::Controller;
-use crate::ops;
-use crate::tree::{Node, Signal, Signals, Tree};
+use crate::lang::controller::Controller;
+use crate::lang::ops::{self, Binary};
+use crate::lang::tree::{Node, Signal, Signals, Tree};
+use crate::lang::walk;
 
 /// One postfix instruction.
 #[derive(Clone, Copy, Debug)]
 enum Op {
     Const(f64),
     Input(Signal),
-    Add,
-    Sub,
-    Mul,
-    Div,
+    Binary(Binary),
     If,
     Sin,
     /// Push the slot's stored value and store the child's value in its place.
@@ -40,19 +38,20 @@ impl Interpreter {
     pub fn new(tree: &Tree) -> Interpreter {
         let nodes = tree.nodes();
         let delays = tree.delay_count();
-        // Number delay slots in prefix order while emitting postfix (reverse prefix).
+        // The postfix program is the walk in the interpreter's order (the
+        // prefix array backwards), so delay slots, numbered in prefix order,
+        // are handed out from the top.
         let mut slot = delays as u32;
         let mut ops = Vec::with_capacity(nodes.len());
         let mut depth = 0usize;
         let mut max_depth = 0usize;
-        for n in nodes.iter().rev() {
-            let op = match *n {
+        walk::fold(nodes, |_, node, _operands| {
+            let op = match node {
                 Node::Const(c) => Op::Const(c),
                 Node::Input(s) => Op::Input(s),
-                Node::Add => Op::Add,
-                Node::Sub => Op::Sub,
-                Node::Mul => Op::Mul,
-                Node::Div => Op::Div,
+                Node::Add | Node::Sub | Node::Mul | Node::Div => {
+                    Op::Binary(Binary::of(node).expect("a binary node"))
+                }
                 Node::If => Op::If,
                 Node::Sin => Op::Sin,
                 Node::Delay => {
@@ -60,10 +59,10 @@ impl Interpreter {
                     Op::Delay(slot)
                 }
             };
-            depth = depth + 1 - n.arity();
+            depth = depth + 1 - node.arity();
             max_depth = max_depth.max(depth);
             ops.push(op);
-        }
+        });
         Interpreter {
             ops,
             stack: Vec::with_capacity(max_depth),
@@ -89,7 +88,7 @@ impl Interpreter {
         for op in &self.ops {
             let v = match *op {
                 Op::Const(c) => c,
-                Op::Input(s) => inputs.get(s),
+                Op::Input(s) => inputs[s],
                 Op::Sin => {
                     let a = stack.pop().expect("operand");
                     ops::sin(a)
@@ -105,15 +104,10 @@ impl Interpreter {
                     let c = stack.pop().expect("operand");
                     ops::if_positive(a, b, c)
                 }
-                Op::Add | Op::Sub | Op::Mul | Op::Div => {
+                Op::Binary(op) => {
                     let a = stack.pop().expect("operand");
                     let b = stack.pop().expect("operand");
-                    match *op {
-                        Op::Add => a + b,
-                        Op::Sub => a - b,
-                        Op::Mul => a * b,
-                        _ => ops::div(a, b),
-                    }
+                    op.apply(a, b)
                 }
             };
             stack.push(v);
@@ -135,7 +129,7 @@ impl Controller for Interpreter {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sexpr::parse;
+    use crate::lang::sexpr::parse;
 
     fn run(expr: &str, inputs: &[Signals]) -> Vec<f64> {
         let mut it = Interpreter::new(&parse(expr).unwrap());

@@ -7,9 +7,13 @@
 //! never overflow the stack.
 
 use std::fmt;
-use std::ops::Range;
+use std::ops::{Index, Range};
 
-/// One of the five controller inputs (SPEC §8, Table 1).
+/// One of the controller inputs (SPEC §8, Table 1).
+///
+/// Adding an input means a variant here (and in [`Signal::ALL`] and
+/// [`Signals`]) and one match arm per back end; arrays of per-signal values
+/// are `[T; Signal::COUNT]`, indexed by [`Signal::index`].
 #[derive(
     Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize,
 )]
@@ -27,8 +31,12 @@ pub enum Signal {
 }
 
 impl Signal {
-    /// All signals in their canonical order.
-    pub const ALL: [Signal; 5] = [Signal::R, Signal::C, Signal::P, Signal::V, Signal::A];
+    /// The number of signals.
+    pub const COUNT: usize = 5;
+
+    /// All signals in their canonical order: `Signal::ALL[s.index()] == s`.
+    pub const ALL: [Signal; Signal::COUNT] =
+        [Signal::R, Signal::C, Signal::P, Signal::V, Signal::A];
 
     /// The one-letter name used in s-expressions.
     pub fn name(self) -> &'static str {
@@ -46,11 +54,21 @@ impl Signal {
         Signal::ALL.into_iter().find(|sig| sig.name() == s)
     }
 
-    /// Index into [`Signals::as_array`].
-    pub fn index(self) -> usize {
+    /// Index into [`Signals::as_array`] and every `[T; Signal::COUNT]`.
+    #[inline]
+    pub const fn index(self) -> usize {
         self as usize
     }
 }
+
+// `Signal::ALL` lists every signal once, at its index.
+const _: () = {
+    let mut i = 0;
+    while i < Signal::COUNT {
+        assert!(Signal::ALL[i].index() == i);
+        i += 1;
+    }
+};
 
 impl fmt::Display for Signal {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -58,7 +76,8 @@ impl fmt::Display for Signal {
     }
 }
 
-/// The values of the five inputs in one control cycle.
+/// The values of the inputs in one control cycle (`signals[Signal::P]` is
+/// the position reading).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Signals {
     pub r: f64,
@@ -72,18 +91,28 @@ impl Signals {
     /// The value of one signal.
     #[inline]
     pub fn get(&self, s: Signal) -> f64 {
-        match s {
-            Signal::R => self.r,
-            Signal::C => self.c,
-            Signal::P => self.p,
-            Signal::V => self.v,
-            Signal::A => self.a,
-        }
+        self[s]
     }
 
     /// The signals in [`Signal::ALL`] order.
-    pub fn as_array(&self) -> [f64; 5] {
+    #[inline]
+    pub fn as_array(&self) -> [f64; Signal::COUNT] {
         [self.r, self.c, self.p, self.v, self.a]
+    }
+}
+
+impl Index<Signal> for Signals {
+    type Output = f64;
+
+    #[inline]
+    fn index(&self, s: Signal) -> &f64 {
+        match s {
+            Signal::R => &self.r,
+            Signal::C => &self.c,
+            Signal::P => &self.p,
+            Signal::V => &self.v,
+            Signal::A => &self.a,
+        }
     }
 }
 
@@ -167,11 +196,73 @@ impl Node {
         Node::Delay,
     ];
 
+    /// The node's [`NodeKey`].
+    #[inline]
+    pub fn key(self) -> NodeKey {
+        match self {
+            Node::Add => NodeKey::function(0),
+            Node::Sub => NodeKey::function(1),
+            Node::Mul => NodeKey::function(2),
+            Node::Div => NodeKey::function(3),
+            Node::If => NodeKey::function(4),
+            Node::Sin => NodeKey::function(5),
+            Node::Delay => NodeKey::function(6),
+            // Bits, so that 0 and -0 (and NaN payloads) stay distinct.
+            Node::Const(c) => NodeKey {
+                tag: NodeKey::CONST,
+                payload: c.to_bits(),
+            },
+            Node::Input(s) => NodeKey {
+                tag: NodeKey::INPUT,
+                payload: s.index() as u64,
+            },
+        }
+    }
+
     /// Bitwise equality, so that `Const(NaN) == Const(NaN)` and `0 != -0`.
+    #[inline]
     pub fn same(&self, other: &Node) -> bool {
-        match (self, other) {
-            (Node::Const(a), Node::Const(b)) => a.to_bits() == b.to_bits(),
-            (a, b) => a == b,
+        self.key() == other.key()
+    }
+}
+
+/// A node as a tag and a payload: the one encoding of a node that every
+/// structural hash and exact comparison of nodes is built on.
+///
+/// Tags 0–6 are the function nodes in Table 1 order ([`Node::FUNCTIONS`])
+/// with payload 0; [`NodeKey::CONST`] is a constant, its payload the bit
+/// pattern (so 0 and −0, and NaN payloads, stay distinct);
+/// [`NodeKey::INPUT`] an input, its payload the [`Signal::index`]. Two nodes
+/// have equal keys exactly when [`Node::same`] holds, and the derived order
+/// (tag, then payload) is the order the simplifier sorts operands by.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct NodeKey {
+    /// Which kind of node.
+    pub tag: u8,
+    /// A constant's bits, an input's signal index, 0 otherwise.
+    pub payload: u64,
+}
+
+impl NodeKey {
+    /// The tag of a constant.
+    pub const CONST: u8 = 7;
+    /// The tag of an input.
+    pub const INPUT: u8 = 8;
+
+    const fn function(tag: u8) -> NodeKey {
+        NodeKey { tag, payload: 0 }
+    }
+
+    /// Appends the key as words to a tree's word sequence: one word per
+    /// node (an input's signal index above the tag byte), then a constant's
+    /// bit pattern. With fixed arities in prefix order the sequence is
+    /// injective, so comparing two trees' words compares the trees.
+    pub fn push_words(self, words: &mut Vec<u64>) {
+        let tag = u64::from(self.tag);
+        match self.tag {
+            NodeKey::CONST => words.extend([tag, self.payload]),
+            NodeKey::INPUT => words.push(tag | (self.payload << 8)),
+            _ => words.push(tag),
         }
     }
 }
@@ -203,12 +294,7 @@ impl Eq for Tree {}
 impl std::hash::Hash for Tree {
     fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
         for n in &self.nodes {
-            std::mem::discriminant(n).hash(state);
-            match n {
-                Node::Const(c) => c.to_bits().hash(state),
-                Node::Input(s) => s.hash(state),
-                _ => {}
-            }
+            n.key().hash(state);
         }
     }
 }

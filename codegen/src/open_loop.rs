@@ -1,69 +1,74 @@
-//! Reference traces: subtrees that are functions of the cycle alone.
+//! Open-loop subtrees: subtrees that are functions of the cycle alone.
 //!
 //! A subtree whose only signal is the reference R (constants and delays
-//! allowed) has the same value at cycle k in every closed loop that runs on
-//! the same trajectory, whatever the plant does: R_k is fixed in advance and,
-//! under strict semantics, its `U` nodes start from 0 and see the same
-//! inputs every cycle. Evolved trees hold many such subtrees, often under
-//! `sin` (16 % of the sine calls the pair functions of late-generation
-//! trees make), so the fitness evaluator computes each distinct one once
-//! per trajectory, as a
-//! *trace* of K values, and the pair JIT loads the value of cycle k instead
-//! of recomputing it in every loop.
+//! allowed) does not depend on the feedback: it has the same value at cycle
+//! k in every closed loop that runs on the same trajectory, whatever the
+//! plant does, since R_k is fixed in advance and, under strict semantics,
+//! its `U` nodes start from 0 and see the same inputs every cycle. Evolved
+//! trees hold many such *open-loop subtrees*, often under `sin` (16 % of
+//! the sine calls the pair functions of late-generation trees make), so the
+//! fitness evaluator computes each distinct one once per trajectory, as its
+//! *open-loop column* of K values, and the pair JIT loads the value of
+//! cycle k instead of recomputing it in every loop.
 //!
-//! [`reference_trace`] evaluates a subtree a whole column at a time, with
-//! the operations of [`crate::ops`] in the interpreter's operand order, so
+//! [`open_loop_column`] evaluates a subtree a whole column at a time, with
+//! the operations of [`crate::lang::ops`] in the interpreter's operand order, so
 //! each value is the interpreter's bit for bit (the tests check it).
 
 use std::collections::HashSet;
 use std::ops::Range;
 
-use crate::ops;
-use crate::tree::{Node, Signal, Tree};
+use crate::lang::ops::{self, Binary};
+use crate::lang::tree::{Node, Signal, Tree};
+use crate::lang::walk;
 
-/// The most columns [`reference_trace`] may hold at once for a subtree
-/// [`reference_subtrees`] returns (each is a whole trace, e.g. 80 kB for
+/// The most columns [`open_loop_column`] may hold at once for a subtree
+/// [`open_loop_subtrees`] returns (each is a whole column, e.g. 80 kB for
 /// 10 000 cycles), so that no tree shape can make it allocate without bound.
-pub const MAX_TRACE_COLUMNS: u32 = 16;
+pub const MAX_HELD_COLUMNS: u32 = 16;
 
 /// The maximal subtrees of `tree` that read no signal but R, are not leaves
-/// and evaluate within [`MAX_TRACE_COLUMNS`], as prefix ranges in order;
+/// and evaluate within [`MAX_HELD_COLUMNS`], as prefix ranges in order;
 /// none contains another.
-pub fn reference_subtrees(tree: &Tree) -> Vec<Range<usize>> {
+pub fn open_loop_subtrees(tree: &Tree) -> Vec<Range<usize>> {
     let nodes = tree.nodes();
     let n = nodes.len();
-    // One reverse pass: each subtree's end, whether it reads only R, and
-    // the columns `reference_trace` holds at most while evaluating it
+    // One walk in the interpreter's order gives every subtree's facts
     // (children are finished last first, each on top of its later siblings).
-    let mut end = vec![0usize; n];
-    let mut only_r = vec![false; n];
-    let mut columns = vec![0u32; n];
-    let mut finished: Vec<usize> = Vec::new();
-    for i in (0..n).rev() {
-        let mut reads_only_r = match nodes[i] {
-            Node::Input(s) => s == Signal::R,
-            _ => true,
+    let mut facts = vec![SubtreeFacts::default(); n];
+    walk::fold(nodes, |i, node, mut children| {
+        let arity = node.arity();
+        let mut own = SubtreeFacts {
+            end: i + 1,
+            only_r: match node {
+                Node::Input(s) => s == Signal::R,
+                _ => true,
+            },
+            columns: 1,
         };
-        end[i] = i + 1;
-        let arity = nodes[i].arity();
-        let mut peak = 1u32;
         for j in 0..arity {
-            let child = finished.pop().expect("complete prefix tree");
-            reads_only_r &= only_r[child];
-            end[i] = end[child];
+            let child: SubtreeFacts = children.child();
+            own.only_r &= child.only_r;
+            own.end = child.end;
             // Child j (0 = first) is evaluated above the arity − 1 − j later ones.
-            peak = peak.max(columns[child].saturating_add((arity - 1 - j) as u32));
+            own.columns = own
+                .columns
+                .max(child.columns.saturating_add((arity - 1 - j) as u32));
         }
-        only_r[i] = reads_only_r;
-        columns[i] = peak;
-        finished.push(i);
-    }
+        facts[i] = own;
+        own
+    });
     let mut found = Vec::new();
     let mut i = 0;
     while i < n {
-        if only_r[i] && nodes[i].arity() > 0 && columns[i] <= MAX_TRACE_COLUMNS {
-            found.push(i..end[i]);
-            i = end[i];
+        let SubtreeFacts {
+            end,
+            only_r,
+            columns,
+        } = facts[i];
+        if only_r && nodes[i].arity() > 0 && columns <= MAX_HELD_COLUMNS {
+            found.push(i..end);
+            i = end;
         } else {
             i += 1;
         }
@@ -71,13 +76,24 @@ pub fn reference_subtrees(tree: &Tree) -> Vec<Range<usize>> {
     found
 }
 
-/// The subtrees [`reference_subtrees`] finds in `trees`, each distinct one
+/// What [`open_loop_subtrees`] knows of each subtree.
+#[derive(Clone, Copy, Debug, Default)]
+struct SubtreeFacts {
+    /// One past its last node.
+    end: usize,
+    /// Whether it reads no signal but R.
+    only_r: bool,
+    /// The most columns [`open_loop_column`] holds at once evaluating it.
+    columns: u32,
+}
+
+/// The subtrees [`open_loop_subtrees`] finds in `trees`, each distinct one
 /// once (constants compared bitwise), in order of first appearance.
-pub fn distinct_reference_subtrees(trees: &[&Tree]) -> Vec<Tree> {
+pub fn distinct_open_loop_subtrees(trees: &[&Tree]) -> Vec<Tree> {
     let mut seen: HashSet<Tree> = HashSet::new();
     let mut found = Vec::new();
     for tree in trees {
-        for range in reference_subtrees(tree) {
+        for range in open_loop_subtrees(tree) {
             let subtree = tree.subtree_tree(range.start);
             if !seen.contains(&subtree) {
                 seen.insert(subtree.clone());
@@ -103,56 +119,48 @@ impl Column {
     }
 }
 
-/// The values of `subtree` at cycles `0..reference.len()` of a closed loop
+/// The open-loop column of `subtree`: its values at cycles `0..reference.len()` of a closed loop
 /// whose reference signal is `reference` (R_k = `reference[k]`, delays 0 at
 /// cycle 0): the interpreter's outputs, bit for bit.
 ///
 /// # Panics
 /// If `subtree` reads a signal other than R (a caller's error: pass only
-/// what [`reference_subtrees`] returns).
-pub fn reference_trace(subtree: &Tree, reference: &[f64]) -> Vec<f64> {
+/// what [`open_loop_subtrees`] returns).
+pub fn open_loop_column(subtree: &Tree, reference: &[f64]) -> Vec<f64> {
     let cycles = reference.len();
-    // Postfix from reversed prefix: the first child ends up on top.
-    let mut stack: Vec<Column> = Vec::new();
-    for node in subtree.nodes().iter().rev() {
-        let column = match *node {
-            Node::Const(c) => Column::Const(c),
-            Node::Input(Signal::R) => Column::Values(reference.to_vec()),
-            Node::Input(s) => panic!("a reference trace reads only R, not {}", s.name()),
-            Node::Sin => {
-                let x = stack.pop().expect("operand");
-                map(cycles, &[&x], |v| ops::sin(v[0]))
-            }
-            Node::Delay => {
-                // U: 0 at cycle 0, then the child's value one cycle late.
-                let x = stack.pop().expect("operand");
-                let mut delayed = Vec::with_capacity(cycles);
-                delayed.extend((0..cycles).map(|k| if k == 0 { 0.0 } else { x.at(k - 1) }));
-                Column::Values(delayed)
-            }
-            Node::If => {
-                let a = stack.pop().expect("operand");
-                let b = stack.pop().expect("operand");
-                let c = stack.pop().expect("operand");
-                map(cycles, &[&a, &b, &c], |v| {
-                    ops::if_positive(v[0], v[1], v[2])
-                })
-            }
-            Node::Add | Node::Sub | Node::Mul | Node::Div => {
-                let a = stack.pop().expect("operand");
-                let b = stack.pop().expect("operand");
-                let f = match *node {
-                    Node::Add => |x: f64, y: f64| x + y,
-                    Node::Sub => |x, y| x - y,
-                    Node::Mul => |x, y| x * y,
-                    _ => ops::div,
-                };
-                map(cycles, &[&a, &b], |v| f(v[0], v[1]))
-            }
-        };
-        stack.push(column);
-    }
-    match stack.pop().expect("result") {
+    // The interpreter's order, so every operation sees the interpreter's operands.
+    let root = walk::fold(subtree.nodes(), |_, node, mut operands| match node {
+        Node::Const(c) => Column::Const(c),
+        Node::Input(Signal::R) => Column::Values(reference.to_vec()),
+        // The message keeps its original wording, like every message.
+        Node::Input(s) => panic!("a reference trace reads only R, not {}", s.name()),
+        Node::Sin => {
+            let x = operands.child();
+            map(cycles, &[&x], |v| ops::sin(v[0]))
+        }
+        Node::Delay => {
+            // U: 0 at cycle 0, then the child's value one cycle late.
+            let x = operands.child();
+            let mut delayed = Vec::with_capacity(cycles);
+            delayed.extend((0..cycles).map(|k| if k == 0 { 0.0 } else { x.at(k - 1) }));
+            Column::Values(delayed)
+        }
+        Node::If => {
+            let a = operands.child();
+            let b = operands.child();
+            let c = operands.child();
+            map(cycles, &[&a, &b, &c], |v| {
+                ops::if_positive(v[0], v[1], v[2])
+            })
+        }
+        Node::Add | Node::Sub | Node::Mul | Node::Div => {
+            let a = operands.child();
+            let b = operands.child();
+            let op = Binary::of(node).expect("a binary node");
+            map(cycles, &[&a, &b], |v| op.apply(v[0], v[1]))
+        }
+    });
+    match root {
         Column::Const(c) => vec![c; cycles],
         Column::Values(v) => v,
     }
@@ -181,16 +189,16 @@ fn map(cycles: usize, operands: &[&Column], f: impl Fn(&[f64]) -> f64) -> Column
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::controller::Controller;
-    use crate::interp::Interpreter;
-    use crate::sexpr::parse;
-    use crate::tree::Signals;
+    use crate::lang::controller::Controller;
+    use crate::lang::interp::Interpreter;
+    use crate::lang::sexpr::parse;
+    use crate::lang::tree::Signals;
 
     fn subtrees(expr: &str) -> Vec<String> {
         let tree = parse(expr).unwrap();
-        reference_subtrees(&tree)
+        open_loop_subtrees(&tree)
             .into_iter()
-            .map(|r| crate::sexpr::print(&tree.subtree_tree(r.start)))
+            .map(|r| crate::lang::sexpr::print(&tree.subtree_tree(r.start)))
             .collect()
     }
 
@@ -216,14 +224,14 @@ mod tests {
     }
 
     #[test]
-    fn the_columns_a_trace_holds_are_bounded() {
+    fn the_columns_an_evaluation_holds_are_bounded() {
         // A chain growing to the left holds one column per level; growing to
         // the right, two at most.
         let deep = left_chain(40, "(S R)");
         let found = subtrees(&deep);
         assert!(!found.is_empty() && found.iter().all(|s| s.len() < deep.len()));
         for s in &found {
-            assert!(s.matches('+').count() <= MAX_TRACE_COLUMNS as usize);
+            assert!(s.matches('+').count() <= MAX_HELD_COLUMNS as usize);
         }
         let mut right = "R".to_string();
         for _ in 0..40 {
@@ -239,14 +247,14 @@ mod tests {
                 ..Signals::default()
             });
             assert_eq!(
-                reference_trace(&tree, &reference)[k].to_bits(),
+                open_loop_column(&tree, &reference)[k].to_bits(),
                 want.to_bits()
             );
         }
     }
 
     #[test]
-    fn traces_are_the_interpreters_values() {
+    fn open_loop_columns_are_the_interpreters_values() {
         let reference: Vec<f64> = (0..200)
             .map(|k| match k {
                 17 => f64::NAN,
@@ -266,7 +274,7 @@ mod tests {
             "(I R 1 (/ R 0))",
         ] {
             let tree = parse(expr).unwrap();
-            let trace = reference_trace(&tree, &reference);
+            let column = open_loop_column(&tree, &reference);
             let mut interpreter = Interpreter::new(&tree);
             for (k, &r) in reference.iter().enumerate() {
                 let inputs = Signals {
@@ -278,7 +286,7 @@ mod tests {
                 };
                 let expected = interpreter.step(&inputs);
                 assert_eq!(
-                    trace[k].to_bits(),
+                    column[k].to_bits(),
                     expected.to_bits(),
                     "{expr} at cycle {k}"
                 );
@@ -289,6 +297,6 @@ mod tests {
     #[test]
     #[should_panic(expected = "reads only R")]
     fn another_signal_is_a_callers_error() {
-        reference_trace(&parse("(+ R P)").unwrap(), &[0.0]);
+        open_loop_column(&parse("(+ R P)").unwrap(), &[0.0]);
     }
 }

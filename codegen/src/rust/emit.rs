@@ -8,7 +8,7 @@
 //! order, so it computes bit-identical values and any tree size works without
 //! nesting. The text goes `quote!` → `syn::File` → `prettyplease::unparse`,
 //! so the output depends only on locked crate versions, never on rustfmt.
-//! [`crate::read`] reads such a module back into the tree.
+//! [`crate::rust::read`] reads such a module back into the tree.
 
 use std::collections::HashMap;
 use std::str::FromStr;
@@ -16,8 +16,10 @@ use std::str::FromStr;
 use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::{format_ident, quote};
 
-use crate::sexpr::{format_constant, print};
-use crate::tree::{Node, Signal, Tree};
+use crate::lang::ops::Binary;
+use crate::lang::sexpr::{format_constant, print};
+use crate::lang::tree::{Node, Signal, Tree};
+use crate::lang::walk;
 
 /// Where an emitted controller came from; every field is optional except the
 /// tool, and absent fields are left out of the preamble.
@@ -211,6 +213,22 @@ pub(crate) fn check_limits(min: f64, max: f64) -> Result<(), EmitError> {
     Ok(())
 }
 
+/// The signals `step` takes as parameters, in [`Signal::ALL`] order: all
+/// but `C`, which the controller keeps itself.
+pub(crate) const STEP_PARAMETERS: [Signal; Signal::COUNT - 1] = {
+    let mut parameters = [Signal::R; Signal::COUNT - 1];
+    let mut next = 0;
+    let mut i = 0;
+    while i < Signal::COUNT {
+        if !matches!(Signal::ALL[i], Signal::C) {
+            parameters[next] = Signal::ALL[i];
+            next += 1;
+        }
+        i += 1;
+    }
+    parameters
+};
+
 /// The name of the `step` parameter carrying `signal`, `_`-prefixed when the
 /// tree does not read it (so the module compiles without warnings).
 fn parameter(signal: Signal, used: bool) -> Ident {
@@ -307,20 +325,13 @@ struct StepBody {
     root: TokenStream,
 }
 
-/// One `let` per function node, in the interpreter's order: the prefix array
-/// read backwards, with an operand stack whose top is the first child.
+/// One `let` per function node, in the interpreter's order ([`walk::try_fold`]:
+/// the prefix array read backwards, children handed over first child first).
 fn step_body(tree: &Tree, constants: &mut ConstantTokens) -> Result<StepBody, EmitError> {
-    let nodes = tree.nodes();
     let mut slot = tree.delay_count();
-    let mut operands: Vec<TokenStream> = Vec::new();
     let mut statements = Vec::new();
-    fn pop(operands: &mut Vec<TokenStream>) -> Result<TokenStream, EmitError> {
-        operands
-            .pop()
-            .ok_or_else(|| EmitError::Internal("operand stack underflow".to_string()))
-    }
-    for (index, node) in nodes.iter().enumerate().rev() {
-        let operand = match *node {
+    let root = walk::try_fold(tree.nodes(), |index, node, mut operands| {
+        Ok(match node {
             Node::Const(c) => constants.get(c)?,
             Node::Input(signal) => {
                 let variable = Ident::new(signal_variable(signal), Span::call_site());
@@ -329,35 +340,29 @@ fn step_body(tree: &Tree, constants: &mut ConstantTokens) -> Result<StepBody, Em
             function => {
                 let name = format_ident!("{}_{}", temporary_prefix(function), index);
                 let statement = match function {
-                    Node::Add | Node::Sub | Node::Mul => {
-                        let a = pop(&mut operands)?;
-                        let b = pop(&mut operands)?;
-                        match function {
-                            Node::Add => quote!(let #name = #a + #b;),
-                            Node::Sub => quote!(let #name = #a - #b;),
-                            _ => quote!(let #name = #a * #b;),
-                        }
-                    }
-                    Node::Div => {
-                        let a = pop(&mut operands)?;
-                        let b = pop(&mut operands)?;
-                        quote!(let #name = if #b == 0.0 { 0.0 } else { #a / #b };)
+                    Node::Add | Node::Sub | Node::Mul | Node::Div => {
+                        let a = operands.child();
+                        let b = operands.child();
+                        let op = Binary::of(function).expect("a binary node");
+                        let value = binary(op, &a, &b);
+                        quote!(let #name = #value;)
                     }
                     Node::If => {
-                        let a = pop(&mut operands)?;
-                        let b = pop(&mut operands)?;
-                        let c = pop(&mut operands)?;
-                        quote!(let #name = if #a > 0.0 { #b } else { #c };)
+                        let a = operands.child();
+                        let b = operands.child();
+                        let c = operands.child();
+                        let value = if_positive(&a, &b, &c);
+                        quote!(let #name = #value;)
                     }
                     Node::Sin => {
-                        let a = pop(&mut operands)?;
+                        let a = operands.child();
                         quote!(let #name = sin(#a);)
                     }
                     _ => {
                         // Node::Delay: slots are numbered in prefix order, so
                         // walking backwards hands them out from the top.
                         slot -= 1;
-                        let a = pop(&mut operands)?;
+                        let a = operands.child();
                         let j = Literal::usize_unsuffixed(slot);
                         let comment = format!(" z^-1 (U node {index}): slot {slot}");
                         quote! {
@@ -370,18 +375,38 @@ fn step_body(tree: &Tree, constants: &mut ConstantTokens) -> Result<StepBody, Em
                 statements.push(statement);
                 quote!(#name)
             }
-        };
-        operands.push(operand);
-    }
-    let root = pop(&mut operands)?;
+        })
+    })?;
     Ok(StepBody { statements, root })
+}
+
+/// `a op b` in Rust ([`Binary::apply`]): the operator itself, or the
+/// protected division.
+fn binary(op: Binary, a: &TokenStream, b: &TokenStream) -> TokenStream {
+    match op {
+        Binary::Add => quote!(#a + #b),
+        Binary::Sub => quote!(#a - #b),
+        Binary::Mul => quote!(#a * #b),
+        Binary::Div => protected_division(a, b),
+    }
+}
+
+/// [`ops::div`](crate::lang::ops::div) in Rust (the reader accepts exactly
+/// this form).
+fn protected_division(a: &TokenStream, b: &TokenStream) -> TokenStream {
+    quote!(if #b == 0.0 { 0.0 } else { #a / #b })
+}
+
+/// [`ops::if_positive`](crate::lang::ops::if_positive) in Rust (the reader
+/// accepts exactly this form).
+fn if_positive(a: &TokenStream, b: &TokenStream, c: &TokenStream) -> TokenStream {
+    quote!(if #a > 0.0 { #b } else { #c })
 }
 
 /// `pub fn step(..)`: the tree's statements, then the clamp.
 fn step_fn(tree: &Tree, body: StepBody) -> TokenStream {
     let used = tree.signals_used();
-    let [r, p, v, a] = [Signal::R, Signal::P, Signal::V, Signal::A]
-        .map(|signal| parameter(signal, used.contains(&signal)));
+    let parameters = STEP_PARAMETERS.map(|signal| parameter(signal, used.contains(&signal)));
     let c_alias = if used.contains(&Signal::C) {
         quote!(let c = self.c;)
     } else {
@@ -395,7 +420,7 @@ fn step_fn(tree: &Tree, body: StepBody) -> TokenStream {
         /// `[CONTROL_MIN, CONTROL_MAX]`, remembers it as the next cycle's `C`
         /// and returns it. A NaN result stays NaN (`f64::clamp` passes NaN
         /// through); ±∞ become the limits.
-        pub fn step(&mut self, #r: f64, #p: f64, #v: f64, #a: f64) -> f64 {
+        pub fn step(&mut self, #(#parameters: f64),*) -> f64 {
             #c_alias
             #(#statements)*
             #[comment = " clamp (a NaN stays NaN)"]
@@ -625,7 +650,7 @@ mod tests {
 
     #[test]
     fn bad_names_and_limits_are_errors() {
-        let tree = crate::sexpr::parse("R").unwrap();
+        let tree = crate::lang::sexpr::parse("R").unwrap();
         assert!(matches!(
             emit(&tree, &options("", -1.0, 1.0)),
             Err(EmitError::InvalidName { .. })
