@@ -8,7 +8,7 @@
 use std::fmt;
 use std::fmt::Write as _;
 
-use super::form_of;
+use super::form::{Form, Term};
 use super::rules::Simplifier;
 use crate::lang::sexpr::{format_constant, print};
 use crate::lang::tree::{Signal, Tree};
@@ -149,5 +149,63 @@ impl fmt::Display for Canonical {
     /// One line: the s-expression of [`Canonical::to_tree`].
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(&print(&self.to_tree()))
+    }
+}
+
+/// Splits a working form into the public canonical form.
+pub(super) fn canonical_of(s: &mut Simplifier, form: &Form) -> Canonical {
+    if let Some(c) = form.as_constant() {
+        // A pure constant keeps its exact bits (it is a fold).
+        return Canonical {
+            constant: c,
+            linear: Vec::new(),
+            nonlinear: None,
+        };
+    }
+    let mut linear: Vec<LinearTerm> = form
+        .terms()
+        .filter_map(|t| match t {
+            Term::Linear {
+                signal,
+                delay,
+                coef,
+            } => Some(LinearTerm {
+                signal,
+                delay: u32::try_from(delay).unwrap_or(u32::MAX),
+                coef,
+            }),
+            Term::Atom { .. } => None,
+        })
+        .collect();
+    linear.sort_by_key(|t| (t.signal, t.delay));
+    let atoms = form.atoms_only();
+    let nonlinear = (atoms.term_count() > 0).then(|| {
+        let id = s.expr(&atoms);
+        s.dag.to_tree(id)
+    });
+    Canonical {
+        // ±0 next to other terms is dropped: x + (−0) is x exactly.
+        constant: if form.constant == 0.0 {
+            0.0
+        } else {
+            form.constant
+        },
+        linear,
+        nonlinear,
+    }
+}
+
+/// The working form of a canonical form (for `to_tree`).
+fn form_of(s: &mut Simplifier, canon: &Canonical) -> Form {
+    let mut form = Form::constant(canon.constant);
+    for t in &canon.linear {
+        form.add_linear(t.signal, u64::from(t.delay), t.coef);
+    }
+    match &canon.nonlinear {
+        Some(n) => {
+            let nonlinear = s.reduce(n);
+            form.add(nonlinear)
+        }
+        None => form,
     }
 }

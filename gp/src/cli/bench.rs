@@ -35,7 +35,8 @@ use gp::sim::plant::Plant;
 use gp::sim::plant::{Kernel, LanePlant};
 use gp::sim::{Outcome, Scenario};
 
-use super::{bench_controllers, print_json};
+use super::bench_controllers;
+use super::report::print_json;
 
 /// The committed benchmark corpus, one s-expression per line.
 const CORPUS: &str = include_str!("../../bench/corpus.sexp");

@@ -8,7 +8,7 @@ use serde_json::json;
 use gp::json_float::number_or_null;
 
 use super::load::load;
-use super::print_json;
+use super::report::print_json;
 
 #[derive(Debug, Args)]
 pub struct DiffArgs {

@@ -11,8 +11,8 @@ use gp::eval::evaluator::{simulate_traced_with, simulate_with};
 use gp::json_float::number_or_null;
 use gp::sim::write_trace_csv;
 
+use super::report::{print_json, print_outcome};
 use super::servo_args::ServoArgs;
-use super::{print_json, print_outcome};
 
 #[derive(Debug, Args)]
 pub struct EvalArgs {

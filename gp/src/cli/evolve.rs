@@ -14,7 +14,7 @@ use gp::json_float::number_or_null;
 use gp::runs::config::{DEFAULT_PRESET, preset_names};
 use gp::runs::run::{DEFAULT_CHECKPOINT_EVERY, RunOptions, execute, resume};
 
-use super::print_json;
+use super::report::print_json;
 use super::servo_args::{SensorArg, SettingsArgs, apply};
 
 #[derive(Debug, Args)]
@@ -113,7 +113,7 @@ impl Observer for Progress {
 }
 
 pub fn run(a: EvolveArgs) -> anyhow::Result<ExitCode> {
-    super::use_threads(a.threads)?;
+    super::threads::use_threads(a.threads)?;
     let (record, out_dir, progress) = match &a.resume {
         Some(dir) => {
             let options = RunOptions {

@@ -13,7 +13,7 @@ use gp::runs::config::preset_names;
 use gp::runs::experiment::{Action, Definition, Experiment, SUMMARY_FILE, Selection};
 use gp::runs::run::DEFAULT_CHECKPOINT_EVERY;
 
-use super::print_json;
+use super::report::print_json;
 use super::servo_args::SettingsArgs;
 
 #[derive(Debug, Args)]
@@ -64,7 +64,7 @@ fn parse_shard(text: &str) -> anyhow::Result<Selection> {
 }
 
 pub fn run(a: ExperimentArgs) -> anyhow::Result<ExitCode> {
-    super::use_threads(a.threads)?;
+    super::threads::use_threads(a.threads)?;
     let selection = match (&a.shard, a.only_index) {
         (Some(s), _) => parse_shard(s)?,
         (None, Some(i)) => Selection::Index(i),

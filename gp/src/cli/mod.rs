@@ -13,8 +13,10 @@ mod experiment;
 mod export;
 mod load;
 mod pid;
+mod report;
 mod servo_args;
 mod simplify;
+mod threads;
 
 use std::process::ExitCode;
 
@@ -68,36 +70,5 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Generate(a) => export::generate(a),
         Command::Bench(a) => bench::run(a),
         Command::Config(a) => evolve::config(a),
-    }
-}
-
-/// Sizes rayon's global pool for `--threads T` (default: all cores). Results never depend on it.
-fn use_threads(threads: Option<usize>) -> anyhow::Result<()> {
-    if let Some(t) = threads {
-        anyhow::ensure!(t >= 1, "--threads must be at least 1");
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(t)
-            .build_global()?;
-    }
-    Ok(())
-}
-
-/// Prints a JSON value on one line.
-fn print_json(value: &serde_json::Value) {
-    println!("{value}");
-}
-
-/// The report lines of one closed-loop simulation.
-fn print_outcome(outcome: &gp::sim::Outcome) {
-    let mark = if outcome.penalized {
-        "  (penalized)"
-    } else {
-        ""
-    };
-    println!("J              {:.6e}{mark}", outcome.j);
-    println!("MSE            {:.6e}", outcome.mse);
-    println!("zero crossings {}", outcome.zero_crossings);
-    if !outcome.valid {
-        println!("invalid        the controller produced a non-finite control; J = +inf");
     }
 }

@@ -9,8 +9,8 @@ use gp::json_float::number_or_null;
 use gp::sim::pid::{Pid, PidGains, best, settling_time_grid, sweep};
 use gp::sim::simulate;
 
+use super::report::{print_json, print_outcome};
 use super::servo_args::ServoArgs;
-use super::{print_json, print_outcome};
 
 /// The paper's reported PID optimum (Figure 4c), shown for reference only.
 const PAPER_PID_J: f64 = 9.5e-6;

@@ -13,9 +13,9 @@ use codegen::Tree;
 use rand::RngExt;
 
 use super::build::{BuildMethod, Primitives};
+use super::individual::{EngineRng, Individual};
 use super::params::GpParams;
 use super::select::tournament;
-use super::{EngineRng, Individual};
 
 /// A breeding operator.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

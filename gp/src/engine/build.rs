@@ -12,7 +12,7 @@ use std::collections::HashSet;
 use codegen::{Node, Signal, Tree};
 use rand::RngExt;
 
-use super::EngineRng;
+use super::individual::EngineRng;
 use super::params::GpParams;
 
 /// How a random tree is grown.

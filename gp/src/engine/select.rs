@@ -7,7 +7,7 @@
 
 use rand::RngExt;
 
-use super::{EngineRng, Individual};
+use super::individual::{EngineRng, Individual};
 
 /// The index of the winner of one tournament of `size` contenders.
 ///

@@ -8,9 +8,12 @@
 //! fit together, so a damaged checkpoint is an error, not a later panic.
 
 use codegen::Tree;
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
-use super::{Engine, EngineRng, GenerationStats, GpParamError, GpParams, Individual, sanitize};
+use super::generations::{Engine, sanitize};
+use super::individual::{EngineRng, Individual};
+use super::params::{GpParamError, GpParams};
+use super::stats::GenerationStats;
 
 /// The snapshot format written by this version.
 const FORMAT: u32 = 1;
@@ -194,5 +197,20 @@ impl TryFrom<EngineSnapshot> for Engine {
         engine.best = s.best.map(|(ind, found_in)| (ind.load(), found_in));
         engine.stats = s.stats.into_iter().map(StoredStats::load).collect();
         Ok(engine)
+    }
+}
+
+// The engine is written and read as its snapshot (what serde's `into` and
+// `try_from` would do), so that the engine's own file need not know this one.
+impl Serialize for Engine {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        EngineSnapshot::from(self.clone()).serialize(serializer)
+    }
+}
+
+impl<'de> Deserialize<'de> for Engine {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Engine, D::Error> {
+        let snapshot = EngineSnapshot::deserialize(deserializer)?;
+        Engine::try_from(snapshot).map_err(serde::de::Error::custom)
     }
 }

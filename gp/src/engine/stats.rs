@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::Individual;
+use super::individual::Individual;
 use crate::json_float::null_as_infinity;
 use crate::median::median;
 

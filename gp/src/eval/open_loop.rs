@@ -138,7 +138,10 @@ mod tests {
         let r = scn.reference();
         for k in [0, 1, 500, scn.cycles() - 1] {
             let delayed = if k == 0 { 0.0 } else { r[k - 1] };
-            assert_eq!(columns.row(k), [codegen::lang::ops::sin(2.0 * r[k]), delayed]);
+            assert_eq!(
+                columns.row(k),
+                [codegen::lang::ops::sin(2.0 * r[k]), delayed]
+            );
         }
         assert_eq!(store.lock().len(), 2);
         // A second chunk finds them in the store (same values, no new entry).

@@ -10,8 +10,8 @@ use proc_macro2::{Delimiter, TokenStream, TokenTree};
 use quote::ToTokens;
 use syn::{Expr, ImplItem, Item, Lit};
 
+use super::error::{ReadError, unsupported};
 use super::syntax::{constant_value, line_of, path_text};
-use super::{ReadError, unsupported};
 use crate::rust::emit;
 
 /// The line of an item's keyword, without converting the item to tokens

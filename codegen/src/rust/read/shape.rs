@@ -8,7 +8,7 @@
 
 use proc_macro2::{Delimiter, TokenStream, TokenTree};
 
-use super::{ReadError, unsupported};
+use super::error::{ReadError, unsupported};
 
 /// Deepest bracket nesting an emitted module may have (it has at most six).
 const MAX_GROUP_DEPTH: usize = 16;

@@ -10,9 +10,9 @@ use std::collections::HashMap;
 use quote::{ToTokens, quote};
 use syn::{BinOp, Expr, FnArg, Lit, Pat, Stmt};
 
+use super::error::{ReadError, unsupported};
 use super::items::describe_item;
 use super::syntax::{constant_value, describe_expr, doc_text, line_of, path_text};
-use super::{ReadError, unsupported};
 use crate::lang::tree::{Node, Signal, Tree};
 use crate::rust::emit::STEP_PARAMETERS;
 

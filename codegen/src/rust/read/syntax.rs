@@ -6,7 +6,7 @@ use quote::ToTokens;
 use syn::spanned::Spanned;
 use syn::{Expr, Lit, UnOp};
 
-use super::{ReadError, unsupported};
+use super::error::{ReadError, unsupported};
 
 /// The first line of a syntax node. `Spanned::span` converts the node to
 /// tokens, so big nodes use a keyword's span instead (see `items::item_line`).
