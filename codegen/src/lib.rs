@@ -3,7 +3,7 @@
 //! A controller is an expression tree over the primitives of the paper's
 //! Table 1, written as an s-expression and given its meaning by the
 //! reference interpreter ([`lang`]). Every other back end (the simplified
-//! form of [`simplify`], the Cranelift [`jit`], the emitted Rust of
+//! form of [`simplify`](mod@simplify), the Cranelift [`jit`], the emitted Rust of
 //! [`rust`]) is checked against the interpreter. [`compare`] shows two
 //! canonical forms side by side, [`open_loop`] computes the subtrees that do
 //! not depend on the feedback a column at a time, and [`hash`] holds the

@@ -12,7 +12,7 @@ pub fn disassemble(tree: &Tree, options: &JitOptions) -> Result<String, JitError
     listing(Unit::Single(tree), &[], options)
 }
 
-/// Like [`disassemble`], for the pair function of `trees` ([`PairBatch`]).
+/// Like [`disassemble`], for the pair function of `trees` ([`PairBatch`](super::PairBatch)).
 pub fn disassemble_pair(trees: [&Tree; 2], options: &JitOptions) -> Result<String, JitError> {
     listing(Unit::Pair(trees), &[], options)
 }

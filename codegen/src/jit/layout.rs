@@ -1,6 +1,6 @@
 //! What the lowering needs to know about a forest before it emits anything.
 //!
-//! Cranelift-free analysis in one reverse pass over the prefix array: where
+//! Cranelift-free analysis in one [`walk::fold`] over the prefix array: where
 //! each subtree ends, how many registers it needs (Sethi–Ullman), its delay
 //! slot, its structural hash, whether it holds a `U` or an emitted `S`, and
 //! which open-loop subtree (if any) it is read from instead of computed.
@@ -47,7 +47,7 @@ impl Forest {
     }
 }
 
-/// Per-node facts the emitter needs, computed in one reverse pass.
+/// Per-node facts the emitter needs, computed in one walk.
 pub(super) struct Layout {
     /// One past the last node of each node's subtree.
     pub(super) end: Vec<u32>,

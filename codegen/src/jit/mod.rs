@@ -8,7 +8,7 @@
 //!
 //! The compiled code is bit-identical to the reference
 //! [`Interpreter`](crate::Interpreter), NaN payloads and delay state
-//! included (see [`lower`] for how). Each function has the signature
+//! included (see `lower.rs` for how). Each function has the signature
 //!
 //! ```text
 //! extern "C" fn(inputs: *const f64 /* [r, c, p, v, a] */, state: *mut f64) -> f64
@@ -33,14 +33,13 @@
 //! assert_eq!(controller.step(&signals), 0.0);
 //! assert_eq!(controller.step(&signals), 2.0);
 //! ```
-
 //!
-//! The room's files, by concern: [`options`] (settings and errors),
-//! [`single`] (one tree per function: [`JitBatch`]), [`pair`] (two trees per
-//! function: [`PairBatch`]), [`module`] (building one Cranelift module for a
-//! batch), [`disasm`] (listings), [`layout`] (the Cranelift-free analysis of a
-//! tree the lowering follows), [`lower`] (a tree or a pair as Cranelift IR)
-//! and [`native`] (all the `unsafe`). The JIT knows the language and the
+//! The room's files, by concern: `options.rs` (settings and errors),
+//! `single.rs` (one tree per function: [`JitBatch`]), `pair.rs` (two trees
+//! per function: [`PairBatch`]), `module.rs` (building one Cranelift module
+//! for a batch), `disasm.rs` (listings), `layout.rs` (the Cranelift-free
+//! analysis of a tree the lowering follows), `lower.rs` (a tree or a pair as
+//! Cranelift IR) and `native.rs` (all the `unsafe`). The JIT knows the language and the
 //! open-loop subtrees it is given; it knows nothing of the simplifier, the
 //! Rust back end or the servo.
 

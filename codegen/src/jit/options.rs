@@ -80,7 +80,7 @@ pub enum JitRegalloc {
 /// allocator: its stack frame then stays below ~64 KiB.
 pub const SINGLE_PASS_MAX_NODES: usize = 4096;
 
-/// Settings for [`JitBatch::compile_with`].
+/// Settings for [`JitBatch::compile_with`](super::JitBatch::compile_with).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct JitOptions {
     /// Optimization level; default [`JitOptLevel::None`] (chosen by measurement).

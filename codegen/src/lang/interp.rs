@@ -24,6 +24,9 @@ enum Op {
 
 /// A tree compiled to postfix order, with one delay slot per `U` node.
 ///
+/// The tree is walked once, in [`Interpreter::new`] ([`walk::fold`]); each
+/// cycle then runs the postfix program on an operand stack.
+///
 /// Delay slots are numbered in prefix order of their `U` nodes; the JIT and
 /// the emitter use the same numbering, so their state buffers line up.
 #[derive(Clone, Debug)]

@@ -10,10 +10,10 @@
 //! names the construct and its line. Straight-line code is flat, so reading
 //! never recurses on the tree's depth.
 //!
-//! Three layers, one file each: [`shape`] bounds the token stream before syn
-//! (whose parser recurses) sees it, [`items`] checks the top-level items
-//! against the emitter's own tokens, and [`step`] reads the body of `step`
-//! into the tree; [`syntax`] holds the small readers of syn nodes they
+//! Three layers, one file each: `shape.rs` bounds the token stream before
+//! syn (whose parser recurses) sees it, `items.rs` checks the top-level items
+//! against the emitter's own tokens, and `step.rs` reads the body of `step`
+//! into the tree; `syntax.rs` holds the small readers of syn nodes they
 //! share. This room knows the emitter's output and the language; it knows
 //! nothing of the JIT, the simplifier or the servo.
 
