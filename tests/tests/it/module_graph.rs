@@ -83,15 +83,14 @@ pub fn imports(files: &[SourceFile]) -> BTreeMap<ModPath, BTreeSet<ModPath>> {
     let mut graph = BTreeMap::new();
     for f in files {
         let mut paths = Vec::new();
-        collect_paths(f.tokens.clone(), &mut Vec::new(), &mut paths);
+        collect_paths(f.tokens.clone(), &[], &mut paths);
         let mut targets = BTreeSet::new();
         for path in paths {
-            if let Some(absolute) = absolute(&f.module, is_dir_module(&f.file), &path, &known) {
-                if let Some(target) = longest_known(&absolute, &known) {
-                    if target != f.module {
-                        targets.insert(target);
-                    }
-                }
+            if let Some(absolute) = absolute(&f.module, is_dir_module(&f.file), &path, &known)
+                && let Some(target) = longest_known(&absolute, &known)
+                && target != f.module
+            {
+                targets.insert(target);
             }
         }
         graph.insert(f.module.clone(), targets);
@@ -152,25 +151,15 @@ fn longest_known(path: &ModPath, known: &BTreeSet<ModPath>) -> Option<ModPath> {
 }
 
 /// Every `a::b::c` path in `tokens` (with `use` groups expanded), prefixed by `prefix`.
-fn collect_paths(tokens: TokenStream, prefix: &mut Vec<String>, out: &mut Vec<Vec<String>>) {
+fn collect_paths(tokens: TokenStream, prefix: &[String], out: &mut Vec<Vec<String>>) {
     let tokens: Vec<TokenTree> = tokens.into_iter().collect();
     let mut i = 0;
     while i < tokens.len() {
         match &tokens[i] {
             // An inline module (`mod tests { … }`) is test or private code: skipped.
-            TokenTree::Ident(id) if id == "mod" => {
-                if let (Some(TokenTree::Ident(_)), Some(TokenTree::Group(g))) =
-                    (tokens.get(i + 1), tokens.get(i + 2))
-                {
-                    if g.delimiter() == Delimiter::Brace {
-                        i += 3;
-                        continue;
-                    }
-                }
-                i += 1;
-            }
+            _ if is_inline_module(&tokens, i) => i += 3,
             TokenTree::Ident(id) if is_path_start(&tokens, i) => {
-                let mut path = prefix.clone();
+                let mut path = prefix.to_vec();
                 path.push(id.to_string());
                 let mut j = i + 1;
                 loop {
@@ -185,7 +174,7 @@ fn collect_paths(tokens: TokenStream, prefix: &mut Vec<String>, out: &mut Vec<Ve
                         Some(TokenTree::Group(g)) if g.delimiter() == Delimiter::Brace => {
                             // A `use` group: every member is a path below `path`.
                             for member in split_commas(g.stream()) {
-                                collect_paths(member, &mut path.clone(), out);
+                                collect_paths(member, &path, out);
                             }
                             j += 3;
                             break;
@@ -197,22 +186,30 @@ fn collect_paths(tokens: TokenStream, prefix: &mut Vec<String>, out: &mut Vec<Ve
                 i = j;
             }
             TokenTree::Group(g) => {
-                collect_paths(g.stream(), &mut Vec::new(), out);
+                collect_paths(g.stream(), &[], out);
                 i += 1;
             }
             _ => i += 1,
         }
     }
     // A `use` group member may be a lone name (`{a, b as c}`): it is a path too.
-    if !prefix.is_empty() {
-        if let Some(TokenTree::Ident(id)) = tokens.first() {
-            if !is_colon2(&tokens, 1) {
-                let mut path = prefix.clone();
-                path.push(id.to_string());
-                out.push(path);
-            }
-        }
+    if !prefix.is_empty()
+        && let Some(TokenTree::Ident(id)) = tokens.first()
+        && !is_colon2(&tokens, 1)
+    {
+        let mut path = prefix.to_vec();
+        path.push(id.to_string());
+        out.push(path);
     }
+}
+
+/// Whether `mod NAME { … }` starts at `i`.
+fn is_inline_module(tokens: &[TokenTree], i: usize) -> bool {
+    matches!(
+        (tokens.get(i), tokens.get(i + 1), tokens.get(i + 2)),
+        (Some(TokenTree::Ident(m)), Some(TokenTree::Ident(_)), Some(TokenTree::Group(g)))
+            if m == "mod" && g.delimiter() == Delimiter::Brace
+    )
 }
 
 /// Whether an identifier at `i` starts a path: it is followed by `::` and not preceded by `::`.
@@ -266,10 +263,10 @@ pub fn room_graph(
         let Some(room) = from.first() else { continue };
         let entry = rooms.entry(room.clone()).or_default();
         for t in targets {
-            if let Some(to) = t.first() {
-                if to != room {
-                    entry.insert(to.clone());
-                }
+            if let Some(to) = t.first()
+                && to != room
+            {
+                entry.insert(to.clone());
             }
         }
     }
@@ -323,7 +320,7 @@ pub fn find_cycle(graph: &BTreeMap<String, BTreeSet<String>>) -> Option<Vec<Stri
 /// Every identifier path of the file's own code (inline modules skipped), as `a::b::c` text.
 pub fn code_paths(f: &SourceFile) -> Vec<String> {
     let mut paths = Vec::new();
-    collect_paths(f.tokens.clone(), &mut Vec::new(), &mut paths);
+    collect_paths(f.tokens.clone(), &[], &mut paths);
     paths.into_iter().map(|p| p.join("::")).collect()
 }
 
@@ -336,16 +333,9 @@ pub fn identifiers(f: &SourceFile) -> Vec<String> {
         let mut i = 0;
         while i < tokens.len() {
             match &tokens[i] {
-                TokenTree::Ident(id) if id == "mod" => {
-                    if let (Some(TokenTree::Ident(_)), Some(TokenTree::Group(g))) =
-                        (tokens.get(i + 1), tokens.get(i + 2))
-                    {
-                        if g.delimiter() == Delimiter::Brace {
-                            i += 3;
-                            continue;
-                        }
-                    }
-                    out.push("mod".to_string());
+                _ if is_inline_module(&tokens, i) => {
+                    i += 3;
+                    continue;
                 }
                 TokenTree::Ident(id) => out.push(id.to_string()),
                 TokenTree::Group(g) => stack.push(g.stream()),
