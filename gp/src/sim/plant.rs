@@ -302,24 +302,36 @@ impl<const L: usize> LanePlant<L> {
     /// `n` sub-steps of every lane under the per-lane forces.
     #[inline]
     pub fn advance(&mut self, force: &[f64; L], n: u32) {
-        let (s, c) = (&mut self.state, &self.consts);
-        let unit = c.inertia == 1.0;
-        match (self.kernel, unit) {
-            // SAFETY: `with_kernel` only selects a kernel the CPU supports.
-            #[cfg(target_arch = "x86_64")]
-            (Kernel::Avx512, true) => unsafe { substeps_avx512::<L, true>(s, force, c, n) },
-            // SAFETY: as above.
-            #[cfg(target_arch = "x86_64")]
-            (Kernel::Avx512, false) => unsafe { substeps_avx512::<L, false>(s, force, c, n) },
-            // SAFETY: as above.
-            #[cfg(target_arch = "x86_64")]
-            (Kernel::Avx2, true) => unsafe { substeps_avx2::<L, true>(s, force, c, n) },
-            // SAFETY: as above.
-            #[cfg(target_arch = "x86_64")]
-            (Kernel::Avx2, false) => unsafe { substeps_avx2::<L, false>(s, force, c, n) },
-            (_, true) => substeps::<L, true, false>(s, force, c, n),
-            (_, false) => substeps::<L, false, false>(s, force, c, n),
-        }
+        advance_with(self.kernel, &mut self.state, force, &self.consts, n);
+    }
+}
+
+/// `n` sub-steps of `s` with `kernel`, which the caller has checked the CPU supports.
+#[inline]
+fn advance_with<const L: usize>(
+    kernel: Kernel,
+    s: &mut LaneState<L>,
+    force: &[f64; L],
+    c: &PlantConsts,
+    n: u32,
+) {
+    let unit = c.inertia == 1.0;
+    match (kernel, unit) {
+        // SAFETY: `LanePlant::with_kernel` only selects a kernel the CPU
+        // supports, and `Plant` uses the baseline.
+        #[cfg(target_arch = "x86_64")]
+        (Kernel::Avx512, true) => unsafe { substeps_avx512::<L, true>(s, force, c, n) },
+        // SAFETY: as above.
+        #[cfg(target_arch = "x86_64")]
+        (Kernel::Avx512, false) => unsafe { substeps_avx512::<L, false>(s, force, c, n) },
+        // SAFETY: as above.
+        #[cfg(target_arch = "x86_64")]
+        (Kernel::Avx2, true) => unsafe { substeps_avx2::<L, true>(s, force, c, n) },
+        // SAFETY: as above.
+        #[cfg(target_arch = "x86_64")]
+        (Kernel::Avx2, false) => unsafe { substeps_avx2::<L, false>(s, force, c, n) },
+        (_, true) => substeps::<L, true, false>(s, force, c, n),
+        (_, false) => substeps::<L, false, false>(s, force, c, n),
     }
 }
 
@@ -334,11 +346,11 @@ pub struct PlantState {
     pub a: f64,
 }
 
-/// One loop's plant: one lane of [`LanePlant`] on the baseline kernel (the
+/// One loop's plant: the lane kernel of [`LanePlant`] for one lane on the baseline (the
 /// scalar path); the state starts at rest at 0.
 #[derive(Clone, Debug)]
 pub struct Plant {
-    lane: LanePlant<1>,
+    consts: PlantConsts,
     /// The current state (p, v, a_prev).
     pub state: PlantState,
 }
@@ -347,7 +359,7 @@ impl Plant {
     /// A plant at rest at p = 0, integrated with step `step` (Δ, seconds).
     pub fn new(params: &PlantParams, step: f64) -> Plant {
         Plant {
-            lane: LanePlant::with_kernel(params, step, Kernel::Baseline),
+            consts: PlantConsts::new(params, step),
             state: PlantState::default(),
         }
     }
@@ -361,9 +373,9 @@ impl Plant {
     /// `n` sub-steps under a force held constant (one control period with `n = N`).
     #[inline]
     pub fn advance(&mut self, force: f64, n: u32) {
-        self.lane.state = self.state.into();
-        self.lane.advance(&[force], n);
-        self.state = self.lane.state.lane(0);
+        let mut lane = LaneState::from(self.state);
+        advance_with(Kernel::Baseline, &mut lane, &[force], &self.consts, n);
+        self.state = lane.lane(0);
     }
 }
 
