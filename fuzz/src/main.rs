@@ -278,9 +278,9 @@ fn sexpr(input: &[u8]) -> Result<(), String> {
 
 fn config(input: &[u8], scratch: &Path) -> Result<(), String> {
     std::fs::write(scratch, input).map_err(|e| e.to_string())?;
-    if let Ok(c) = RunConfig::load("NA02", Some(scratch), &[]) {
+    if let Ok(c) = RunConfig::load(Some("NA02"), Some(scratch), &[]) {
         std::fs::write(scratch, c.to_toml()).map_err(|e| e.to_string())?;
-        let again = RunConfig::load("NA02", Some(scratch), &[])
+        let again = RunConfig::load(Some("NA02"), Some(scratch), &[])
             .map_err(|e| format!("its own TOML does not load: {e}"))?;
         if again != c {
             return Err("TOML round trip changed the configuration".into());
@@ -303,7 +303,8 @@ fn checkpoint_seeds() -> Vec<Vec<u8>> {
         .zip([3u64, 8])
         .map(|(name, seed)| {
             let overrides = ["gp.population=12".to_string(), "gp.generations=4".into()];
-            let config = RunConfig::load(name, None, &overrides).expect("a valid configuration");
+            let config =
+                RunConfig::load(Some(name), None, &overrides).expect("a valid configuration");
             let mut engine = Engine::new(config.gp.clone(), seed).expect("valid parameters");
             engine.step(&SizeFitness, &mut NoObserver);
             gp::runs::checkpoint::encode(&config, seed, &engine, 1.0).expect("encodes")

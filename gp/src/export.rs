@@ -122,7 +122,7 @@ pub struct ChampionEntry {
 impl ChampionEntry {
     /// The run configuration the champion was evolved and scored with.
     pub fn run_config(&self) -> Result<RunConfig, crate::runs::config::ConfigError> {
-        RunConfig::load(&self.config, None, &self.overrides)
+        RunConfig::load(Some(&self.config), None, &self.overrides)
     }
 }
 
@@ -212,7 +212,7 @@ pub fn render_crate(manifest: &Manifest) -> Result<Vec<(String, String)>, Export
         }
         names.push(&p.name);
         let config =
-            RunConfig::load(&p.config, None, &[]).map_err(|source| ExportError::Config {
+            RunConfig::load(Some(&p.config), None, &[]).map_err(|source| ExportError::Config {
                 name: p.name.clone(),
                 source,
             })?;

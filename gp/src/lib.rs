@@ -1,6 +1,6 @@
 //! Servo simulation, PID baseline, GP engine and experiments.
 //!
-//! Four rooms and the export: [`sim`], the closed loop of SPEC §1–7 and the
+//! Four rooms and the export: [`sim`], the closed loop of docs/model.md §1–7 and the
 //! PID baseline, which knows no GP; [`engine`], the GP engine, which sees
 //! fitness only through its `Evaluator` trait and knows neither the
 //! simulator nor Cranelift; [`eval`], the bridge between them (back ends,

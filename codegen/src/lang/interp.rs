@@ -1,6 +1,6 @@
 //! The reference interpreter: the meaning of a controller tree.
 //!
-//! Strict semantics (SPEC §8): every node is evaluated in every cycle, the
+//! Strict semantics (docs/model.md §8): every node is evaluated in every cycle, the
 //! untaken branch of `I` included, so each `U` node updates its delay slot
 //! every cycle and is exactly z⁻¹ (0 at k = 0). The JIT, the simplified form
 //! and the emitted Rust are all checked against this implementation.

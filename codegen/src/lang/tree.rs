@@ -9,7 +9,7 @@
 use std::fmt;
 use std::ops::{Index, Range};
 
-/// One of the controller inputs (SPEC §8, Table 1).
+/// One of the controller inputs (docs/model.md §8, Table 1).
 ///
 /// Adding an input means a variant here (and in [`Signal::ALL`] and
 /// [`Signals`]) and one match arm per back end; arrays of per-signal values
@@ -116,7 +116,7 @@ impl Index<Signal> for Signals {
     }
 }
 
-/// A node of the controller language (SPEC §8, Table 1).
+/// A node of the controller language (docs/model.md §8, Table 1).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Node {
     /// `(+ a b)`.
@@ -423,7 +423,7 @@ impl Tree {
         Tree { nodes }
     }
 
-    /// Depth in levels: a lone terminal has depth 1 (SPEC §9).
+    /// Depth in levels: a lone terminal has depth 1 (docs/model.md §9).
     pub fn depth(&self) -> usize {
         depth_of(&self.nodes)
     }

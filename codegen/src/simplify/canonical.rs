@@ -1,4 +1,4 @@
-//! The simplified form of a controller (SPEC §11):
+//! The simplified form of a controller (docs/model.md §11):
 //! `u = c₀ + Σ c[s,d]·z^-d s + N`, a linear part over delayed input signals
 //! and a nonlinear remainder.
 //!

@@ -1,5 +1,5 @@
 //! The algebraic simplifier: rewrites a tree into its [`Canonical`] form
-//! (SPEC §11), `u = c₀ + Σ c[s,d]·z^-d s + N`.
+//! (docs/model.md §11), `u = c₀ + Σ c[s,d]·z^-d s + N`.
 //!
 //! One bottom-up pass ([`rules`]) turns every subtree into a working
 //! [`form`] (constant, linear terms over delayed signals, weighted nonlinear

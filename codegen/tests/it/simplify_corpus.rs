@@ -1,5 +1,5 @@
 //! Corpus property test of the simplifier: on thousands of random GP-style
-//! trees, the simplified controller must behave like the original (SPEC §11),
+//! trees, the simplified controller must behave like the original (docs/model.md §11),
 //! simplification must be idempotent, and it should rarely grow a tree.
 //!
 //! Trees come from the GP's builders, seeded and ramped over depths

@@ -6,13 +6,11 @@ use std::process::ExitCode;
 use clap::Args;
 use serde_json::json;
 
+use super::report::{print_json, print_outcome, print_windows, windows_json, write_trace};
+use super::servo_args::ServoArgs;
 use gp::eval::Backend;
 use gp::eval::evaluator::{simulate_traced_with, simulate_with};
 use gp::json_float::number_or_null;
-use gp::sim::write_trace_csv;
-
-use super::report::{print_json, print_outcome};
-use super::servo_args::ServoArgs;
 
 #[derive(Debug, Args)]
 pub struct EvalArgs {
@@ -51,9 +49,7 @@ pub fn run(a: EvalArgs) -> anyhow::Result<ExitCode> {
     let outcome = match &a.trace {
         Some(path) => {
             let (outcome, rows) = simulate_traced_with(&scenario, &simulated, a.backend);
-            let mut buf = Vec::new();
-            write_trace_csv(&rows, &mut buf)?;
-            gp::runs::atomic_file::write_atomic(path, &buf)?;
+            write_trace(path, &rows)?;
             outcome
         }
         None => simulate_with(&scenario, &simulated, a.backend),
@@ -67,11 +63,13 @@ pub fn run(a: EvalArgs) -> anyhow::Result<ExitCode> {
             "valid": outcome.valid,
             "nodes": tree.len(),
             "depth": tree.depth(),
+            "windows": windows_json(&scenario),
         }));
     } else {
         println!("controller     {tree}");
         println!("nodes, depth   {}, {}", tree.len(), tree.depth());
         print_outcome(&outcome);
+        print_windows(&scenario);
         if let Some(path) = &a.trace {
             println!("trace          {}", path.display());
         }

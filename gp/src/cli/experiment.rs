@@ -2,18 +2,21 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use clap::Args;
 use serde_json::json;
 
-use gp::engine::NoObserver;
 use gp::eval::Backend;
 use gp::runs::config::preset_names;
-use gp::runs::experiment::{Action, Definition, Experiment, SUMMARY_FILE, Selection};
-use gp::runs::run::DEFAULT_CHECKPOINT_EVERY;
+use gp::runs::experiment::{
+    Action, Definition, Experiment, ExperimentError, SUMMARY_FILE, Selection,
+};
+use gp::runs::run::{DEFAULT_CHECKPOINT_EVERY, DirState, RunError, RunOptions, dir_state};
 
-use super::report::print_json;
+use super::progress::{ExperimentPosition, RunProgress};
+use super::report::{print_json, warn_pointless};
 use super::servo_args::SettingsArgs;
 
 #[derive(Debug, Args)]
@@ -21,7 +24,7 @@ pub struct ExperimentArgs {
     /// Comma-separated configurations (default: all 27 presets), e.g. `NA02,NA02a`.
     #[arg(long, value_name = "NAMES", value_delimiter = ',')]
     configs: Vec<String>,
-    /// Repetitions per configuration.
+    /// Repetitions per configuration (may be raised on an existing experiment).
     #[arg(long, value_name = "N", default_value_t = 100)]
     reps: u32,
     /// Experiment seed; run seeds are derived from it, the configuration name and the repetition.
@@ -46,9 +49,12 @@ pub struct ExperimentArgs {
     // The flag keeps its name `--engine` (scripts use it); the code calls it the back end.
     #[arg(long = "engine", value_name = "ENGINE", value_enum, default_value_t = Backend::default())]
     backend: Backend,
-    /// Write each run's checkpoint every N generations (0: never).
+    /// Write each run's checkpoint every N generations (0: only when interrupted).
     #[arg(long, value_name = "N", default_value_t = DEFAULT_CHECKPOINT_EVERY)]
     checkpoint_every: usize,
+    /// When stderr is not a terminal, print a progress line at most every SECS seconds.
+    #[arg(long, value_name = "SECS", default_value_t = 10.0)]
+    progress_every: f64,
     /// Print one JSON object (the summary) instead of a report.
     #[arg(long)]
     json: bool,
@@ -65,6 +71,11 @@ fn parse_shard(text: &str) -> anyhow::Result<Selection> {
 
 pub fn run(a: ExperimentArgs) -> anyhow::Result<ExitCode> {
     super::threads::use_threads(a.threads)?;
+    anyhow::ensure!(
+        a.progress_every.is_finite() && a.progress_every >= 0.0,
+        "--progress-every must be a number of seconds ≥ 0, got {}",
+        a.progress_every
+    );
     let selection = match (&a.shard, a.only_index) {
         (Some(s), _) => parse_shard(s)?,
         (None, Some(i)) => Selection::Index(i),
@@ -77,8 +88,14 @@ pub fn run(a: ExperimentArgs) -> anyhow::Result<ExitCode> {
     };
     let configs = names
         .iter()
-        .map(|n| a.settings.load(n.trim()))
+        .map(|n| a.settings.load(Some(n.trim()), &[]))
         .collect::<anyhow::Result<Vec<_>>>()?;
+    let mut warned = std::collections::BTreeSet::new();
+    for c in &configs {
+        if warned.insert(c.servo.warnings()) {
+            warn_pointless(&c.servo);
+        }
+    }
     let definition = Definition {
         seed: a.seed,
         reps: a.reps,
@@ -87,10 +104,54 @@ pub fn run(a: ExperimentArgs) -> anyhow::Result<ExitCode> {
     let experiment = Experiment::open(&a.out, definition)?;
     let slots = experiment.select(selection)?;
     let total = experiment.definition().len();
+    let generations_of =
+        |config_index: usize| experiment.definition().configs[config_index].gp.generations;
+    let mut position = ExperimentPosition {
+        total_generations: slots
+            .iter()
+            .filter(|s| dir_state(&s.dir) != DirState::Finished)
+            .map(|s| generations_of(s.config_index))
+            .sum(),
+        done_generations: 0,
+        started: Instant::now(),
+    };
+    let interrupt = super::interrupt::install()?;
+    let how = RunOptions {
+        backend: a.backend,
+        checkpoint_every: a.checkpoint_every,
+        stop: Some(interrupt.flag()),
+        ..RunOptions::new(PathBuf::new())
+    };
+    let every = Duration::from_secs_f64(a.progress_every);
     let mut counts = [0usize; 3];
     for slot in &slots {
         let name = &experiment.definition().configs[slot.config_index].name;
-        let action = experiment.run_slot(slot, a.backend, a.checkpoint_every, &mut NoObserver)?;
+        let label = format!("run {} of {total}: {name} rep {}", slot.index + 1, slot.rep);
+        let mut progress = RunProgress::new(label, every).within(position);
+        let result = experiment.run_slot(slot, &how, &mut progress);
+        progress.finish();
+        position.done_generations += progress.session_generations();
+        let action = match result {
+            Ok(action) => action,
+            Err(ExperimentError::Run {
+                source:
+                    RunError::Interrupted {
+                        done, total: gens, ..
+                    },
+                dir,
+                ..
+            }) => {
+                experiment.write_summary()?;
+                eprintln!(
+                    "servogp: stopped run {} after {done} of {gens} generations; checkpoint written in {}.\n\
+                     Continue the experiment with the same command again.",
+                    slot.index + 1,
+                    dir.display()
+                );
+                return Ok(interrupt.exit_code());
+            }
+            Err(e) => return Err(e.into()),
+        };
         counts[action as usize] += 1;
         if !a.json {
             let verb = match action {

@@ -6,13 +6,16 @@
 
 mod bench;
 mod bench_controllers;
+mod config;
 mod diff;
 mod eval;
 mod evolve;
 mod experiment;
 mod export;
+mod interrupt;
 mod load;
 mod pid;
+mod progress;
 mod report;
 mod servo_args;
 mod simplify;
@@ -24,10 +27,12 @@ use clap::{Parser, Subcommand};
 
 /// Discover stick-slip-resistant servo controllers by genetic programming.
 #[derive(Debug, Parser)]
-#[command(name = "servogp", version, about, long_about = None)]
+// Without a subcommand the help is printed (exit code 2): the main job is
+// `servogp evolve`, named explicitly, not something a bare `servogp` starts.
+#[command(name = "servogp", version, long_about = None, arg_required_else_help = true)]
 pub struct Cli {
     #[command(subcommand)]
-    command: Option<Command>,
+    command: Command,
 }
 
 #[derive(Debug, Subcommand)]
@@ -51,15 +56,12 @@ enum Command {
     /// Measure evaluation speed of every simulation path on the built-in tree corpus.
     Bench(bench::BenchArgs),
     /// List the built-in configurations or print one as TOML.
-    Config(evolve::ConfigArgs),
+    Config(config::ConfigArgs),
 }
 
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
-    match cli
-        .command
-        .unwrap_or(Command::Evolve(evolve::EvolveArgs::default()))
-    {
+    match cli.command {
         Command::Evolve(a) => evolve::run(a),
         Command::Experiment(a) => experiment::run(a),
         Command::Eval(a) => eval::run(a),
@@ -69,6 +71,6 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Diff(a) => diff::run(a),
         Command::Generate(a) => export::generate(a),
         Command::Bench(a) => bench::run(a),
-        Command::Config(a) => evolve::config(a),
+        Command::Config(a) => config::run(a),
     }
 }

@@ -1,20 +1,20 @@
-//! `servogp pid`: the PID baseline of SPEC §7, at one settling time or swept.
+//! `servogp pid`: the PID baseline (docs/model.md §7), at one settling time or swept.
 
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Args;
 use serde_json::json;
 
 use gp::json_float::number_or_null;
-use gp::sim::pid::{Pid, PidGains, best, settling_time_grid, sweep};
-use gp::sim::simulate;
+use gp::sim::pid::{
+    PAPER_J as PAPER_PID_J, PAPER_TS as PAPER_PID_TS, Pid, PidGains, best, settling_time_grid,
+    sweep,
+};
+use gp::sim::{simulate, simulate_traced};
 
-use super::report::{print_json, print_outcome};
+use super::report::{print_json, print_outcome, print_windows, windows_json, write_trace};
 use super::servo_args::ServoArgs;
-
-/// The paper's reported PID optimum (Figure 4c), shown for reference only.
-const PAPER_PID_J: f64 = 9.5e-6;
-const PAPER_PID_TS: f64 = 0.57;
 
 #[derive(Debug, Args)]
 pub struct PidArgs {
@@ -30,16 +30,20 @@ pub struct PidArgs {
     #[arg(long)]
     sweep: bool,
     /// Sweep start, s.
-    #[arg(long, default_value_t = 0.05, requires = "sweep")]
+    #[arg(long, default_value_t = gp::sim::pid::DEFAULT_SWEEP.0, requires = "sweep")]
     from: f64,
     /// Sweep end, s (inclusive).
-    #[arg(long, default_value_t = 3.0, requires = "sweep")]
+    #[arg(long, default_value_t = gp::sim::pid::DEFAULT_SWEEP.1, requires = "sweep")]
     to: f64,
     /// Sweep step, s.
-    #[arg(long, default_value_t = 0.01, requires = "sweep")]
+    #[arg(long, default_value_t = gp::sim::pid::DEFAULT_SWEEP.2, requires = "sweep")]
     step: f64,
     #[command(flatten)]
     servo: ServoArgs,
+    /// Write t, reference, position, measured position, error and control per cycle to this
+    /// CSV file (the same columns as `servogp eval --trace`).
+    #[arg(long, value_name = "FILE", conflicts_with = "sweep")]
+    trace: Option<PathBuf>,
     /// Print one JSON object instead of a report.
     #[arg(long)]
     json: bool,
@@ -104,10 +108,15 @@ pub fn run(a: PidArgs) -> anyhow::Result<ExitCode> {
             a.ts
         );
         let gains = PidGains::from_settling_time(a.ts, plant);
-        let outcome = simulate(
-            &scenario,
-            &mut Pid::new(gains, scenario.params().clock.control_period),
-        );
+        let mut pid = Pid::new(gains, scenario.params().clock.control_period);
+        let outcome = match &a.trace {
+            Some(path) => {
+                let (outcome, rows) = simulate_traced(&scenario, &mut pid);
+                write_trace(path, &rows)?;
+                outcome
+            }
+            None => simulate(&scenario, &mut pid),
+        };
         if a.json {
             print_json(&json!({
                 "ts": a.ts,
@@ -116,6 +125,7 @@ pub fn run(a: PidArgs) -> anyhow::Result<ExitCode> {
                 "zero_crossings": outcome.zero_crossings,
                 "penalized": outcome.penalized,
                 "kp": gains.kp, "ki": gains.ki, "kd": gains.kd,
+                "windows": windows_json(&scenario),
             }));
         } else {
             println!("t_s            {} s", a.ts);
@@ -124,6 +134,10 @@ pub fn run(a: PidArgs) -> anyhow::Result<ExitCode> {
                 gains.kp, gains.ki, gains.kd
             );
             print_outcome(&outcome);
+            print_windows(&scenario);
+            if let Some(path) = &a.trace {
+                println!("trace          {}", path.display());
+            }
         }
     }
     Ok(ExitCode::SUCCESS)

@@ -1,5 +1,10 @@
-//! Report helpers every subcommand shares: one-line JSON and the lines of a
-//! closed-loop simulation's outcome.
+//! Report helpers every subcommand shares: one-line JSON, the lines of a
+//! closed-loop simulation's outcome and of the windows its J covers, the
+//! trace CSV, warnings about pointless settings.
+
+use std::path::Path;
+
+use gp::sim::{Scenario, TraceRow};
 
 /// Prints a JSON value on one line.
 pub(super) fn print_json(value: &serde_json::Value) {
@@ -18,5 +23,40 @@ pub(super) fn print_outcome(outcome: &gp::sim::Outcome) {
     println!("zero crossings {}", outcome.zero_crossings);
     if !outcome.valid {
         println!("invalid        the controller produced a non-finite control; J = +inf");
+    }
+}
+
+/// The line saying which trajectory was simulated and which windows J covers.
+pub(super) fn print_windows(scenario: &Scenario) {
+    let windows: Vec<String> = scenario
+        .window_seconds()
+        .iter()
+        .map(|[a, b]| format!("({a}, {b}]"))
+        .collect();
+    println!(
+        "J covers       {} s of the {} trajectory ({} s)",
+        windows.join(" ∪ "),
+        scenario.params().trajectory.kind.name(),
+        scenario.trajectory().duration()
+    );
+}
+
+/// The windows J covers, as `[[a, b], …]` in seconds.
+pub(super) fn windows_json(scenario: &Scenario) -> serde_json::Value {
+    serde_json::json!(scenario.window_seconds())
+}
+
+/// Writes a per-cycle trace as CSV, atomically.
+pub(super) fn write_trace(path: &Path, rows: &[TraceRow]) -> anyhow::Result<()> {
+    let mut buf = Vec::new();
+    gp::sim::write_trace_csv(rows, &mut buf)?;
+    gp::runs::atomic_file::write_atomic(path, &buf)?;
+    Ok(())
+}
+
+/// Prints each warning about pointless settings on stderr.
+pub(super) fn warn_pointless(servo: &gp::sim::params::ServoParams) {
+    for warning in servo.warnings() {
+        eprintln!("servogp: warning: {warning}");
     }
 }

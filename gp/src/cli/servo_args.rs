@@ -6,9 +6,9 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::Args;
 
-use gp::runs::config::{DEFAULT_PRESET, RunConfig};
+use gp::runs::config::RunConfig;
 use gp::sim::Scenario;
-use gp::sim::params::{SensorKind, ServoParams, TrajectoryKind};
+use gp::sim::params::{SensorKind, TrajectoryKind};
 
 /// Sensor scenario names on the command line.
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
@@ -23,9 +23,10 @@ pub enum SensorArg {
 
 #[derive(Debug, Args, Default)]
 pub struct ServoArgs {
-    /// Built-in configuration whose servo settings are used.
-    #[arg(long, value_name = "NAME", default_value = DEFAULT_PRESET)]
-    pub config: String,
+    /// Built-in configuration whose servo settings are used (default: the config file's
+    /// `name`, else NA02).
+    #[arg(long, value_name = "NAME")]
+    pub config: Option<String>,
     /// TOML file laid over the configuration.
     #[arg(long, value_name = "FILE")]
     pub config_file: Option<PathBuf>,
@@ -41,12 +42,17 @@ pub struct ServoArgs {
 }
 
 impl ServoArgs {
-    /// The configuration with the sensor and trajectory options applied.
+    /// The configuration with the sensor and trajectory options applied;
+    /// warns on stderr about pointless settings.
     pub fn run_config(&self) -> anyhow::Result<RunConfig> {
-        let mut config =
-            RunConfig::load(&self.config, self.config_file.as_deref(), &self.overrides)?;
-        apply(&mut config.servo, self.sensor, self.trajectory.as_deref())?;
-        config.validate()?;
+        let mut overrides = self.overrides.clone();
+        overrides.extend(flag_overrides(self.sensor, self.trajectory.as_deref())?);
+        let config = RunConfig::load(
+            self.config.as_deref(),
+            self.config_file.as_deref(),
+            &overrides,
+        )?;
+        super::report::warn_pointless(&config.servo);
         Ok(config)
     }
 
@@ -57,18 +63,24 @@ impl ServoArgs {
     }
 }
 
-/// Applies `--sensor` and `--trajectory` to servo parameters.
-pub fn apply(
-    servo: &mut ServoParams,
+/// `--sensor` and `--trajectory` as the settings they change, laid over
+/// the configuration after `--set` and validated with everything else.
+/// Fitness windows set in a file or with `--set` are kept for the new
+/// trajectory (and checked against its duration); unset, the trajectory's
+/// own apply.
+pub fn flag_overrides(
     sensor: Option<SensorArg>,
     trajectory: Option<&str>,
-) -> anyhow::Result<()> {
+) -> anyhow::Result<Vec<String>> {
+    let quoted = |text: &str| toml::Value::String(text.to_string()).to_string();
+    let mut out = Vec::new();
     if let Some(s) = sensor {
-        servo.sensor.kind = match s {
+        let kind = match s {
             SensorArg::Ideal => SensorKind::Ideal,
             SensorArg::RealA => SensorKind::RealA,
             SensorArg::RealB => SensorKind::RealB,
         };
+        out.push(format!("servo.sensor.kind={}", quoted(kind.name())));
     }
     if let Some(t) = trajectory {
         let kind = match t {
@@ -76,20 +88,16 @@ pub fn apply(
             "composite-a" => TrajectoryKind::CompositeA,
             "composite-b" => TrajectoryKind::CompositeB,
             path if path.ends_with(".csv") || std::path::Path::new(path).exists() => {
-                servo.trajectory.csv = Some(PathBuf::from(path));
+                out.push(format!("servo.trajectory.csv={}", quoted(path)));
                 TrajectoryKind::Csv
             }
             other => anyhow::bail!(
                 "--trajectory: unknown trajectory `{other}`; use learning, composite-a, composite-b or a .csv file"
             ),
         };
-        if kind != servo.trajectory.kind {
-            // A trajectory brings its own default fitness windows.
-            servo.trajectory.windows = None;
-        }
-        servo.trajectory.kind = kind;
+        out.push(format!("servo.trajectory.kind={}", quoted(kind.name())));
     }
-    Ok(())
+    Ok(out)
 }
 
 /// Settings laid over a built-in configuration, shared by `evolve` and `experiment`.
@@ -110,9 +118,12 @@ pub struct SettingsArgs {
 }
 
 impl SettingsArgs {
-    /// The preset `name` with the file, the `--set` overrides, then `--pop` and `--gens` laid over it.
-    pub fn load(&self, name: &str) -> anyhow::Result<RunConfig> {
+    /// The preset `name` (`None`: the file's, else the default) with the
+    /// file, the `--set` overrides, `extra` (settings given by other flags),
+    /// then `--pop` and `--gens` laid over it.
+    pub fn load(&self, name: Option<&str>, extra: &[String]) -> anyhow::Result<RunConfig> {
         let mut overrides = self.overrides.clone();
+        overrides.extend_from_slice(extra);
         if let Some(p) = self.pop {
             overrides.push(format!("gp.population={p}"));
         }

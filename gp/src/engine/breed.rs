@@ -1,4 +1,4 @@
-//! Breeding one generation from the previous one (SPEC §9): the operator
+//! Breeding one generation from the previous one (docs/model.md §9): the operator
 //! choice, node selection, subtree crossover, subtree mutation and the loop
 //! that fills the new population.
 //!

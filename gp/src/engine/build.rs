@@ -1,5 +1,5 @@
 //! Random tree construction: ECJ's GROW and FULL builders, ramped
-//! half-and-half, and the duplicate-avoiding initial population (SPEC §9).
+//! half-and-half, and the duplicate-avoiding initial population (docs/model.md §9).
 //!
 //! Trees are built directly in prefix order with an explicit stack of open
 //! child slots, so a build never recurses. Each slot remembers its depth; as

@@ -22,6 +22,12 @@ pub trait Evaluator: Sync {
 
 /// Receives per-generation progress.
 pub trait Observer {
+    /// Called once before stepping starts: `done` generations are already
+    /// evaluated (more than 0 for a resumed run) of `total`.
+    fn started(&mut self, done: usize, total: usize) {
+        let _ = (done, total);
+    }
+
     /// Called after each evaluated generation with its statistics and the
     /// best individual of the run so far.
     fn generation(&mut self, stats: &GenerationStats, best_of_run: &Individual) {
@@ -224,6 +230,23 @@ impl Engine {
     /// The run's parameters.
     pub fn params(&self) -> &GpParams {
         &self.params
+    }
+
+    /// Lets the run go on until `generations` generations are evaluated in
+    /// all. A finished run becomes unfinished again, unless it stopped on an
+    /// ideal individual; the generations to come are those a run configured
+    /// with `generations` from the start would evaluate.
+    pub fn extend_generations(&mut self, generations: usize) -> Result<(), GpParamError> {
+        let params = GpParams {
+            generations: generations.max(self.generation),
+            ..self.params.clone()
+        };
+        params.validate()?;
+        self.params = params;
+        let ideal_stop =
+            self.params.stop_on_ideal && self.stats.last().is_some_and(|s| is_ideal(s.best_j));
+        self.finished = self.generation >= self.params.generations || ideal_stop;
+        Ok(())
     }
 }
 

@@ -1,4 +1,4 @@
-//! The GP engine: ECJ's Koza process as the paper used it (SPEC §9).
+//! The GP engine: ECJ's Koza process as the paper used it (docs/model.md §9).
 //!
 //! Owns the GP parameters, initialization, selection, breeding, the
 //! per-generation statistics and the engine's serialized form; it must not

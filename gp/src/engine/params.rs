@@ -1,4 +1,4 @@
-//! The GP run parameters (SPEC §9) in one struct, with their defaults and
+//! The GP run parameters (docs/model.md §9) in one struct, with their defaults and
 //! their validation.
 //!
 //! Every number of the GP process is a field here, so that a config file

@@ -1,4 +1,4 @@
-//! Tournament selection (ECJ's `TournamentSelection`, SPEC §9).
+//! Tournament selection (ECJ's `TournamentSelection`, docs/model.md §9).
 //!
 //! Contenders are drawn uniformly with replacement; a contender replaces the
 //! current winner only if its J is strictly lower, so among equals the first

@@ -1,5 +1,5 @@
 //! Per-generation statistics of a run (the data behind the learning-progress
-//! figure, SPEC §10) and the best-of-generation rule.
+//! figure, docs/model.md §10) and the best-of-generation rule.
 
 use serde::{Deserialize, Serialize};
 

@@ -9,7 +9,7 @@
 //! form ([`fitness_tree`]): every back end (interpreter, JIT, emitted Rust)
 //! runs that same tree, so all of them reproduce the same J bit for bit. The
 //! simplified form matches the raw tree up to floating-point rounding
-//! (SPEC §11); `servogp eval --raw` simulates the tree as written.
+//! (docs/model.md §11); `servogp eval --raw` simulates the tree as written.
 //!
 //! Two back ends ([`Backend`]):
 //! - [`Backend::Interp`], the reference: each canonical tree interpreted

@@ -127,15 +127,16 @@ pub fn encode(
     Ok(out)
 }
 
-/// Writes the checkpoint of `engine` into `dir`, atomically.
+/// Writes the checkpoint of `engine` to `path` (a run's [`checkpoint_path`],
+/// or its final state), atomically.
 pub fn write(
-    dir: &Path,
+    path: &Path,
     config: &RunConfig,
     seed: u64,
     engine: &Engine,
     elapsed_s: f64,
 ) -> Result<(), CheckpointError> {
-    let path = checkpoint_path(dir);
+    let path = path.to_path_buf();
     let bytes = encode(config, seed, engine, elapsed_s).map_err(|e| CheckpointError::Payload {
         path: path.clone(),
         message: e.to_string(),

@@ -55,6 +55,16 @@ pub enum ConfigError {
     /// A `--set key=value` override is malformed or does not fit the schema.
     #[error("override `{text}`: {message}")]
     Override { text: String, message: String },
+    /// The file's `name` is not the configuration named with `--config`.
+    #[error(
+        "config file {path} sets name = \"{in_file}\" but the configuration named is {named}; \
+         remove the file's `name` line to lay it over {named}, or drop the configuration name to run {in_file}"
+    )]
+    NameConflict {
+        path: String,
+        in_file: String,
+        named: String,
+    },
     /// The merged configuration has an invalid value.
     #[error("invalid configuration: {0}")]
     Invalid(String),
@@ -155,23 +165,42 @@ impl RunConfig {
     /// Builds a configuration: the preset, then the TOML file, then the
     /// `key=value` overrides (TOML values, dotted keys such as
     /// `gp.population=100`; a bare word is taken as a string), then validation.
+    ///
+    /// `preset_name` is the preset the user named; `None` starts from the
+    /// preset the file's `name` names (a file written by `servogp config
+    /// --show`), or [`DEFAULT_PRESET`]. A file whose `name` contradicts a
+    /// named preset is refused: it would run another configuration's
+    /// settings under either name.
     pub fn load(
-        preset_name: &str,
+        preset_name: Option<&str>,
         file: Option<&Path>,
         overrides: &[String],
     ) -> Result<RunConfig, ConfigError> {
-        let base = preset(preset_name)?;
+        let layer = match file {
+            Some(path) => Some(read_layer(path)?),
+            None => None,
+        };
+        let file_name = layer
+            .as_ref()
+            .and_then(|(_, table)| match table.get("name") {
+                Some(toml::Value::String(name)) => Some(name.clone()),
+                _ => None,
+            });
+        let base_name = match (preset_name, &file_name) {
+            (Some(named), Some(in_file)) if named != in_file => {
+                return Err(ConfigError::NameConflict {
+                    path: layer.expect("a file was read").0,
+                    in_file: in_file.clone(),
+                    named: named.to_string(),
+                });
+            }
+            (Some(named), _) => named.to_string(),
+            (None, Some(in_file)) if preset_names().contains(in_file) => in_file.clone(),
+            (None, _) => DEFAULT_PRESET.to_string(),
+        };
+        let base = preset(&base_name)?;
         let mut merged = toml::Table::try_from(&base).expect("configurations serialize to TOML");
-        if let Some(path) = file {
-            let shown = path.display().to_string();
-            let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
-                path: shown.clone(),
-                source,
-            })?;
-            let table = parse_layer(&text).map_err(|message| ConfigError::File {
-                path: shown,
-                message,
-            })?;
+        if let Some((_, table)) = layer {
             merge(&mut merged, table);
         }
         for text in overrides {
@@ -210,9 +239,41 @@ impl RunConfig {
         Ok(())
     }
 
-    /// The configuration as TOML text (what `servogp config --show` prints).
+    /// The configuration as TOML text.
     pub fn to_toml(&self) -> String {
         toml::to_string_pretty(self).expect("configurations serialize to TOML")
+    }
+
+    /// The configuration as TOML with every setting visible (what `servogp
+    /// config --show` prints): the optional trajectory settings that are not
+    /// set appear as comments that say what applies instead.
+    pub fn to_toml_annotated(&self) -> String {
+        let text = self.to_toml();
+        let t = &self.servo.trajectory;
+        let mut notes = String::new();
+        if t.windows.is_none() {
+            let own: &str = match t.kind {
+                crate::sim::params::TrajectoryKind::Learning => "[[2.0, 5.0], [7.0, 10.0]]",
+                _ => "[[0.0, T]], the whole run",
+            };
+            notes.push_str(&format!(
+                "# windows = [[2.0, 5.0], [7.0, 10.0]]  # fitness windows (a, b] in s; unset: the trajectory's own, here {own}\n"
+            ));
+        }
+        if t.csv.is_none() {
+            notes.push_str(
+                "# csv = \"reference.csv\"  # rows of t,p; read when kind = \"csv\" (or give --trajectory FILE.csv)\n",
+            );
+        }
+        let header = "[servo.trajectory]\n";
+        let Some(at) = text.find(header) else {
+            return text + &notes;
+        };
+        let body = at + header.len();
+        let end = text[body..]
+            .find("\n[")
+            .map_or(text.len(), |i| body + i + 1);
+        format!("{}{notes}{}", &text[..end], &text[end..])
     }
 }
 
@@ -222,28 +283,86 @@ pub fn overrides_from_preset(config: &RunConfig) -> Vec<String> {
     let Ok(base) = preset(&config.name) else {
         return Vec::new();
     };
-    let base = toml::Table::try_from(&base).expect("configurations serialize to TOML");
-    let this = toml::Table::try_from(config).expect("configurations serialize to TOML");
+    setting_differences(&base, config)
+        .into_iter()
+        .filter_map(|d| d.right.map(|v| format!("{}={v}", d.key)))
+        .collect()
+}
+
+/// One setting that differs between two configurations.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SettingDifference {
+    /// The dotted key, e.g. `gp.population`.
+    pub key: String,
+    /// Its value on the left, as TOML (`None`: not set, the default applies).
+    pub left: Option<String>,
+    /// Its value on the right.
+    pub right: Option<String>,
+}
+
+impl std::fmt::Display for SettingDifference {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let show = |v: &Option<String>| v.clone().unwrap_or_else(|| "(not set)".to_string());
+        write!(
+            f,
+            "{}: {} / {}",
+            self.key,
+            show(&self.left),
+            show(&self.right)
+        )
+    }
+}
+
+/// Every setting whose value differs between `left` and `right`, by dotted key.
+pub fn setting_differences(left: &RunConfig, right: &RunConfig) -> Vec<SettingDifference> {
+    let left = toml::Table::try_from(left).expect("configurations serialize to TOML");
+    let right = toml::Table::try_from(right).expect("configurations serialize to TOML");
     let mut out = Vec::new();
-    flat_differences("", &base, &this, &mut out);
+    table_differences("", &left, &right, &mut out);
     out
 }
 
-fn flat_differences(prefix: &str, base: &toml::Table, this: &toml::Table, out: &mut Vec<String>) {
-    for (key, value) in this {
+fn table_differences(
+    prefix: &str,
+    left: &toml::Table,
+    right: &toml::Table,
+    out: &mut Vec<SettingDifference>,
+) {
+    let mut keys: Vec<&String> = left.keys().chain(right.keys()).collect();
+    keys.sort();
+    keys.dedup();
+    for key in keys {
         let path = if prefix.is_empty() {
             key.clone()
         } else {
             format!("{prefix}.{key}")
         };
-        match (base.get(key), value) {
-            (Some(toml::Value::Table(b)), toml::Value::Table(t)) => {
-                flat_differences(&path, b, t, out)
+        match (left.get(key), right.get(key)) {
+            (Some(toml::Value::Table(l)), Some(toml::Value::Table(r))) => {
+                table_differences(&path, l, r, out)
             }
-            (Some(b), v) if b == v => {}
-            (_, v) => out.push(format!("{path}={v}")),
+            (l, r) if l == r => {}
+            (l, r) => out.push(SettingDifference {
+                key: path,
+                left: l.map(toml::Value::to_string),
+                right: r.map(toml::Value::to_string),
+            }),
         }
     }
+}
+
+/// Reads a config file as one layer; returns its shown path and its table.
+fn read_layer(path: &Path) -> Result<(String, toml::Table), ConfigError> {
+    let shown = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+        path: shown.clone(),
+        source,
+    })?;
+    let table = parse_layer(&text).map_err(|message| ConfigError::File {
+        path: shown.clone(),
+        message,
+    })?;
+    Ok((shown, table))
 }
 
 /// Parses one layer (file text) and checks its keys and types against the
@@ -349,7 +468,7 @@ mod tests {
         )
         .unwrap();
         let c = RunConfig::load(
-            "NA01",
+            Some("NA01"),
             Some(&file),
             &["gp.generations=3".into(), "servo.sensor.kind=real-b".into()],
         )
@@ -366,7 +485,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let file = dir.path().join("bad.toml");
         std::fs::write(&file, "[gp]\npopulaton = 50\n").unwrap();
-        let e = RunConfig::load("NA02", Some(&file), &[])
+        let e = RunConfig::load(Some("NA02"), Some(&file), &[])
             .unwrap_err()
             .to_string();
         assert!(
@@ -375,20 +494,20 @@ mod tests {
         );
 
         std::fs::write(&file, "[gp]\npopulation = \"many\"\n").unwrap();
-        let e = RunConfig::load("NA02", Some(&file), &[])
+        let e = RunConfig::load(Some("NA02"), Some(&file), &[])
             .unwrap_err()
             .to_string();
         assert!(e.contains("population") && e.contains("line 2"), "{e}");
 
-        let e = RunConfig::load("NA02", None, &["gp.population=1".into()])
+        let e = RunConfig::load(Some("NA02"), None, &["gp.population=1".into()])
             .unwrap_err()
             .to_string();
         assert!(e.contains("population"), "{e}");
-        let e = RunConfig::load("NA02", None, &["gp.nope=1".into()])
+        let e = RunConfig::load(Some("NA02"), None, &["gp.nope=1".into()])
             .unwrap_err()
             .to_string();
         assert!(e.contains("nope"), "{e}");
-        let e = RunConfig::load("NA02", None, &["population".into()])
+        let e = RunConfig::load(Some("NA02"), None, &["population".into()])
             .unwrap_err()
             .to_string();
         assert!(e.contains("KEY=VALUE"), "{e}");
@@ -401,11 +520,54 @@ mod tests {
             "servo.sensor.kind=real-b".into(),
             "gp.terminals=[\"R\",\"P\"]".into(),
         ];
-        let c = RunConfig::load("NA02", None, &sets).unwrap();
+        let c = RunConfig::load(Some("NA02"), None, &sets).unwrap();
         let found = overrides_from_preset(&c);
         assert_eq!(found.len(), 3, "{found:?}");
-        assert_eq!(RunConfig::load("NA02", None, &found).unwrap(), c);
+        assert_eq!(RunConfig::load(Some("NA02"), None, &found).unwrap(), c);
         assert!(overrides_from_preset(&preset("F01").unwrap()).is_empty());
+    }
+
+    #[test]
+    fn a_file_name_contradicting_the_named_preset_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("na02.toml");
+        std::fs::write(&file, preset("NA02").unwrap().to_toml()).unwrap();
+        let e = RunConfig::load(Some("F01"), Some(&file), &[]).unwrap_err();
+        let text = e.to_string();
+        assert!(
+            text.contains("name = \"NA02\"") && text.contains("F01"),
+            "{text}"
+        );
+        // Unnamed, the file's own preset is the base; named the same, it is accepted.
+        let unnamed = RunConfig::load(None, Some(&file), &[]).unwrap();
+        assert_eq!(unnamed, preset("NA02").unwrap());
+        assert!(RunConfig::load(Some("NA02"), Some(&file), &[]).is_ok());
+        // A file without a name lays over whatever is named.
+        let plain = dir.path().join("plain.toml");
+        std::fs::write(&plain, "[gp]\npopulation = 40\n").unwrap();
+        let c = RunConfig::load(Some("F01"), Some(&plain), &[]).unwrap();
+        assert_eq!((c.name.as_str(), c.gp.population), ("F01", 40));
+        let c = RunConfig::load(None, Some(&plain), &[]).unwrap();
+        assert_eq!(c.name, DEFAULT_PRESET);
+    }
+
+    #[test]
+    fn setting_differences_name_each_key_both_ways() {
+        let a = preset("NA02").unwrap();
+        let mut b = a.clone();
+        b.gp.population = 10;
+        b.servo.trajectory.windows = Some(vec![[1.0, 2.0]]);
+        let d = setting_differences(&a, &b);
+        let keys: Vec<&str> = d.iter().map(|d| d.key.as_str()).collect();
+        assert_eq!(keys, ["gp.population", "servo.trajectory.windows"]);
+        assert_eq!(d[0].left.as_deref(), Some("1000"));
+        assert_eq!(d[0].right.as_deref(), Some("10"));
+        assert_eq!(d[1].left, None);
+        assert_eq!(
+            d[1].to_string(),
+            "servo.trajectory.windows: (not set) / [[1.0, 2.0]]"
+        );
+        assert!(setting_differences(&a, &a).is_empty());
     }
 
     #[test]

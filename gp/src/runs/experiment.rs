@@ -2,14 +2,18 @@
 //!
 //! An experiment directory holds `experiment.json` (the definition: seed,
 //! repetitions and every configuration in full), `runs/NAME-rREP/` (one
-//! ordinary run directory per run, see [`crate::runs::run`]) and `summary.json`
+//! ordinary run directory per run, see [`crate::runs::run`], named like
+//! `NA02-r000`: the repetition in at least three digits) and `summary.json`
 //! (best J of every run). Run `i` is repetition `i % reps` of configuration
 //! `i / reps`, with seed [`repetition_seed`]`(seed, NAME, rep)`, so a run is
 //! fully determined by the definition and its index and writes only its own
 //! directory. Starting an experiment again skips finished runs, resumes
 //! in-flight ones from their checkpoints (after checking that they belong to
 //! the same configuration and seed) and starts the rest; a definition that
-//! differs from the stored one is an error, never a silent mix. Several
+//! differs from the stored one is an error that names what differs, never a
+//! silent mix. Only the repetitions may be raised: a repetition's seed and
+//! directory do not depend on how many there are, so the new ones are the
+//! runs a larger experiment would have had. Several
 //! processes may work on disjoint selections of the same experiment (a job
 //! array): each writes its runs and then a summary of whatever is finished,
 //! atomically, so the last one to finish leaves the complete summary.
@@ -20,11 +24,10 @@ use serde::{Deserialize, Serialize};
 use serde_json::json;
 
 use crate::engine::Observer;
-use crate::eval::Backend;
 use crate::json_float::number_or_null;
 use crate::median::median;
 use crate::runs::atomic_file::{naming_path, write_atomic};
-use crate::runs::config::{RunConfig, repetition_seed};
+use crate::runs::config::{RunConfig, repetition_seed, setting_differences};
 use crate::runs::run::{DirState, RunError, RunOptions, dir_state, execute, read_run, resume};
 
 /// The file holding the experiment's definition.
@@ -168,10 +171,25 @@ impl Experiment {
         match std::fs::read(&path) {
             Ok(bytes) => {
                 let stored = decode_manifest(&bytes).map_err(manifest_err)?;
-                if let Some(diff) = describe_difference(&stored, &definition) {
+                let same_but_reps = Definition {
+                    reps: definition.reps,
+                    ..stored.clone()
+                };
+                if let Some(diff) = describe_difference(&same_but_reps, &definition) {
                     return Err(manifest_err(format!(
                         "this directory holds another experiment ({diff}); choose another --out"
                     )));
+                }
+                if definition.reps < stored.reps {
+                    return Err(manifest_err(format!(
+                        "the experiment has {} repetitions, {} requested; repetitions can be \
+                         raised but not lowered (select runs with --only-index or --shard instead)",
+                        stored.reps, definition.reps
+                    )));
+                }
+                if definition.reps > stored.reps {
+                    // The new repetitions get the seeds and directories they would have had.
+                    write_atomic(&path, encode_manifest(&definition).as_bytes())?;
                 }
             }
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
@@ -195,7 +213,6 @@ impl Experiment {
     /// Every run, in index order.
     pub fn slots(&self) -> Vec<Slot> {
         let d = &self.definition;
-        let width = (d.reps.saturating_sub(1)).to_string().len().max(3);
         let mut slots = Vec::with_capacity(d.len());
         for (ci, c) in d.configs.iter().enumerate() {
             for rep in 0..d.reps {
@@ -207,7 +224,7 @@ impl Experiment {
                     dir: self
                         .root
                         .join(RUNS_DIR)
-                        .join(format!("{}-r{rep:0width$}", c.name)),
+                        .join(format!("{}-r{rep:03}", c.name)),
                 });
             }
         }
@@ -238,12 +255,14 @@ impl Experiment {
         })
     }
 
-    /// Carries out one run: skips it if finished, resumes it if in flight, starts it otherwise.
+    /// Carries out one run: skips it if finished, resumes it if in flight,
+    /// starts it otherwise. `how` gives the back end, the checkpoint interval
+    /// and the stop flag; the run directory is the slot's, and nothing is
+    /// forced or kept beyond the run's results.
     pub fn run_slot(
         &self,
         slot: &Slot,
-        backend: Backend,
-        checkpoint_every: usize,
+        how: &RunOptions,
         observer: &mut dyn Observer,
     ) -> Result<Action, ExperimentError> {
         let config = &self.definition.configs[slot.config_index];
@@ -254,9 +273,9 @@ impl Experiment {
         };
         let options = RunOptions {
             out_dir: slot.dir.clone(),
-            backend,
             force: false,
-            checkpoint_every,
+            keep_final_state: false,
+            ..how.clone()
         };
         match dir_state(&slot.dir) {
             DirState::Finished => {
@@ -292,6 +311,7 @@ impl Experiment {
         let slots = self.slots();
         let mut runs = Vec::with_capacity(slots.len());
         let mut per_config = serde_json::Map::new();
+        let mut pids: Vec<(&crate::sim::params::ServoParams, serde_json::Value)> = Vec::new();
         for (ci, c) in d.configs.iter().enumerate() {
             let mut js = Vec::new();
             for slot in slots.iter().filter(|s| s.config_index == ci) {
@@ -326,12 +346,21 @@ impl Experiment {
                 runs.push(entry);
             }
             js.sort_by(f64::total_cmp);
+            let pid = match pids.iter().find(|(servo, _)| **servo == c.servo) {
+                Some((_, pid)) => pid.clone(),
+                None => {
+                    let pid = pid_json(&c.servo);
+                    pids.push((&c.servo, pid.clone()));
+                    pid
+                }
+            };
             per_config.insert(
                 c.name.clone(),
                 json!({
                     "finished": js.len(),
                     "best_j": js.first().map_or(serde_json::Value::Null, |&j| number_or_null(j)),
                     "median_j": median(&js).map_or(serde_json::Value::Null, number_or_null),
+                    "pid": pid,
                 }),
             );
         }
@@ -343,6 +372,11 @@ impl Experiment {
             "configs": d.configs.iter().map(|c| c.name.clone()).collect::<Vec<_>>(),
             "runs_total": runs.len(),
             "runs_finished": finished,
+            "paper_pid": json!({
+                "ts": crate::sim::pid::PAPER_TS,
+                "j": crate::sim::pid::PAPER_J,
+                "note": "J_minPID as the paper reports it, under its own model; a reference only",
+            }),
             "per_config": per_config,
             "runs": runs,
         });
@@ -350,6 +384,16 @@ impl Experiment {
         text.push('\n');
         write_atomic(&self.root.join(SUMMARY_FILE), text.as_bytes())?;
         Ok(summary)
+    }
+}
+
+/// The PID at the paper's t_s under a configuration's servo, or `error`
+/// when the scenario cannot be built.
+fn pid_json(servo: &crate::sim::params::ServoParams) -> serde_json::Value {
+    match crate::sim::Scenario::new(servo) {
+        Ok(scenario) => serde_json::to_value(crate::sim::pid::at_paper_ts(&scenario))
+            .expect("PID outcomes serialize"),
+        Err(e) => json!({ "error": e.to_string() }),
     }
 }
 
@@ -395,18 +439,13 @@ fn decode_manifest(bytes: &[u8]) -> Result<Definition, String> {
     })
 }
 
-/// The first difference between a stored and a requested definition, for the error message.
+/// The first difference between a stored and a requested definition, for
+/// the error message; for a configuration, every setting that differs.
 fn describe_difference(stored: &Definition, requested: &Definition) -> Option<String> {
     if stored.seed != requested.seed {
         return Some(format!(
             "seed {} there, {} requested",
             stored.seed, requested.seed
-        ));
-    }
-    if stored.reps != requested.reps {
-        return Some(format!(
-            "{} repetitions there, {} requested",
-            stored.reps, requested.reps
         ));
     }
     let names = |d: &Definition| d.configs.iter().map(|c| c.name.clone()).collect::<Vec<_>>();
@@ -422,7 +461,17 @@ fn describe_difference(stored: &Definition, requested: &Definition) -> Option<St
         .iter()
         .zip(&requested.configs)
         .find(|(a, b)| a != b)
-        .map(|(a, _)| format!("the settings of {} differ", a.name))
+        .map(|(a, b)| {
+            let settings: Vec<String> = setting_differences(a, b)
+                .iter()
+                .map(ToString::to_string)
+                .collect();
+            format!(
+                "the settings of {} differ, there / requested: {}",
+                a.name,
+                settings.join("; ")
+            )
+        })
 }
 
 fn relative(path: &Path, root: &Path) -> String {
@@ -471,15 +520,37 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         Experiment::open(dir.path(), definition(2)).unwrap();
         Experiment::open(dir.path(), definition(2)).unwrap();
-        let e = Experiment::open(dir.path(), definition(3)).unwrap_err();
-        assert!(
-            e.to_string().contains("2 repetitions there, 3 requested"),
-            "{e}"
-        );
         let mut other = definition(2);
         other.configs[1].gp.population = 10;
         let e = Experiment::open(dir.path(), other).unwrap_err();
-        assert!(e.to_string().contains("settings of F01a differ"), "{e}");
+        assert!(
+            e.to_string()
+                .contains("settings of F01a differ, there / requested: gp.population: 1000 / 10"),
+            "{e}"
+        );
+        let mut other = definition(2);
+        other.seed = 4;
+        let e = Experiment::open(dir.path(), other).unwrap_err();
+        assert!(e.to_string().contains("seed 3 there, 4 requested"), "{e}");
+    }
+
+    #[test]
+    fn repetitions_can_be_raised_not_lowered() {
+        let dir = tempfile::tempdir().unwrap();
+        let before = Experiment::open(dir.path(), definition(2)).unwrap().slots();
+        let after = Experiment::open(dir.path(), definition(3)).unwrap().slots();
+        // Old runs keep seed and directory; the manifest now says 3.
+        for old in &before {
+            let same = after
+                .iter()
+                .find(|s| s.dir == old.dir)
+                .expect("an old run keeps its directory");
+            assert_eq!((same.seed, same.rep), (old.seed, old.rep));
+        }
+        assert_eq!(after.len(), 6);
+        assert!(Experiment::open(dir.path(), definition(3)).is_ok());
+        let e = Experiment::open(dir.path(), definition(2)).unwrap_err();
+        assert!(e.to_string().contains("raised but not lowered"), "{e}");
     }
 
     #[test]

@@ -12,8 +12,17 @@
 //! checkpoint removed afterwards: a directory with `run.json` is finished
 //! (whether or not a stale checkpoint survived a crash in between), one with
 //! only a checkpoint is in flight.
+//!
+//! A run asked to stop (its [`RunOptions::stop`] flag, set by a signal
+//! handler) finishes the generation in progress, writes a checkpoint and
+//! returns [`RunError::Interrupted`]. A finished run may keep its final
+//! state (`final.ckpt`); [`extend`] continues it for more generations, and
+//! the result equals a run configured with those generations from the start,
+//! because nothing in the engine depends on the number of generations to come.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
@@ -30,6 +39,8 @@ use crate::sim::Scenario;
 pub const RUN_FILE: &str = "run.json";
 /// The file holding a run's champion as an s-expression.
 pub const CHAMPION_FILE: &str = "best.sexp";
+/// The file holding a finished run's final state, for [`extend`] (a checkpoint).
+pub const FINAL_STATE_FILE: &str = "final.ckpt";
 
 /// How a run is executed (none of this changes its result).
 #[derive(Clone, Debug)]
@@ -42,6 +53,31 @@ pub struct RunOptions {
     pub force: bool,
     /// Write a checkpoint after every this many generations (0: never).
     pub checkpoint_every: usize,
+    /// Keep the final state in [`FINAL_STATE_FILE`] when the run finishes, so
+    /// that it can be continued for more generations.
+    pub keep_final_state: bool,
+    /// When set (by a signal handler, say), the run stops after the current
+    /// generation, writes a checkpoint and returns [`RunError::Interrupted`].
+    pub stop: Option<Arc<AtomicBool>>,
+}
+
+impl RunOptions {
+    /// Options for a run in `out_dir`: the default back end, no `force`,
+    /// the default checkpoint interval, no final state, no stop flag.
+    pub fn new(out_dir: PathBuf) -> RunOptions {
+        RunOptions {
+            out_dir,
+            backend: Backend::default(),
+            force: false,
+            checkpoint_every: DEFAULT_CHECKPOINT_EVERY,
+            keep_final_state: false,
+            stop: None,
+        }
+    }
+
+    fn stop_requested(&self) -> bool {
+        self.stop.as_ref().is_some_and(|s| s.load(Ordering::SeqCst))
+    }
 }
 
 /// The default checkpoint interval in generations.
@@ -129,6 +165,31 @@ pub enum RunError {
     /// `--resume` was asked for a directory without a checkpoint.
     #[error("{} has no checkpoint ({}) to resume from", .0.display(), checkpoint::CHECKPOINT_FILE)]
     NoCheckpoint(PathBuf),
+    /// The run was asked to stop; its state after `done` generations is in the checkpoint.
+    #[error(
+        "interrupted after {done} of {total} generations; the checkpoint {} holds them",
+        checkpoint.display()
+    )]
+    Interrupted {
+        /// The run directory.
+        dir: PathBuf,
+        /// The checkpoint written.
+        checkpoint: PathBuf,
+        /// Generations evaluated.
+        done: usize,
+        /// Generations configured.
+        total: usize,
+    },
+    /// `extend` was asked for a run without a kept final state.
+    #[error(
+        "{} holds no final state ({FINAL_STATE_FILE}) to continue from: runs started by \
+         `servogp evolve` keep one, experiment runs do not; run again with the larger --gens",
+        .0.display()
+    )]
+    NoFinalState(PathBuf),
+    /// `extend` was asked for a number of generations the run cannot grow to.
+    #[error("{}: {message}", dir.display())]
+    CannotExtend { dir: PathBuf, message: String },
     /// The checkpoint could not be written, read or trusted.
     #[error(transparent)]
     Checkpoint(#[from] CheckpointError),
@@ -202,14 +263,78 @@ pub fn resume(
     if let Some((config, seed)) = expected {
         checkpoint::check_matches(&ckpt, config, seed, &path)?;
     }
+    continue_from(ckpt, options, observer)
+}
+
+/// Continues the finished run in `source` until it has evaluated
+/// `generations` generations in all, from its kept final state, and writes
+/// the result into `options.out_dir` (which may be `source` itself with
+/// `options.force`). The record equals that of a run configured with
+/// `generations` from the start, apart from `timing`.
+pub fn extend(
+    source: &Path,
+    generations: usize,
+    options: &RunOptions,
+    observer: &mut dyn Observer,
+) -> Result<RunRecord, RunError> {
+    let cannot = |message: String| RunError::CannotExtend {
+        dir: source.to_path_buf(),
+        message,
+    };
+    if dir_state(source) != DirState::Finished {
+        return Err(cannot(format!(
+            "holds no finished run ({RUN_FILE}) to continue"
+        )));
+    }
+    let state = source.join(FINAL_STATE_FILE);
+    if !state.exists() {
+        return Err(RunError::NoFinalState(source.to_path_buf()));
+    }
+    let mut ckpt = checkpoint::read(&state)?;
+    let done = ckpt.engine.generation();
+    if generations <= done {
+        return Err(cannot(format!(
+            "the run has evaluated {done} generations; --gens must be more than that to continue it, got {generations}"
+        )));
+    }
+    if ckpt.engine.params().stop_on_ideal
+        && ckpt.engine.best().is_some_and(|(b, _)| b.fitness <= 0.0)
+    {
+        return Err(cannot(
+            "the run found an ideal controller (J = 0) and stopped; there is nothing to continue"
+                .to_string(),
+        ));
+    }
+    let same_dir = options.out_dir == source;
+    if same_dir && !options.force {
+        return Err(cannot(
+            "continuing a finished run replaces its results: give --out NEW_DIR for a new run \
+             directory, or --force to continue it in place"
+                .to_string(),
+        ));
+    }
+    if !same_dir {
+        if dir_state(&options.out_dir) != DirState::Empty && !options.force {
+            return Err(RunError::Exists(options.out_dir.clone()));
+        }
+        std::fs::create_dir_all(&options.out_dir)
+            .map_err(|e| naming_path(e, "create", &options.out_dir))?;
+    }
+    ckpt.engine
+        .extend_generations(generations)
+        .map_err(|e| cannot(e.to_string()))?;
+    ckpt.config.gp.generations = generations;
+    continue_from(ckpt, options, observer)
+}
+
+/// Steps the run of a checkpoint (or final state) to its end.
+fn continue_from(
+    ckpt: checkpoint::Checkpoint,
+    options: &RunOptions,
+    observer: &mut dyn Observer,
+) -> Result<RunRecord, RunError> {
     let scenario = Scenario::new(&ckpt.config.servo)?;
     let evaluator = SimEvaluator::new(scenario, options.backend);
-    // Replay the progress of the generations already done, so observers see the whole run.
-    if let Some((best, _)) = ckpt.engine.best() {
-        for stats in ckpt.engine.stats() {
-            observer.generation(stats, best);
-        }
-    }
     drive(
         &ckpt.config,
         ckpt.seed,
@@ -222,7 +347,7 @@ pub fn resume(
 }
 
 /// Steps `engine` to the end, checkpointing as configured, then writes the
-/// run directory and removes the checkpoint.
+/// run directory and removes the checkpoint (keeping the final state if asked).
 fn drive(
     config: &RunConfig,
     seed: u64,
@@ -235,12 +360,31 @@ fn drive(
     remove_stale_temporaries(&options.out_dir);
     let start = Instant::now();
     let evaluations_before = engine.evaluations();
+    let total = engine.params().generations;
+    observer.started(engine.generation(), total);
+    let checkpoint_file = checkpoint_path(&options.out_dir);
     while !engine.is_finished() {
         engine.step(evaluator, observer);
+        if engine.is_finished() {
+            break;
+        }
         let every = options.checkpoint_every;
-        if every > 0 && !engine.is_finished() && engine.generation().is_multiple_of(every) {
+        let stop = options.stop_requested();
+        if stop || (every > 0 && engine.generation().is_multiple_of(every)) {
             let elapsed = elapsed_before + start.elapsed().as_secs_f64();
-            checkpoint::write(&options.out_dir, config, seed, &engine, elapsed)?;
+            checkpoint::write(&checkpoint_file, config, seed, &engine, elapsed)?;
+        }
+        if stop {
+            // An earlier result replaced with --force goes only now, so the
+            // directory is in flight and resumable (until here it kept the
+            // earlier result, in case this run failed).
+            remove_results(&options.out_dir)?;
+            return Err(RunError::Interrupted {
+                dir: options.out_dir.clone(),
+                checkpoint: checkpoint_file,
+                done: engine.generation(),
+                total,
+            });
         }
     }
     let summary = engine
@@ -268,20 +412,32 @@ fn drive(
             cache_hit_rate: cache.hit_rate(),
         },
     };
+    let final_state = options.out_dir.join(FINAL_STATE_FILE);
+    if options.keep_final_state {
+        checkpoint::write(&final_state, config, seed, &engine, wall_s)?;
+    } else {
+        remove_if_present(&final_state)?;
+    }
     write_run_dir(&options.out_dir, &record)?;
     // The finished run.json is what counts; a checkpoint left by a crash here is stale but harmless.
-    match std::fs::remove_file(checkpoint_path(&options.out_dir)) {
-        Ok(()) => {}
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-        Err(e) => {
-            return Err(RunError::Io(naming_path(
-                e,
-                "remove",
-                &checkpoint_path(&options.out_dir),
-            )));
-        }
-    }
+    remove_if_present(&checkpoint_file)?;
     Ok(record)
+}
+
+/// Removes a finished run's files from `dir`: its record, champion and final state.
+fn remove_results(dir: &Path) -> Result<(), RunError> {
+    for file in [RUN_FILE, CHAMPION_FILE, FINAL_STATE_FILE] {
+        remove_if_present(&dir.join(file))?;
+    }
+    Ok(())
+}
+
+fn remove_if_present(path: &Path) -> Result<(), RunError> {
+    match std::fs::remove_file(path) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(RunError::Io(naming_path(e, "remove", path))),
+    }
 }
 
 fn best_record(evaluator: &SimEvaluator, best: &Individual, generation: usize) -> BestRecord {

@@ -1,4 +1,4 @@
-//! The closed loop (SPEC §3): controllers on one [`Scenario`], one loop or
+//! The closed loop (docs/model.md §3): controllers on one [`Scenario`], one loop or
 //! many in lockstep, by one loop body.
 //!
 //! For k = 0 … K−1: sample the plant (p_k, v_k, a_k); condition the samples
@@ -14,7 +14,7 @@
 //! on every kernel, so every lane computes exactly the bits of [`simulate`].
 //! The sensors, the scores and the controllers stay per lane.
 //!
-//! Choices SPEC leaves open:
+//! Choices the paper leaves open (docs/model.md lists them all):
 //! - A non-finite raw control stops the run at once (`valid = false`,
 //!   `j = mse = +∞`, the zero crossings counted so far). In lockstep the
 //!   stopped lane's plant keeps running with zero force and is ignored.
@@ -156,7 +156,7 @@ pub fn simulate_group<G: LaneControllers + ?Sized>(scn: &Scenario, group: &mut G
     run::<LANES, G>(scn, group, Kernel::detect(), |_, _| {})[..lanes].to_vec()
 }
 
-/// The loop of SPEC §3 for the `controllers.lanes() ≤ L` lanes of a group;
+/// The loop of docs/model.md §3 for the `controllers.lanes() ≤ L` lanes of a group;
 /// `observe(lane, row)` sees every trace row (a no-op closure compiles away).
 /// Outcome `i < controllers.lanes()` is lane `i`'s; the others are unused.
 #[inline]

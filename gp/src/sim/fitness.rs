@@ -1,4 +1,4 @@
-//! The fitness of one run (SPEC §6): the mean squared tracking error of the
+//! The fitness of one run (docs/model.md §6): the mean squared tracking error of the
 //! true position over the fitness windows, plus the zero-crossing penalty.
 //!
 //! `J = (1/|W|)·Σ_{k∈W} (R_k − p_k)²`, summed in increasing k, then divided

@@ -1,4 +1,4 @@
-//! The servo simulation (SPEC §1–7): what a controller does to the servo.
+//! The servo simulation (docs/model.md §1–7): what a controller does to the servo.
 //!
 //! Owns the physical and numerical parameters ([`params`]), the plant with
 //! Stribeck friction and its one sub-step for one loop or many ([`plant`]),

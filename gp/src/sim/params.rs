@@ -1,13 +1,13 @@
 //! Every parameter of the closed loop in one documented struct tree.
 //!
-//! [`ServoParams`] gathers the clocks (SPEC §1), the plant (§2), the sensors
+//! [`ServoParams`] gathers the clocks (docs/model.md §1), the plant (§2), the sensors
 //! (§4), the fitness (§6) and the trajectory (§5), each field with its unit and
 //! default. It is read from TOML (every struct is `deny_unknown_fields` and
 //! `default`, so a config file names only what it changes and a typo is an
 //! error) and checked by [`ServoParams::validate`], whose messages name the
 //! field by its path under `servo.` (the table the config presets embed it in).
 //!
-//! Choices SPEC leaves open:
+//! Choices the paper leaves open (docs/model.md lists them all):
 //! - `coulomb_friction > static_friction` is accepted: the Stribeck curve then
 //!   rises out of zero velocity instead of dipping, which is physically odd but
 //!   well defined, and the sensitivity study scales F_c alone by up to 10×.
@@ -37,7 +37,7 @@ pub struct ServoParams {
     pub trajectory: TrajectoryParams,
 }
 
-/// Clocks (SPEC §1).
+/// Clocks (docs/model.md §1).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ClockParams {
@@ -57,7 +57,7 @@ impl Default for ClockParams {
     }
 }
 
-/// The servo-effector with Stribeck friction and a Karnopp stick band (SPEC §2).
+/// The servo-effector with Stribeck friction and a Karnopp stick band (docs/model.md §2).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlantParams {
@@ -97,7 +97,7 @@ impl Default for PlantParams {
     }
 }
 
-/// Which sensor model conditions the plant's samples (SPEC §4).
+/// Which sensor model conditions the plant's samples (docs/model.md §4).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum SensorKind {
     /// Exact position, velocity and acceleration (paper §3.2).
@@ -112,7 +112,7 @@ pub enum SensorKind {
     RealB,
 }
 
-/// Sensor parameters (SPEC §4).
+/// Sensor parameters (docs/model.md §4).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SensorParams {
@@ -134,7 +134,7 @@ impl Default for SensorParams {
     }
 }
 
-/// Fitness parameters (SPEC §6).
+/// Fitness parameters (docs/model.md §6).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FitnessParams {
@@ -156,7 +156,7 @@ impl Default for FitnessParams {
     }
 }
 
-/// The shape of the reference trajectory (SPEC §5).
+/// The shape of the reference trajectory (docs/model.md §5).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum TrajectoryKind {
     /// The triangle of eq. 3, 10 s: up at `slope` for 5 s, back down for 5 s.
@@ -174,7 +174,7 @@ pub enum TrajectoryKind {
     Csv,
 }
 
-/// The reference trajectory and the fitness windows (SPEC §5, §6).
+/// The reference trajectory and the fitness windows (docs/model.md §5, §6).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TrajectoryParams {
@@ -202,7 +202,28 @@ impl Default for TrajectoryParams {
     }
 }
 
+impl SensorKind {
+    /// The name used by `--sensor` and in configuration files.
+    pub fn name(self) -> &'static str {
+        match self {
+            SensorKind::Ideal => "ideal",
+            SensorKind::RealA => "real-a",
+            SensorKind::RealB => "real-b",
+        }
+    }
+}
+
 impl TrajectoryKind {
+    /// The name used by `--trajectory` and in configuration files.
+    pub fn name(self) -> &'static str {
+        match self {
+            TrajectoryKind::Learning => "learning",
+            TrajectoryKind::CompositeA => "composite-a",
+            TrajectoryKind::CompositeB => "composite-b",
+            TrajectoryKind::Csv => "csv",
+        }
+    }
+
     /// Duration in seconds of a built-in trajectory; `None` for CSV (known only after loading).
     pub fn builtin_duration(self) -> Option<f64> {
         match self {
@@ -279,6 +300,91 @@ impl ServoParams {
             validate_windows_within(windows, duration)?;
         }
         Ok(())
+    }
+
+    /// Settings that are valid but make the experiment pointless (a servo
+    /// that can never move, a parameter the chosen model ignores), each as
+    /// a sentence naming the setting and why; empty when there are none.
+    pub fn warnings(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        let p = &self.plant;
+        let max_force = p.gain * p.control_max.abs().max(p.control_min.abs());
+        if p.static_friction >= max_force {
+            out.push(format!(
+                "servo.plant.static_friction = {} is at or above the largest force the control can \
+                 apply (servo.plant.gain × max |u| = {max_force}): the servo can never break away",
+                p.static_friction
+            ));
+        }
+        if p.control_min >= 0.0 || p.control_max <= 0.0 {
+            out.push(format!(
+                "the control range [{}, {}] (servo.plant.control_min, control_max) does not \
+                 include both signs: the servo can push one way only",
+                p.control_min, p.control_max
+            ));
+        }
+        if p.coulomb_friction > p.static_friction {
+            out.push(format!(
+                "servo.plant.coulomb_friction = {} is above static_friction = {}: the friction \
+                 rises out of standstill instead of dipping (no Stribeck effect, no stick-slip)",
+                p.coulomb_friction, p.static_friction
+            ));
+        }
+        let defaults = ServoParams::default();
+        if self.sensor.kind == SensorKind::Ideal {
+            if self.sensor.counts_per_unit != defaults.sensor.counts_per_unit {
+                out.push(
+                    "servo.sensor.counts_per_unit is set but the ideal sensor does not quantize"
+                        .to_string(),
+                );
+            }
+        } else if 1.0 / self.sensor.counts_per_unit >= 0.1 * (5.0 * self.trajectory.slope).abs()
+            && self.trajectory.slope != 0.0
+        {
+            out.push(format!(
+                "servo.sensor.counts_per_unit = {}: one count ({} units) is a tenth or more of \
+                 the learning trajectory's travel, the controller sees little but quantization",
+                self.sensor.counts_per_unit,
+                1.0 / self.sensor.counts_per_unit
+            ));
+        }
+        if self.sensor.kind != SensorKind::RealB
+            && self.sensor.filter_time_constant != defaults.sensor.filter_time_constant
+        {
+            out.push(
+                "servo.sensor.filter_time_constant is set but only the real-b sensor filters"
+                    .to_string(),
+            );
+        }
+        let t = &self.trajectory;
+        if t.kind == TrajectoryKind::Learning && t.slope == 0.0 {
+            out.push(
+                "servo.trajectory.slope = 0: the reference stays at 0, so any controller that \
+                 does nothing is ideal"
+                    .to_string(),
+            );
+        }
+        if t.kind != TrajectoryKind::Learning && t.slope != defaults.trajectory.slope {
+            out.push(format!(
+                "servo.trajectory.slope is set but only the learning trajectory has a slope (the \
+                 trajectory is {})",
+                t.kind.name()
+            ));
+        }
+        if t.kind != TrajectoryKind::Csv && t.csv.is_some() {
+            out.push(format!(
+                "servo.trajectory.csv is set but servo.trajectory.kind is {}, so the file is not read",
+                t.kind.name()
+            ));
+        }
+        let f = &self.fitness;
+        if f.penalty_enabled && f.penalty == 0.0 {
+            out.push(
+                "servo.fitness.penalty = 0 with penalty_enabled: the zero-crossing penalty adds nothing"
+                    .to_string(),
+            );
+        }
+        out
     }
 
     /// Checks everything except where the trajectory comes from (used when the
@@ -418,6 +524,49 @@ mod tests {
         assert_eq!(p.fitness.penalty, 1e6);
         assert_eq!(p.trajectory.slope, 0.1);
         p.validate().unwrap();
+    }
+
+    #[test]
+    fn kind_names_are_the_file_spellings() {
+        for kind in [SensorKind::Ideal, SensorKind::RealA, SensorKind::RealB] {
+            let text = toml::Value::try_from(kind).unwrap();
+            assert_eq!(text.as_str(), Some(kind.name()));
+        }
+        for kind in [
+            TrajectoryKind::Learning,
+            TrajectoryKind::CompositeA,
+            TrajectoryKind::CompositeB,
+            TrajectoryKind::Csv,
+        ] {
+            let text = toml::Value::try_from(kind).unwrap();
+            assert_eq!(text.as_str(), Some(kind.name()));
+        }
+    }
+
+    #[test]
+    fn pointless_settings_warn_and_the_defaults_do_not() {
+        for kind in [SensorKind::Ideal, SensorKind::RealA, SensorKind::RealB] {
+            let mut p = ServoParams::default();
+            p.sensor.kind = kind;
+            assert_eq!(p.warnings(), Vec::<String>::new(), "{kind:?}");
+        }
+        let mut p = ServoParams::default();
+        p.plant.static_friction = 30.0;
+        let w = p.warnings();
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(
+            w[0].contains("servo.plant.static_friction = 30") && w[0].contains("never break away"),
+            "{w:?}"
+        );
+        let mut p = ServoParams::default();
+        p.plant.control_min = 0.0;
+        p.trajectory.kind = TrajectoryKind::CompositeA;
+        p.trajectory.slope = 0.2;
+        p.sensor.filter_time_constant = 0.01;
+        let w = p.warnings().join("\n");
+        for needle in ["one way only", "only the learning", "only the real-b"] {
+            assert!(w.contains(needle), "{needle}: {w}");
+        }
     }
 
     #[test]

@@ -1,4 +1,4 @@
-//! The PID baseline (SPEC §7): gains from a settling time (eq. 5) and a sweep
+//! The PID baseline (docs/model.md §7): gains from a settling time (eq. 5) and a sweep
 //! of the settling time that gives the reference line GP results are judged by.
 //!
 //! The PID sees the sensor reading: `e_k = R_k − P_k`, `I_k = I_{k−1} + e_k·Δ*`,
@@ -6,7 +6,7 @@
 //! `u_k = k_p·e_k + k_i·I_k + k_d·D_k` summed left to right; the simulator
 //! clamps it like any control, and there is no anti-windup.
 //!
-//! Choices SPEC leaves open:
+//! Choices the paper leaves open (docs/model.md lists them all):
 //! - `settling_time_grid(from, to, step)` computes every value from its own
 //!   integer index, never by accumulation: `(n₀ + i)/100` for the default
 //!   step 0.01 (the correctly rounded decimals, 0.57 itself), `(n₀ + i)·step`
@@ -22,6 +22,28 @@ use crate::sim::closed_loop::simulate;
 use crate::sim::fitness::Outcome;
 use crate::sim::params::PlantParams;
 use crate::sim::scenario::Scenario;
+
+/// The settling time of the paper's tuned PID (its Figure 4c), in seconds.
+pub const PAPER_TS: f64 = 0.57;
+/// The J the paper reports for its tuned PID, J_minPID, under its own model:
+/// a labelled reference only (this model's PID differs, see docs/model.md §7).
+pub const PAPER_J: f64 = 9.5e-6;
+/// The default sweep of `servogp pid --sweep`: t_s from 0.05 s to 3 s by 0.01 s.
+pub const DEFAULT_SWEEP: (f64, f64, f64) = (0.05, 3.0, 0.01);
+
+/// The PID an evolved controller is set beside: the paper's tuning,
+/// t_s = [`PAPER_TS`], simulated on `scn` (one simulation; `servogp pid
+/// --sweep` gives the sweep's minimum).
+pub fn at_paper_ts(scn: &Scenario) -> SweepPoint {
+    let mut pid = Pid::new(
+        PidGains::from_settling_time(PAPER_TS, &scn.params().plant),
+        scn.params().clock.control_period,
+    );
+    SweepPoint {
+        ts: PAPER_TS,
+        outcome: simulate(scn, &mut pid),
+    }
+}
 
 /// PID gains.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -1,9 +1,9 @@
 //! The servo-effector: a mass with Stribeck friction and a Karnopp stick band
-//! (SPEC §2), and the one sub-step that integrates it on every path.
+//! (docs/model.md §2), and the one sub-step that integrates it on every path.
 //!
 //! Friction is evaluated at the velocity at the start of the sub-step, which
 //! breaks the algebraic loop of the trapezoidal rule; `sgn(0) = 0`.
-//! Floating-point order follows SPEC literally: `x = v / v_s` is squared as
+//! Floating-point order follows docs/model.md literally: `x = v / v_s` is squared as
 //! `x * x`, the trapezoid is `(a_prev + a) * Δ / 2` and `(v + v') * Δ / 2`
 //! (dividing by two is exact, so this equals multiplying by `Δ/2`).
 //!
@@ -37,7 +37,7 @@ struct Friction {
     stick_band: f64,
     static_friction: f64,
     coulomb_friction: f64,
-    /// F_s − F_c, computed once as SPEC's formula computes it.
+    /// F_s − F_c, computed once as the formula of docs/model.md §2 computes it.
     stribeck_drop: f64,
     viscous_friction: f64,
     stribeck_velocity: f64,
@@ -134,7 +134,7 @@ impl<const L: usize> Default for LaneState<L> {
 }
 
 /// `n` sub-steps of every lane under per-lane forces held constant: the
-/// sub-step of SPEC §2 (for the stuck case a = 0 and v' = 0, since static
+/// sub-step of docs/model.md §2 (for the stuck case a = 0 and v' = 0, since static
 /// friction balances the force exactly; breaking away from the band, the
 /// full static friction opposes the force; outside the band, Stribeck).
 ///
@@ -364,7 +364,7 @@ impl Plant {
         }
     }
 
-    /// One sub-step of length Δ under the force `force` (SPEC §2).
+    /// One sub-step of length Δ under the force `force` (docs/model.md §2).
     #[inline]
     pub fn substep(&mut self, force: f64) {
         self.advance(force, 1);
@@ -641,7 +641,7 @@ mod tests {
 
     #[test]
     fn sgn_is_zero_at_zero_and_nan() {
-        // The selects give +0.0 for ±0 and NaN, as the branching `sgn` of SPEC did.
+        // The selects give +0.0 for ±0 and NaN, as the branching `sgn` of docs/model.md §2 does.
         for (x, expected) in [
             (0.0, 0.0),
             (-0.0, 0.0),

@@ -1,11 +1,11 @@
 //! The scenario: everything about a simulation that does not depend on the
-//! controller, computed once and shared by every loop on it (SPEC §3, §5, §6).
+//! controller, computed once and shared by every loop on it (docs/model.md §3, §5, §6).
 //!
 //! A [`Scenario`] holds the parameters, the number of cycles K, the reference
 //! samples `R_k = p_ref(k·Δ*)` for k = 0..=K and the fitness window (as
 //! ranges and as a mask over k).
 //!
-//! Choices SPEC leaves open:
+//! Choices the paper leaves open (docs/model.md lists them all):
 //! - K = T/Δ* must be within 1e-9 (relative) of an integer, else the scenario
 //!   is rejected; the times are `t_k = k as f64 · Δ*` (no accumulation). K is
 //!   at most [`MAX_CYCLES`], so a mistyped period is an error, not an out-of-memory abort.
@@ -66,6 +66,8 @@ pub struct Scenario {
     /// Whether the true position at k counts in the fitness, k = 0..=K.
     in_window: Vec<bool>,
     windows: Vec<RangeInclusive<usize>>,
+    /// The fitness windows (a, b] in seconds, as configured or the trajectory's default.
+    window_seconds: Vec<[f64; 2]>,
     window_len: usize,
 }
 
@@ -101,14 +103,14 @@ impl Scenario {
             });
         }
         let cycles = cycles as usize;
-        let windows = match &params.trajectory.windows {
+        let window_seconds = match &params.trajectory.windows {
             Some(w) => {
                 validate_windows_within(w, duration)?;
                 w.clone()
             }
             None => traj.default_windows(),
         };
-        let windows = window_indices(&windows, control_period, cycles)?;
+        let windows = window_indices(&window_seconds, control_period, cycles)?;
         let mut in_window = vec![false; cycles + 1];
         for range in &windows {
             in_window[range.clone()].fill(true);
@@ -125,8 +127,15 @@ impl Scenario {
             reference,
             in_window,
             windows,
+            window_seconds,
             window_len,
         })
+    }
+
+    /// The fitness windows (a, b] in seconds that J covers: the configured
+    /// ones, or the trajectory's default.
+    pub fn window_seconds(&self) -> &[[f64; 2]] {
+        &self.window_seconds
     }
 
     /// The parameters of the run.

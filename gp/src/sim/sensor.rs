@@ -1,12 +1,12 @@
 //! Sensor models: what the controller sees of the plant's position, velocity
-//! and acceleration (SPEC §4).
+//! and acceleration (docs/model.md §4).
 //!
 //! The ideal sensor passes the samples through. The real sensors quantize the
 //! position as `P_k = floor(n·p_k)/n`, in exactly this order (eq. 8), and
 //! estimate velocity and acceleration from `P` alone, with every value before
 //! k = 0 taken as 0: scenario a by backward differences over Δ*, scenario b by
 //! the filtered derivative `V_k = (P_k − P_{k−1})/T_f + p_f·V_{k−1}` (and the
-//! same for A from V) with `p_f = exp(−Δ*/T_f)`, implemented exactly as SPEC
+//! same for A from V) with `p_f = exp(−Δ*/T_f)`, implemented exactly as docs/model.md
 //! writes it (the project's own [`crate::sim::mathfn::exp`] computes `p_f`, as for the plant).
 
 use crate::sim::params::{SensorKind, SensorParams};

@@ -1,7 +1,7 @@
-//! Reference trajectories p_ref(t) (SPEC §5): the learning triangle, the two
+//! Reference trajectories p_ref(t) (docs/model.md §5): the learning triangle, the two
 //! composite test trajectories and user CSV points.
 //!
-//! Choices SPEC leaves open:
+//! Choices the paper leaves open (docs/model.md lists them all):
 //! - `reference(t)` clamps `t` to `[0, T]`: before 0 it gives p_ref(0), after T
 //!   it holds p_ref(T). The simulator samples only `t ∈ [0, T]`.
 //! - Composite (b) is written around its vertices, `0.05·t²` on [0, 2],
@@ -327,7 +327,7 @@ mod tests {
         assert!((tr.reference(6.0) - 0.2).abs() < 1e-15);
         assert_eq!(tr.reference(8.0), 0.0);
         assert_eq!(tr.reference(9.0), 0.0);
-        // Continuous, with the velocity of SPEC: 0.2 at 2 s, −0.2 at 6 s, 0 at 4 s and 8 s.
+        // Continuous, with the velocity of docs/model.md §5: 0.2 at 2 s, −0.2 at 6 s, 0 at 4 s and 8 s.
         let slope = |t: f64| (tr.reference(t + 1e-6) - tr.reference(t - 1e-6)) / 2e-6;
         assert!((slope(2.0) - 0.2).abs() < 1e-6);
         assert!(slope(4.0).abs() < 1e-6);

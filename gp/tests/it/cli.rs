@@ -1,6 +1,6 @@
 //! End-to-end tests of the `servogp` binary: real subprocesses, real files.
 
-use crate::common::{deterministic_part, servogp};
+use crate::common::{deterministic_part, servogp, servogp_ok};
 
 use std::path::Path;
 use std::process::Output;
@@ -277,4 +277,228 @@ fn bad_input_fails_cleanly_with_exit_code_2() {
         );
         assert!(!err.contains("panicked"), "{args:?}: {err}");
     }
+}
+
+#[test]
+fn no_subcommand_prints_the_help_and_starts_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = servogp(&[], dir.path());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("Usage: servogp <COMMAND>"), "{err}");
+    assert!(err.contains("evolve"), "{err}");
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+}
+
+#[test]
+fn config_shows_every_setting_in_one_spelling_and_as_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let list = String::from_utf8(servogp(&["config"], dir.path()).stdout).unwrap();
+    assert!(
+        list.contains("NA02a   terminals R C P V    mutation 0.2  sensor real-a"),
+        "{list}"
+    );
+    let listed = json_of(&servogp(&["config", "--json"], dir.path()));
+    assert_eq!(listed["configs"].as_array().unwrap().len(), 27);
+    assert_eq!(listed["configs"][15]["sensor"], "real-a", "{listed}");
+
+    let shown =
+        String::from_utf8(servogp(&["config", "--show", "NA02b"], dir.path()).stdout).unwrap();
+    for key in [
+        "kind = \"real-b\"",
+        "# windows = ",
+        "# csv = ",
+        "slope = 0.1",
+    ] {
+        assert!(shown.contains(key), "{key}: {shown}");
+    }
+    let as_json = json_of(&servogp(
+        &["config", "--show", "NA02b", "--json"],
+        dir.path(),
+    ));
+    assert_eq!(as_json["servo"]["sensor"]["kind"], "real-b");
+    // What --show prints is a config file, comments and all.
+    std::fs::write(dir.path().join("na02b.toml"), &shown).unwrap();
+    let from_file = json_of(&servogp(
+        &[
+            "eval",
+            "--expr",
+            "(* 50 (- R P))",
+            "--config-file",
+            "na02b.toml",
+            "--json",
+        ],
+        dir.path(),
+    ));
+    let named = json_of(&servogp(
+        &[
+            "eval",
+            "--expr",
+            "(* 50 (- R P))",
+            "--config",
+            "NA02b",
+            "--json",
+        ],
+        dir.path(),
+    ));
+    assert_eq!(from_file, named);
+    // A file whose name contradicts --config is refused, naming both.
+    let out = servogp(
+        &["evolve", "--config", "F01", "--config-file", "na02b.toml"],
+        dir.path(),
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("name = \"NA02b\"") && err.contains("F01"),
+        "{err}"
+    );
+}
+
+#[test]
+fn an_os_error_is_reported_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = servogp(
+        &["eval", "--expr", "R", "--config-file", "nothere.toml"],
+        dir.path(),
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("nothere.toml"), "{err}");
+    assert_eq!(err.matches("No such file").count(), 1, "{err}");
+}
+
+#[test]
+fn fitness_windows_combine_with_any_trajectory_and_are_reported() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("ramp.csv"), "t,p\n0,0\n5,0.5\n10,0\n").unwrap();
+    let expr = "(- (* 600 (- R P)) (* 40 V))";
+    let eval = |extra: &[&str]| {
+        let args = [&["eval", "--expr", expr, "--json"][..], extra].concat();
+        json_of(&servogp(&args, dir.path()))
+    };
+    let windows = "servo.trajectory.windows=[[2.0,5.0],[7.0,10.0]]";
+    let whole = eval(&["--trajectory", "ramp.csv"]);
+    assert_eq!(whole["windows"], serde_json::json!([[0.0, 10.0]]));
+    let windowed = eval(&["--trajectory", "ramp.csv", "--set", windows]);
+    assert_eq!(
+        windowed["windows"],
+        serde_json::json!([[2.0, 5.0], [7.0, 10.0]])
+    );
+    assert_ne!(whole["j"], windowed["j"]);
+    // The CSV is the learning trajectory's shape (up to interpolation's rounding),
+    // so with the learning windows it gives the learning J.
+    let (csv_j, learning_j) = (
+        windowed["j"].as_f64().unwrap(),
+        eval(&[])["j"].as_f64().unwrap(),
+    );
+    assert!(
+        (csv_j / learning_j - 1.0).abs() < 1e-9,
+        "{csv_j} vs {learning_j}"
+    );
+    // Flag and setting combine in either order; a window past the end is refused.
+    let out = servogp(
+        &[
+            "eval",
+            "--expr",
+            expr,
+            "--trajectory",
+            "composite-a",
+            "--set",
+            "servo.trajectory.windows=[[2.0,17.0]]",
+        ],
+        dir.path(),
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("(0, 16] s"), "{err}");
+    let text = String::from_utf8(
+        servogp(
+            &["eval", "--expr", expr, "--trajectory", "composite-b"],
+            dir.path(),
+        )
+        .stdout,
+    )
+    .unwrap();
+    assert!(
+        text.contains("J covers       (0, 10] s of the composite-b trajectory"),
+        "{text}"
+    );
+}
+
+#[test]
+fn pointless_settings_are_warned_about_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = servogp(
+        &["pid", "--set", "servo.plant.static_friction=30"],
+        dir.path(),
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("warning: servo.plant.static_friction = 30")
+            && err.contains("never break away"),
+        "{err}"
+    );
+    let out = servogp(&["pid"], dir.path());
+    assert!(
+        out.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn pid_writes_the_same_trace_as_eval() {
+    let dir = tempfile::tempdir().unwrap();
+    let pid = json_of(&servogp(
+        &["pid", "--trace", "pid.csv", "--json"],
+        dir.path(),
+    ));
+    servogp_ok(
+        &["eval", "--expr", "(* 600 (- R P))", "--trace", "eval.csv"],
+        dir.path(),
+    );
+    let pid_csv = std::fs::read_to_string(dir.path().join("pid.csv")).unwrap();
+    let eval_csv = std::fs::read_to_string(dir.path().join("eval.csv")).unwrap();
+    assert_eq!(pid_csv.lines().next(), eval_csv.lines().next());
+    assert_eq!(pid_csv.lines().count(), eval_csv.lines().count());
+    assert_eq!(
+        pid_csv.lines().count(),
+        10_002,
+        "a header and cycles 0 … 10 000"
+    );
+    assert_eq!(pid["windows"], serde_json::json!([[2.0, 5.0], [7.0, 10.0]]));
+}
+
+#[test]
+fn evolve_sets_the_champion_beside_the_pid() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = servogp(
+        &[
+            "evolve", "--pop", "20", "--gens", "2", "--out", "r", "--json",
+        ],
+        dir.path(),
+    );
+    let v = json_of(&out);
+    let pid = &v["pid"];
+    let at_057 = pid["at_paper_ts"]["outcome"]["j"].as_f64().unwrap();
+    assert!(at_057 > 0.0 && at_057 < 1e-12, "{pid}");
+    assert_eq!(pid["at_paper_ts"]["ts"], 0.57);
+    assert_eq!(pid["paper"]["j"], 9.5e-6);
+    let text = String::from_utf8(
+        servogp(
+            &["evolve", "--pop", "20", "--gens", "2", "--out", "t"],
+            dir.path(),
+        )
+        .stdout,
+    )
+    .unwrap();
+    assert!(text.contains("PID            3.44"), "{text}");
+    assert!(text.contains("paper's PID    9.5e-6"), "{text}");
+    assert!(
+        text.contains("(found in generation 1 of 0 … 1)")
+            || text.contains("(found in generation 0 of 0 … 1)"),
+        "{text}"
+    );
 }

@@ -1,7 +1,7 @@
 //! Helpers shared by the tests that run the `servogp` binary as a subprocess.
 
 use std::path::Path;
-use std::process::{Command, Output, Stdio};
+use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use serde_json::Value;
@@ -26,17 +26,22 @@ pub fn servogp_ok(args: &[&str], cwd: &Path) -> Output {
     out
 }
 
-/// Starts `servogp args` in `cwd` and, given a delay, kills it with SIGKILL
-/// after that many milliseconds unless it has exited. Returns its output
-/// (stdout discarded) and whether it was killed.
-pub fn run_maybe_killed(args: &[&str], cwd: &Path, kill_after_ms: Option<u64>) -> (Output, bool) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_servogp"))
+/// Starts `servogp args` in `cwd`, stdout discarded, stderr piped.
+pub fn spawn_piped(args: &[&str], cwd: &Path) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_servogp"))
         .args(args)
         .current_dir(cwd)
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
-        .expect("servogp starts");
+        .expect("servogp starts")
+}
+
+/// Starts `servogp args` in `cwd` and, given a delay, kills it with SIGKILL
+/// after that many milliseconds unless it has exited. Returns its output
+/// (stdout discarded) and whether it was killed.
+pub fn run_maybe_killed(args: &[&str], cwd: &Path, kill_after_ms: Option<u64>) -> (Output, bool) {
+    let mut child = spawn_piped(args, cwd);
     let mut killed = false;
     if let Some(ms) = kill_after_ms {
         std::thread::sleep(Duration::from_millis(ms));

@@ -75,7 +75,7 @@ fn sigkill_at_random_moments_then_resume_gives_the_uninterrupted_result() {
     let leftovers: Vec<_> = std::fs::read_dir(&killed_dir)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n != "run.json" && n != "best.sexp")
+        .filter(|n| !["run.json", "best.sexp", "final.ckpt"].contains(&n.as_str()))
         .collect();
     assert!(leftovers.is_empty(), "left behind: {leftovers:?}");
 

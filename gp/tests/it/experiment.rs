@@ -171,3 +171,68 @@ fn shards_and_single_indices_together_equal_the_whole_experiment() {
         summary(&dir.path().join("whole"))
     );
 }
+
+#[test]
+fn a_changed_setting_is_named_and_repetitions_can_be_raised() {
+    let dir = tempfile::tempdir().unwrap();
+    let cwd = dir.path();
+    let run = |extra: &[&str]| {
+        let base = [
+            "experiment",
+            "--configs",
+            "NA02",
+            "--pop",
+            "20",
+            "--gens",
+            "2",
+            "--out",
+            "e",
+            "--threads",
+            "1",
+            "--json",
+        ];
+        Command::new(env!("CARGO_BIN_EXE_servogp"))
+            .args(base)
+            .args(extra)
+            .current_dir(cwd)
+            .output()
+            .expect("servogp runs")
+    };
+    let first = run(&["--reps", "1"]);
+    assert!(
+        first.status.success(),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    let r000 = std::fs::read(cwd.join("e/runs/NA02-r000/run.json")).unwrap();
+
+    let out = run(&["--reps", "1", "--set", "gp.tournament_size=5"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("gp.tournament_size: 7 / 5"), "{err}");
+
+    let out = run(&["--reps", "2"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(report["skipped"], 1, "{report}");
+    assert_eq!(report["started"], 1, "{report}");
+    assert_eq!(
+        std::fs::read(cwd.join("e/runs/NA02-r000/run.json")).unwrap(),
+        r000
+    );
+    assert!(cwd.join("e/runs/NA02-r001/run.json").exists());
+    let out = run(&["--reps", "1"]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("raised but not lowered"));
+
+    // The summary sets the runs beside the PID under the same scenario, and the paper's.
+    let summary: Value =
+        serde_json::from_slice(&std::fs::read(cwd.join("e/summary.json")).unwrap()).unwrap();
+    let pid = &summary["per_config"]["NA02"]["pid"];
+    let j = pid["at_paper_ts"]["outcome"]["j"].as_f64().unwrap();
+    assert!(j > 0.0 && j < 1e-12, "{pid}");
+    assert_eq!(summary["paper_pid"]["j"], 9.5e-6);
+}

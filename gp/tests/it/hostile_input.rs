@@ -79,7 +79,7 @@ impl Evaluator for SizeFitness {
 
 fn small(name: &str) -> RunConfig {
     RunConfig::load(
-        name,
+        Some(name),
         None,
         &["gp.population=20".into(), "gp.generations=5".into()],
     )
@@ -612,7 +612,10 @@ fn cases() -> Vec<Case> {
                 &EXPERIMENT[..3],
                 &["--reps", "2", "--seed", "9", "--out", "ex"],
             ),
-            &["ex/experiment.json", "1 repetitions there, 2 requested"],
+            &[
+                "ex/experiment.json",
+                "there / requested: gp.generations: 5 / 500; gp.population: 20 / 1000",
+            ],
         )
         .setup(|d| {
             experiment(d);

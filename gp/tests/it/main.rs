@@ -12,6 +12,7 @@ mod crash_safety;
 mod engine_run;
 mod experiment;
 mod hostile_input;
+mod interrupt_resume;
 mod lanes_equivalence;
 mod numerics;
 mod sim_loop;

@@ -1,6 +1,6 @@
 //! The closed loop end to end: windows, the zero-crossing penalty, invalid
 //! controls, the inputs the controller sees, traces, and a straight-line
-//! re-derivation of SPEC §2–4 and §7 to compare against bit for bit.
+//! re-derivation of docs/model.md §2–4 and §7 to compare against bit for bit.
 
 use codegen::{Controller, Interpreter, Signals};
 use gp::sim::params::{SensorKind, ServoParams, TrajectoryKind};
@@ -278,7 +278,7 @@ fn proportional_tree_matches_pid_with_only_kp() {
     assert_eq!(from_tree, from_pid);
 }
 
-/// SPEC §2–4 and §7 written out again as one straight function, without the
+/// docs/model.md §2–4 and §7 written out again as one straight function, without the
 /// crate's types, for a PID on any sensor and trajectory.
 fn straight_line_pid_j(params: &ServoParams, traj: &Trajectory, ts: f64) -> f64 {
     let pl = &params.plant;
