@@ -3,15 +3,15 @@
 //! Two GP runs rarely find the same tree, but their simplified forms may
 //! agree up to a coefficient or a small nonlinear term; this is what
 //! `servogp diff` shows. The linear parts are compared term by term in a
-//! table (coefficient of each side and B − A), the nonlinear parts as a
-//! unified diff of their one-node-per-line outlines ([`crate::compare::pretty`]).
+//! table (coefficient of each side and B − A), the nonlinear parts by their
+//! structure ([`crate::compare::structure`]): the subtrees they share in
+//! place, the ones that moved, and the places where they differ.
 
 use std::collections::BTreeMap;
 use std::fmt;
 
-use similar::TextDiff;
-
-use crate::compare::pretty::pretty;
+use crate::compare::pretty::compact;
+use crate::compare::structure::{SIDE_WIDTH, StructureDiff, structure_diff};
 use crate::lang::sexpr::format_constant;
 use crate::lang::tree::Signal;
 use crate::simplify::{Canonical, LinearTerm};
@@ -60,9 +60,15 @@ pub struct CanonicalDiff {
     pub nonlinear_equal: bool,
     /// Node counts of the nonlinear parts (0 when absent).
     pub nonlinear_sizes: (usize, usize),
-    /// The unified diff of the nonlinear outlines; empty when they are equal.
-    pub nonlinear_diff: String,
+    /// The nonlinear parts of A and of B as [`compact`] lines.
+    pub nonlinear_lines: (Option<String>, Option<String>),
+    /// The structural difference of the nonlinear parts, when both sides
+    /// have one and they differ.
+    pub structure: Option<StructureDiff>,
 }
+
+/// How many changed places and moved subtrees a diff lists.
+pub const LISTED: usize = 10;
 
 /// Compares `a` with `b`; the labels name the sides in the output.
 pub fn diff(a: &Canonical, b: &Canonical, a_label: &str, b_label: &str) -> CanonicalDiff {
@@ -92,16 +98,11 @@ pub fn diff(a: &Canonical, b: &Canonical, a_label: &str, b_label: &str) -> Canon
         })
         .collect();
 
-    let outline = |c: &Canonical| c.nonlinear.as_ref().map(pretty).unwrap_or_default();
-    let nonlinear_diff = if nonlinear_equal {
-        String::new()
-    } else {
-        let (old, new) = (outline(a), outline(b));
-        TextDiff::from_lines(&old, &new)
-            .unified_diff()
-            .header(a_label, b_label)
-            .to_string()
+    let structure = match (&a.nonlinear, &b.nonlinear) {
+        (Some(x), Some(y)) if !nonlinear_equal => Some(structure_diff(x, y, LISTED)),
+        _ => None,
     };
+    let line = |c: &Canonical| c.nonlinear.as_ref().map(|t| compact(t, SIDE_WIDTH));
     let size = |c: &Canonical| c.nonlinear.as_ref().map_or(0, |t| t.len());
 
     CanonicalDiff {
@@ -112,7 +113,8 @@ pub fn diff(a: &Canonical, b: &Canonical, a_label: &str, b_label: &str) -> Canon
         terms,
         nonlinear_equal,
         nonlinear_sizes: (size(a), size(b)),
-        nonlinear_diff,
+        nonlinear_lines: (line(a), line(b)),
+        structure,
     }
 }
 
@@ -126,28 +128,37 @@ fn cell(value: Option<f64>) -> String {
 }
 
 impl CanonicalDiff {
-    /// The report: a verdict line, the table of the constant and the linear
-    /// terms, and the nonlinear diff.
-    ///
-    /// In the first column ` ` marks an identical row, `~` a changed
-    /// coefficient, `-` a term only in A and `+` a term only in B.
+    /// The report: [`CanonicalDiff::header`], then [`CanonicalDiff::forms`].
     pub fn render(&self) -> String {
-        let mut out = String::new();
-        out.push_str(&format!(
-            "A = {}\nB = {}\n{}\n\n",
+        format!("{}\n{}", self.header(), self.forms())
+    }
+
+    /// The names of the sides and the verdict, three lines.
+    pub fn header(&self) -> String {
+        format!(
+            "A = {}\nB = {}\n{}\n",
             self.a_label,
             self.b_label,
             if self.equal {
-                "the canonical forms are identical"
+                "the canonical forms are equal"
             } else {
                 "the canonical forms differ"
             }
-        ));
+        )
+    }
 
+    /// The table of the constant and the linear terms, then the nonlinear
+    /// parts: their structure when both have one and they differ.
+    ///
+    /// In the table's first column ` ` marks an identical row, `~` a changed
+    /// coefficient, `-` a term only in A and `+` a term only in B.
+    pub fn forms(&self) -> String {
+        let mut out = String::new();
         // Rows: marker, term, A, B, B − A.
-        let mut rows: Vec<[String; 5]> = Vec::with_capacity(self.terms.len() + 1);
+        let mut rows: Vec<Vec<String>> = Vec::with_capacity(self.terms.len() + 2);
+        rows.push(["", "term", "A", "B", "B - A"].map(String::from).to_vec());
         let (ca, cb) = self.constant;
-        rows.push([
+        rows.push(vec![
             if ca.to_bits() == cb.to_bits() {
                 " "
             } else {
@@ -171,7 +182,7 @@ impl CanonicalDiff {
             } else {
                 format!("z^-{} {}", row.delay, row.signal.name())
             };
-            rows.push([
+            rows.push(vec![
                 marker.to_string(),
                 term,
                 cell(row.a),
@@ -179,61 +190,128 @@ impl CanonicalDiff {
                 format_constant(row.difference()),
             ]);
         }
-        let header = [
-            String::new(),
-            "term".to_string(),
-            "A".to_string(),
-            "B".to_string(),
-            "B - A".to_string(),
-        ];
-        let mut widths = [0usize; 5];
-        for row in std::iter::once(&header).chain(&rows) {
-            for (width, text) in widths.iter_mut().zip(row) {
-                *width = (*width).max(text.chars().count());
-            }
-        }
         out.push_str("linear part, u = Σ coef · z^-d signal (term `1` is the constant):\n");
-        for row in std::iter::once(&header).chain(&rows) {
-            let mut line = String::new();
-            for (i, (text, width)) in row.iter().zip(widths).enumerate() {
-                if i > 0 {
-                    line.push_str("  ");
-                }
-                line.push_str(text);
-                line.extend(std::iter::repeat_n(' ', width - text.chars().count()));
-            }
-            out.push_str(line.trim_end());
-            out.push('\n');
-        }
+        out.push_str(&table("", &rows));
 
         out.push('\n');
         let (na, nb) = self.nonlinear_sizes;
-        if self.nonlinear_equal {
-            if na == 0 {
+        match (&self.nonlinear_lines, &self.structure) {
+            _ if self.nonlinear_equal && na == 0 => {
                 out.push_str("nonlinear part: none on either side\n");
-            } else {
-                out.push_str(&format!("nonlinear part: identical ({na} nodes)\n"));
             }
-        } else {
-            let describe = |n: usize| {
-                if n == 0 {
-                    "none".to_string()
-                } else {
-                    format!("{n} nodes")
-                }
-            };
-            out.push_str(&format!(
-                "nonlinear part: differs (A: {}, B: {}), one node per line:\n",
-                describe(na),
-                describe(nb)
-            ));
-            out.push_str(&self.nonlinear_diff);
-            if !self.nonlinear_diff.ends_with('\n') {
-                out.push('\n');
+            _ if self.nonlinear_equal => {
+                out.push_str(&format!(
+                    "nonlinear part: identical ({})\n",
+                    counted(na, "node")
+                ));
             }
+            (_, Some(s)) => out.push_str(&render_structure(s)),
+            ((Some(line), None), None) | ((None, Some(line)), None) => {
+                let (side, n) = if na > 0 { ("A", na) } else { ("B", nb) };
+                out.push_str(&format!(
+                    "nonlinear part: only in {side} ({}): {line}\n",
+                    counted(n, "node")
+                ));
+            }
+            _ => unreachable!("differing nonlinear parts have a structure or one side"),
         }
         out
     }
+}
+
+/// The nonlinear parts' structure: the node counts, then the largest
+/// changed places and moved subtrees.
+fn render_structure(s: &StructureDiff) -> String {
+    let mut out = format!(
+        "nonlinear part: A {} nodes, B {} nodes; in place {}, moved {}, changed {} of A and {} of B\n",
+        s.nodes.0, s.nodes.1, s.in_place, s.moved, s.changed.0, s.changed.1
+    );
+    let more = |out: &mut String, shown: usize, total: usize| {
+        if total > shown {
+            out.push_str(&format!("  … and {} more\n", total - shown));
+        }
+    };
+    if s.change_count > 0 {
+        out.push_str(&format!(
+            "changed at {} (operand numbers from the root), most changed first:\n",
+            counted(s.change_count, "place")
+        ));
+        let mut rows = Vec::new();
+        for c in &s.changes {
+            for (letter, side) in [("A", &c.a), ("B", &c.b)] {
+                let at = if letter == "A" {
+                    c.at.clone()
+                } else {
+                    String::new()
+                };
+                let size = if c.operator_only {
+                    "operator".to_string()
+                } else {
+                    counted(side.nodes, "node")
+                };
+                rows.push(vec![at, letter.to_string(), size, side.text.clone()]);
+            }
+        }
+        out.push_str(&table("  ", &rows));
+        more(&mut out, s.changes.len(), s.change_count);
+    }
+    if s.move_count > 0 {
+        out.push_str(&format!(
+            "moved: {}, largest first:\n",
+            counted(s.move_count, "subtree")
+        ));
+        let rows: Vec<Vec<String>> = s
+            .moves
+            .iter()
+            .map(|m| {
+                vec![
+                    format!("#{}", m.mark),
+                    counted(m.nodes, "node"),
+                    format!("A {}", m.from),
+                    format!("B {}", m.to),
+                    m.text.clone(),
+                ]
+            })
+            .collect();
+        out.push_str(&table("  ", &rows));
+        more(&mut out, s.moves.len(), s.move_count);
+    }
+    out
+}
+
+/// `n nouns`, or `1 noun`.
+fn counted(n: usize, noun: &str) -> String {
+    if n == 1 {
+        format!("1 {noun}")
+    } else {
+        format!("{n} {noun}s")
+    }
+}
+
+/// Rows as columns padded to their widest cell, two spaces apart, each
+/// line indented by `indent` and without trailing blanks.
+fn table(indent: &str, rows: &[Vec<String>]) -> String {
+    let mut widths: Vec<usize> = Vec::new();
+    for row in rows {
+        widths.resize(widths.len().max(row.len()), 0);
+        for (width, text) in widths.iter_mut().zip(row) {
+            *width = (*width).max(text.chars().count());
+        }
+    }
+    let mut out = String::new();
+    for row in rows {
+        let mut line = indent.to_string();
+        for (i, (text, width)) in row.iter().zip(&widths).enumerate() {
+            if i > 0 {
+                line.push_str("  ");
+            }
+            line.push_str(text);
+            line.extend(std::iter::repeat_n(' ', width - text.chars().count()));
+        }
+        out.push_str(line.trim_end());
+        out.push('\n');
+    }
+    out
 }
 
 impl fmt::Display for CanonicalDiff {

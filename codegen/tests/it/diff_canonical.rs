@@ -1,4 +1,5 @@
-//! The canonical diff: equality, the linear table and the nonlinear unified diff.
+//! The canonical diff: equality, the linear table and the nonlinear parts'
+//! structure (its algorithm's cases are in `diff_structure`).
 
 use codegen::compare::diff::diff;
 use codegen::lang::tree::Signal;
@@ -32,9 +33,9 @@ fn identical_forms_are_equal() {
     let d = diff(&champion(), &champion(), "a.rs", "b.rs");
     assert!(d.equal);
     assert!(d.nonlinear_equal);
-    assert!(d.nonlinear_diff.is_empty());
+    assert!(d.structure.is_none());
     let text = d.render();
-    assert!(text.contains("the canonical forms are identical"), "{text}");
+    assert!(text.contains("the canonical forms are equal"), "{text}");
     assert!(
         text.contains("nonlinear part: identical (11 nodes)"),
         "{text}"
@@ -109,41 +110,56 @@ fn a_sign_of_zero_change_is_a_difference() {
 }
 
 #[test]
-fn a_changed_nonlinear_part_shows_in_the_unified_diff() {
+fn a_changed_nonlinear_part_shows_as_a_changed_place() {
     let mut b = champion();
     b.nonlinear = Some(parse("(I (- R P) (S (* 41 V)) (U (S A)))").unwrap());
     let d = diff(&champion(), &b, "a.rs", "b.rs");
     assert!(!d.equal);
     assert!(!d.nonlinear_equal);
+    let s = d
+        .structure
+        .as_ref()
+        .expect("both sides have a nonlinear part");
+    assert_eq!((s.in_place, s.changed, s.change_count), (10, (1, 1), 1));
+    let text = d.render();
+    let nonlinear = &text[text.find("nonlinear part").unwrap()..];
     expect![[r#"
-        --- a.rs
-        +++ b.rs
-        @@ -4,7 +4,7 @@
-             P
-           S
-             *
-        -      40
-        +      41
-               V
-           U
-             S
+        nonlinear part: A 11 nodes, B 11 nodes; in place 10, moved 0, changed 1 of A and 1 of B
+        changed at 1 place (operand numbers from the root), most changed first:
+          2.1.1  A  1 node  40
+                 B  1 node  41
     "#]]
-    .assert_eq(&d.nonlinear_diff);
-    assert!(d.render().ends_with(&d.nonlinear_diff));
+    .assert_eq(nonlinear);
+    assert_eq!(d.header() + "\n" + &d.forms(), text);
 }
 
 #[test]
-fn a_nonlinear_part_on_one_side_only_is_all_added() {
+fn moved_subtrees_are_listed_with_their_marks() {
+    let mut b = champion();
+    b.nonlinear = Some(parse("(I (- R P) (U (S A)) (S (* 40 V)))").unwrap());
+    let text = diff(&champion(), &b, "a", "b").render();
+    let nonlinear = &text[text.find("nonlinear part").unwrap()..];
+    expect![[r#"
+        nonlinear part: A 11 nodes, B 11 nodes; in place 4, moved 7, changed 0 of A and 0 of B
+        moved: 2 subtrees, largest first:
+          #1  4 nodes  A 2  B 3  (S (* 40 V))
+          #2  3 nodes  A 3  B 2  (U (S A))
+    "#]]
+    .assert_eq(nonlinear);
+}
+
+#[test]
+fn a_nonlinear_part_on_one_side_only_is_shown_whole() {
     let mut a = champion();
     a.nonlinear = None;
     let d = diff(&a, &champion(), "linear.rs", "full.rs");
     assert!(!d.equal);
     assert_eq!(d.nonlinear_sizes, (0, 11));
-    let added = d
-        .nonlinear_diff
-        .lines()
-        .filter(|l| l.starts_with('+'))
-        .count();
-    assert_eq!(added, 1 + 11, "{}", d.nonlinear_diff); // the header and 11 nodes
-    assert!(d.render().contains("differs (A: none, B: 11 nodes)"));
+    assert!(d.structure.is_none());
+    assert!(
+        d.render()
+            .contains("nonlinear part: only in B (11 nodes): (I (- R P) (S (* 40 V)) (U (S A)))"),
+        "{}",
+        d.render()
+    );
 }

@@ -7,6 +7,7 @@
 //! child process (`jit_memory`).
 
 mod diff_canonical;
+mod diff_structure;
 mod emit_runs;
 mod emit_snapshots;
 mod jit_cases;

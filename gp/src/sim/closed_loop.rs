@@ -270,6 +270,44 @@ fn run<const L: usize, G: LaneControllers + ?Sized>(
     outcomes
 }
 
+/// Where the controls of two traces differ most.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct ControlDifference {
+    /// The cycle k.
+    pub cycle: usize,
+    /// t_k, seconds.
+    pub t: f64,
+    /// The control of the first trace, u*_k.
+    pub a: f64,
+    /// The control of the second trace.
+    pub b: f64,
+    /// |b − a|.
+    pub difference: f64,
+}
+
+/// The largest |Δu| between the applied controls of two traces of one
+/// scenario, over the cycles both reached with a finite control (the first
+/// such cycle on a tie); `None` if there is none.
+pub fn largest_control_difference(a: &[TraceRow], b: &[TraceRow]) -> Option<ControlDifference> {
+    let mut largest: Option<ControlDifference> = None;
+    for (cycle, (x, y)) in a.iter().zip(b).enumerate() {
+        if !(x.control.is_finite() && y.control.is_finite()) {
+            continue;
+        }
+        let difference = (y.control - x.control).abs();
+        if largest.is_none_or(|l| difference > l.difference) {
+            largest = Some(ControlDifference {
+                cycle,
+                t: x.t,
+                a: x.control,
+                b: y.control,
+                difference,
+            });
+        }
+    }
+    largest
+}
+
 /// Writes a trace as CSV with the header `t,reference,position,measured,error,control`.
 pub fn write_trace_csv(rows: &[TraceRow], w: &mut impl Write) -> std::io::Result<()> {
     writeln!(w, "t,reference,position,measured,error,control")?;

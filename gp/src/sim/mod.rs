@@ -20,6 +20,9 @@ pub mod scenario;
 pub mod sensor;
 pub mod trajectory;
 
-pub use closed_loop::{TraceRow, simulate, simulate_traced, write_trace_csv};
+pub use closed_loop::{
+    ControlDifference, TraceRow, largest_control_difference, simulate, simulate_traced,
+    write_trace_csv,
+};
 pub use fitness::Outcome;
 pub use scenario::{Scenario, SimError};

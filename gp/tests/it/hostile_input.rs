@@ -852,7 +852,14 @@ fn a_million_levels_pass_every_stage() {
         "deep.rs",
     ]);
     // The emitted module reads back to the same canonical form.
-    let diff = ok(&["diff", "--json", "deep.rs", "deep-export.sexp"]);
+    let diff = ok(&[
+        "diff",
+        "--json",
+        "--trajectory",
+        "short.csv",
+        "deep.rs",
+        "deep-export.sexp",
+    ]);
     let diff: serde_json::Value = serde_json::from_str(&diff).unwrap();
     assert_eq!(diff["equal"], true);
 }

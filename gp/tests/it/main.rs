@@ -9,6 +9,7 @@
 mod cli;
 mod common;
 mod crash_safety;
+mod diff;
 mod engine_run;
 mod experiment;
 mod hostile_input;

@@ -1,5 +1,6 @@
 //! The closed loop end to end: windows, the zero-crossing penalty, invalid
-//! controls, the inputs the controller sees, traces, and a straight-line
+//! controls, the inputs the controller sees, traces and their largest
+//! control difference, and a straight-line
 //! re-derivation of SPEC §2–4 and §7 to compare against bit for bit.
 
 use codegen::{Controller, Interpreter, Signals};
@@ -7,7 +8,9 @@ use gp::sim::params::{SensorKind, ServoParams, TrajectoryKind};
 use gp::sim::pid::{Pid, PidGains, best, settling_time_grid, sweep};
 use gp::sim::plant::{Plant, stribeck};
 use gp::sim::trajectory::Trajectory;
-use gp::sim::{Scenario, SimError, simulate, simulate_traced, write_trace_csv};
+use gp::sim::{
+    Scenario, SimError, largest_control_difference, simulate, simulate_traced, write_trace_csv,
+};
 
 /// Plays back a fixed list of outputs (then repeats the last) and records its inputs.
 struct Script {
@@ -191,6 +194,30 @@ fn non_finite_control_invalidates_and_stops() {
         let json = serde_json::to_string(&o).unwrap();
         assert!(json.contains(r#""j":null"#), "{json}");
     }
+}
+
+#[test]
+fn the_largest_control_difference_is_over_the_cycles_both_ran() {
+    let scn = default_scenario();
+    let traced = |outputs: Vec<f64>| simulate_traced(&scn, &mut Script::new(outputs)).1;
+    let a = traced(vec![1.0, -1.0, 2.0, 0.5]);
+    // Clamped to 10, so the difference at cycle 3 is 9.5; the tie at
+    // cycles 3 and 4 goes to the first.
+    let b = traced(vec![1.0, 3.0, 2.0, 20.0]);
+    let d = largest_control_difference(&a, &b).unwrap();
+    assert_eq!(
+        (d.cycle, d.t, d.a, d.b, d.difference),
+        (3, 0.003, 0.5, 10.0, 9.5)
+    );
+    assert_eq!(largest_control_difference(&a, &a).unwrap().difference, 0.0);
+    // A run that stopped at a NaN is compared up to its last finite control.
+    let stopped = traced(vec![1.0, -5.0, f64::NAN]);
+    let d = largest_control_difference(&stopped, &a).unwrap();
+    assert_eq!((d.cycle, d.difference), (1, 4.0));
+    assert_eq!(
+        largest_control_difference(&traced(vec![f64::NAN]), &a),
+        None
+    );
 }
 
 #[test]
