@@ -6,11 +6,14 @@
 //! `sin` hook when the tree uses `S`), and its `step` is straight-line code
 //! with one `let` per function node in the reference interpreter's evaluation
 //! order, so it computes bit-identical values and any tree size works without
-//! nesting. The text goes `quote!` → `syn::File` → `prettyplease::unparse`,
-//! so the output depends only on locked crate versions, never on rustfmt.
-//! [`crate::rust::read`] reads such a module back into the tree.
+//! nesting. The module goes `quote!` → `syn::File` → `prettyplease::unparse`,
+//! so the output depends only on locked crate versions, never on rustfmt;
+//! only the statements of `step` are written as text, in prettyplease's
+//! layout, since a syn tree of a deep tree's statements would take kilobytes
+//! per node (a million nodes took 5.6 GB). [`crate::rust::read`] reads such a
+//! module back into the tree.
 
-use std::collections::HashMap;
+use std::fmt::{self, Write as _};
 use std::str::FromStr;
 
 use proc_macro2::{Ident, Literal, Span, TokenStream};
@@ -92,12 +95,31 @@ pub enum EmitError {
 }
 
 /// Emits the Rust module for `tree` (see the module docs for its shape).
+///
+/// Everything but the statements of `step` goes `quote!` → `syn::File` →
+/// `prettyplease`, with a marker where the statements belong; the
+/// statements are written as text in prettyplease's layout (one statement
+/// that would not fit a line goes through prettyplease alone), so memory is
+/// a few bytes of output per node, whatever the tree's depth.
 pub fn emit(tree: &Tree, opts: &EmitOptions) -> Result<String, EmitError> {
+    let skeleton = module(tree, opts, &body_marker())?;
+    let marker = format!("\n{STATEMENT_INDENT}{BODY_MARKER}!();\n");
+    let (before, after) = skeleton
+        .split_once(&marker)
+        .ok_or_else(|| EmitError::Internal("the marker of the step body is missing".into()))?;
+    let mut out = String::with_capacity(skeleton.len() + TEXT_BYTES_PER_NODE * tree.len());
+    out.push_str(before);
+    out.push('\n');
+    step_statements(tree, |statement| write_statement(statement, &mut out))?;
+    out.push_str(after);
+    Ok(out)
+}
+
+/// The module with `body` in place of the statements of `step`.
+fn module(tree: &Tree, opts: &EmitOptions, body: &TokenStream) -> Result<String, EmitError> {
     check_name(&opts.name)?;
     check_limits(opts.control_min, opts.control_max)?;
 
-    let mut constants = ConstantTokens::default();
-    let body = step_body(tree, &mut constants)?;
     let uses_sin = tree.nodes().iter().any(|n| matches!(n, Node::Sin));
     let slots = tree.delay_count();
 
@@ -106,15 +128,15 @@ pub fn emit(tree: &Tree, opts: &EmitOptions) -> Result<String, EmitError> {
         .map(|line| quote!(#![doc = #line]));
     let allows = lint_allows();
     let name = opts.name.as_str();
-    let min = constants.get(opts.control_min)?;
-    let max = constants.get(opts.control_max)?;
+    let min = constant_tokens(opts.control_min)?;
+    let max = constant_tokens(opts.control_max)?;
     let controller_struct = controller_struct(slots);
     let new_fn = new_fn(slots);
     let reset_fn = reset_fn();
     let accessors = accessors();
     let default_impl = default_impl();
     let sin_hook = if uses_sin { sin_hook() } else { quote!() };
-    let step_fn = step_fn(tree, body);
+    let step_fn = step_fn(tree, body)?;
 
     let tokens = quote! {
         #(#inner_attrs)*
@@ -266,118 +288,259 @@ fn temporary_prefix(node: Node) -> &'static str {
     }
 }
 
-/// Constant tokens, cached by bit pattern: GP trees repeat few constants, and
-/// literals in exponent form go through `Literal::from_str`.
-#[derive(Default)]
-struct ConstantTokens {
-    cache: HashMap<u64, TokenStream>,
-}
-
-impl ConstantTokens {
-    fn get(&mut self, c: f64) -> Result<TokenStream, EmitError> {
-        if let Some(tokens) = self.cache.get(&c.to_bits()) {
-            return Ok(tokens.clone());
-        }
-        let tokens = constant_tokens(c)?;
-        self.cache.insert(c.to_bits(), tokens.clone());
-        Ok(tokens)
-    }
-}
-
 /// An expression that evaluates to exactly `c`, sign bit and NaN payload
 /// included: a float literal (negated when the sign bit is set, so `-0.0`
 /// keeps its sign), `f64::INFINITY`/`f64::NEG_INFINITY`, or
 /// `f64::from_bits(..)` for NaN.
 pub(crate) fn constant_tokens(c: f64) -> Result<TokenStream, EmitError> {
-    if c.is_nan() {
-        let bits = parse_literal(&format!("0x{:016x}", c.to_bits()))?;
-        return Ok(quote!(f64::from_bits(#bits)));
-    }
-    if c == f64::INFINITY {
-        return Ok(quote!(f64::INFINITY));
-    }
-    if c == f64::NEG_INFINITY {
-        return Ok(quote!(f64::NEG_INFINITY));
-    }
-    let magnitude = c.abs();
-    // `Display` is the shortest text that parses back to the same value; past
-    // these bounds it gets long, and the exponent form is also exact.
-    let literal = if magnitude == 0.0 || (1e-5..1e16).contains(&magnitude) {
-        Literal::f64_unsuffixed(magnitude)
-    } else {
-        parse_literal(&format!("{magnitude:e}"))?
-    };
-    Ok(if c.is_sign_negative() {
-        quote!(-#literal)
-    } else {
-        quote!(#literal)
-    })
+    let text = ConstantText(c).to_string();
+    TokenStream::from_str(&text).map_err(|e| EmitError::Internal(format!("constant `{text}`: {e}")))
 }
 
-fn parse_literal(text: &str) -> Result<Literal, EmitError> {
-    Literal::from_str(text).map_err(|e| EmitError::Internal(format!("literal `{text}`: {e}")))
+/// The text of [`constant_tokens`], as prettyplease prints them.
+struct ConstantText(f64);
+
+impl fmt::Display for ConstantText {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let c = self.0;
+        if c.is_nan() {
+            return write!(f, "f64::from_bits(0x{:016x})", c.to_bits());
+        }
+        if c.is_infinite() {
+            return f.write_str(if c > 0.0 {
+                "f64::INFINITY"
+            } else {
+                "f64::NEG_INFINITY"
+            });
+        }
+        let sign = if c.is_sign_negative() { "-" } else { "" };
+        let magnitude = c.abs();
+        // `Display` is the shortest text that parses back to the same value; past
+        // these bounds it gets long, and the exponent form is also exact.
+        if magnitude == 0.0 || (1e-5..1e16).contains(&magnitude) {
+            // With `.0` when it has no point, as `Literal::f64_unsuffixed` writes it.
+            let digits = magnitude.to_string();
+            let point = if digits.contains('.') { "" } else { ".0" };
+            write!(f, "{sign}{digits}{point}")
+        } else {
+            write!(f, "{sign}{magnitude:e}")
+        }
+    }
 }
 
-/// The statements of `step` that compute the tree's value, and the operand
-/// holding the root's value.
-struct StepBody {
-    statements: Vec<TokenStream>,
-    root: TokenStream,
+/// The name of the statement macro that stands for the statements of `step`
+/// in the module handed to prettyplease (see [`emit`]).
+const BODY_MARKER: &str = "__servogp_step_body";
+
+/// The indentation of a statement of `step` (in `impl Controller`, in `fn step`).
+const STATEMENT_INDENT: &str = "        ";
+
+/// The longest line, indentation included, that a statement of `step` is
+/// written as text in; a longer one goes through prettyplease (whose margin
+/// is 89 columns) alone. Short of the margin, so that a line written as text
+/// is always one that prettyplease would leave on one line too.
+const MAX_TEXT_LINE: usize = 80;
+
+/// A guess of the bytes of `step` per node, to reserve the output once.
+const TEXT_BYTES_PER_NODE: usize = 40;
+
+fn body_marker() -> TokenStream {
+    let marker = Ident::new(BODY_MARKER, Span::call_site());
+    quote!(#marker!();)
 }
 
-/// One `let` per function node, in the interpreter's order ([`walk::try_fold`]:
-/// the prefix array read backwards, children handed over first child first).
-fn step_body(tree: &Tree, constants: &mut ConstantTokens) -> Result<StepBody, EmitError> {
-    let mut slot = tree.delay_count();
-    let mut statements = Vec::new();
-    let root = walk::try_fold(tree.nodes(), |index, node, mut operands| {
-        Ok(match node {
-            Node::Const(c) => constants.get(c)?,
-            Node::Input(signal) => {
+/// An operand of a statement: a leaf, written in place, or the temporary
+/// holding an earlier function node's value.
+#[derive(Clone, Copy, Debug)]
+enum Operand {
+    Const(f64),
+    Signal(Signal),
+    Temporary { node: Node, index: usize },
+}
+
+impl Operand {
+    /// The operand of node `index`, `node`.
+    fn of(index: usize, node: Node) -> Operand {
+        match node {
+            Node::Const(c) => Operand::Const(c),
+            Node::Input(signal) => Operand::Signal(signal),
+            function => Operand::Temporary {
+                node: function,
+                index,
+            },
+        }
+    }
+
+    fn tokens(self) -> Result<TokenStream, EmitError> {
+        Ok(match self {
+            Operand::Const(c) => constant_tokens(c)?,
+            Operand::Signal(signal) => {
                 let variable = Ident::new(signal_variable(signal), Span::call_site());
                 quote!(#variable)
             }
-            function => {
-                let name = format_ident!("{}_{}", temporary_prefix(function), index);
-                let statement = match function {
-                    Node::Add | Node::Sub | Node::Mul | Node::Div => {
-                        let a = operands.child();
-                        let b = operands.child();
-                        let op = Binary::of(function).expect("a binary node");
-                        let value = binary(op, &a, &b);
-                        quote!(let #name = #value;)
-                    }
-                    Node::If => {
-                        let a = operands.child();
-                        let b = operands.child();
-                        let c = operands.child();
-                        let value = if_positive(&a, &b, &c);
-                        quote!(let #name = #value;)
-                    }
-                    Node::Sin => {
-                        let a = operands.child();
-                        quote!(let #name = sin(#a);)
-                    }
-                    _ => {
-                        // Node::Delay: slots are numbered in prefix order, so
-                        // walking backwards hands them out from the top.
-                        slot -= 1;
-                        let a = operands.child();
-                        let j = Literal::usize_unsuffixed(slot);
-                        let comment = format!(" z^-1 (U node {index}): slot {slot}");
-                        quote! {
-                            #[comment = #comment]
-                            let #name = self.z[#j];
-                            self.z[#j] = #a;
-                        }
-                    }
-                };
-                statements.push(statement);
+            Operand::Temporary { node, index } => {
+                let name = format_ident!("{}_{}", temporary_prefix(node), index);
                 quote!(#name)
             }
         })
+    }
+}
+
+/// The operand as prettyplease prints its tokens.
+impl fmt::Display for Operand {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Operand::Const(c) => ConstantText(c).fmt(f),
+            Operand::Signal(signal) => f.write_str(signal_variable(signal)),
+            Operand::Temporary { node, index } => write!(f, "{}_{index}", temporary_prefix(node)),
+        }
+    }
+}
+
+/// One statement of `step`: the `let` of function node `index` (for a
+/// delay, its read and write of slot `slot`).
+#[derive(Clone, Copy, Debug)]
+struct Statement {
+    index: usize,
+    node: Node,
+    /// The children's operands, first child first; `node.arity()` of them are used.
+    operands: [Operand; 3],
+    slot: usize,
+}
+
+/// Hands `statement` every statement of `step` that computes the tree's
+/// value, one per function node in the interpreter's order
+/// ([`walk::try_fold`]: the prefix array read backwards, children handed
+/// over first child first).
+fn step_statements(
+    tree: &Tree,
+    mut statement: impl FnMut(&Statement) -> Result<(), EmitError>,
+) -> Result<(), EmitError> {
+    let mut slot = tree.delay_count();
+    walk::try_fold(tree.nodes(), |index, node, mut children| {
+        if node.arity() == 0 {
+            return Ok(Operand::of(index, node));
+        }
+        let mut operands = [Operand::Const(0.0); 3];
+        for operand in operands.iter_mut().take(node.arity()) {
+            *operand = children.child();
+        }
+        if matches!(node, Node::Delay) {
+            // Slots are numbered in prefix order, so walking backwards hands
+            // them out from the top.
+            slot -= 1;
+        }
+        statement(&Statement {
+            index,
+            node,
+            operands,
+            slot,
+        })?;
+        Ok(Operand::of(index, node))
     })?;
-    Ok(StepBody { statements, root })
+    Ok(())
+}
+
+/// Writes `statement` as prettyplease lays it out: as text when every line
+/// is at most [`MAX_TEXT_LINE`] long, else through prettyplease itself.
+fn write_statement(statement: &Statement, out: &mut String) -> Result<(), EmitError> {
+    let start = out.len();
+    statement.write_text(out);
+    if out[start..].lines().any(|line| line.len() > MAX_TEXT_LINE) {
+        out.truncate(start);
+        out.push_str(&unparse_statement(&statement.tokens()?)?);
+    }
+    Ok(())
+}
+
+/// The lines prettyplease writes for statement tokens `tokens` in the body
+/// of `step`.
+fn unparse_statement(tokens: &TokenStream) -> Result<String, EmitError> {
+    let wrapped = quote!(impl Controller { fn step() { #tokens } });
+    let file: syn::File = syn::parse2(wrapped)
+        .map_err(|e| EmitError::Internal(format!("generated statement: {e}")))?;
+    let text = prettyplease::unparse(&file);
+    // `impl Controller {`, `    fn step() {`, the statement, `    }`, `}`.
+    let lines: Vec<&str> = text.lines().collect();
+    let statement = lines
+        .get(2..lines.len().saturating_sub(2))
+        .filter(|lines| !lines.is_empty())
+        .ok_or_else(|| EmitError::Internal(format!("unexpected layout: {text}")))?;
+    Ok(statement.iter().map(|line| format!("{line}\n")).collect())
+}
+
+impl Statement {
+    fn operand(&self, i: usize) -> Operand {
+        self.operands[i]
+    }
+
+    fn name(&self) -> Operand {
+        Operand::of(self.index, self.node)
+    }
+
+    /// The statement as text, each line indented and ended.
+    fn write_text(&self, out: &mut String) {
+        let indent = STATEMENT_INDENT;
+        let (index, slot, name) = (self.index, self.slot, self.name());
+        let (a, b, c) = (self.operand(0), self.operand(1), self.operand(2));
+        let _ = match (self.node, Binary::of(self.node)) {
+            (Node::Delay, _) => writeln!(
+                out,
+                "{indent}// z^-1 (U node {index}): slot {slot}\n\
+                 {indent}let {name} = self.z[{slot}];\n\
+                 {indent}self.z[{slot}] = {a};"
+            ),
+            (Node::If, _) => writeln!(
+                out,
+                "{indent}let {name} = if {a} > 0.0 {{ {b} }} else {{ {c} }};"
+            ),
+            (Node::Sin, _) => writeln!(out, "{indent}let {name} = sin({a});"),
+            (_, Some(Binary::Div)) => writeln!(
+                out,
+                "{indent}let {name} = if {b} == 0.0 {{ 0.0 }} else {{ {a} / {b} }};"
+            ),
+            (_, Some(op)) => {
+                let op = match op {
+                    Binary::Add => "+",
+                    Binary::Sub => "-",
+                    _ => "*",
+                };
+                writeln!(out, "{indent}let {name} = {a} {op} {b};")
+            }
+            (_, None) => unreachable!("every function node has a statement"),
+        };
+    }
+
+    /// The statement as tokens.
+    fn tokens(&self) -> Result<TokenStream, EmitError> {
+        let name = self.name().tokens()?;
+        let mut operands = Vec::with_capacity(self.node.arity());
+        for i in 0..self.node.arity() {
+            operands.push(self.operand(i).tokens()?);
+        }
+        Ok(match (self.node, operands.as_slice()) {
+            (Node::Delay, [a]) => {
+                let j = Literal::usize_unsuffixed(self.slot);
+                let comment = format!(" z^-1 (U node {}): slot {}", self.index, self.slot);
+                quote! {
+                    #[comment = #comment]
+                    let #name = self.z[#j];
+                    self.z[#j] = #a;
+                }
+            }
+            (Node::If, [a, b, c]) => {
+                let value = if_positive(a, b, c);
+                quote!(let #name = #value;)
+            }
+            (Node::Sin, [a]) => quote!(let #name = sin(#a);),
+            (function, [a, b]) => {
+                let op = Binary::of(function).expect("a binary node");
+                let value = binary(op, a, b);
+                quote!(let #name = #value;)
+            }
+            _ => unreachable!("a function node has its arity's operands"),
+        })
+    }
 }
 
 /// `a op b` in Rust ([`Binary::apply`]): the operator itself, or the
@@ -403,8 +566,9 @@ fn if_positive(a: &TokenStream, b: &TokenStream, c: &TokenStream) -> TokenStream
     quote!(if #a > 0.0 { #b } else { #c })
 }
 
-/// `pub fn step(..)`: the tree's statements, then the clamp.
-fn step_fn(tree: &Tree, body: StepBody) -> TokenStream {
+/// `pub fn step(..)`: `body`, the statements that compute the tree's value,
+/// then the clamp of the root's value.
+fn step_fn(tree: &Tree, body: &TokenStream) -> Result<TokenStream, EmitError> {
     let used = tree.signals_used();
     let parameters = STEP_PARAMETERS.map(|signal| parameter(signal, used.contains(&signal)));
     let c_alias = if used.contains(&Signal::C) {
@@ -412,8 +576,8 @@ fn step_fn(tree: &Tree, body: StepBody) -> TokenStream {
     } else {
         quote!()
     };
-    let StepBody { statements, root } = body;
-    quote! {
+    let root = Operand::of(0, tree.nodes()[0]).tokens()?;
+    Ok(quote! {
         /// Runs one control cycle: evaluates the tree on the reference `r`,
         /// the position `p`, the velocity `v`, the acceleration `a` and the
         /// previous applied control `C`, clamps the result to
@@ -422,13 +586,13 @@ fn step_fn(tree: &Tree, body: StepBody) -> TokenStream {
         /// through); ±∞ become the limits.
         pub fn step(&mut self, #(#parameters: f64),*) -> f64 {
             #c_alias
-            #(#statements)*
+            #body
             #[comment = " clamp (a NaN stays NaN)"]
             let u = f64::clamp(#root, CONTROL_MIN, CONTROL_MAX);
             self.c = u;
             u
         }
-    }
+    })
 }
 
 /// The state struct: one delay slot per `U` node and the applied control.
@@ -675,6 +839,132 @@ mod tests {
             emit(&tree, &options("x", 1.0, -1.0)),
             Err(EmitError::EmptyRange { .. })
         ));
+    }
+
+    /// Operands of every kind, of every printed form of a constant, short
+    /// and long.
+    fn sample_operands() -> Vec<Operand> {
+        let mut operands = vec![
+            Operand::Signal(Signal::R),
+            Operand::Signal(Signal::C),
+            Operand::Temporary {
+                node: Node::Add,
+                index: 3,
+            },
+            Operand::Temporary {
+                node: Node::Delay,
+                index: 123_456_789,
+            },
+        ];
+        operands.extend(
+            [
+                0.0,
+                -0.0,
+                1.0,
+                27.0,
+                -0.1,
+                123_456.789,
+                1e-5,
+                9.999_999_999_999_999e-6,
+                9_999_999_999_999_998.0,
+                1e16,
+                -2.225_073_858_507_201_4e-308,
+                5e-324,
+                f64::MAX,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::NAN,
+                f64::from_bits(0xfff8_0000_0000_0001),
+            ]
+            .map(Operand::Const),
+        );
+        operands
+    }
+
+    #[test]
+    fn statements_written_as_text_are_what_prettyplease_writes() {
+        let operands = sample_operands();
+        let (mut as_text, mut through_prettyplease) = (0, 0);
+        for node in Node::FUNCTIONS {
+            for (i, &a) in operands.iter().enumerate() {
+                for (j, &b) in operands.iter().enumerate() {
+                    let c = operands[(i + 2 * j) % operands.len()];
+                    for (index, slot) in [(0, 0), (17, 4), (9_876_543_210, 1_234_567_890)] {
+                        let statement = Statement {
+                            index,
+                            node,
+                            operands: [a, b, c],
+                            slot,
+                        };
+                        let pretty = unparse_statement(&statement.tokens().unwrap()).unwrap();
+                        let mut text = String::new();
+                        statement.write_text(&mut text);
+                        if text.lines().all(|line| line.len() <= MAX_TEXT_LINE) {
+                            assert_eq!(text, pretty, "{statement:?}");
+                            as_text += 1;
+                        } else {
+                            through_prettyplease += 1;
+                        }
+                        let mut written = String::new();
+                        write_statement(&statement, &mut written).unwrap();
+                        assert_eq!(written, pretty, "{statement:?}");
+                    }
+                }
+            }
+        }
+        assert!(
+            as_text > 1000 && through_prettyplease > 1000,
+            "{as_text} {through_prettyplease}"
+        );
+    }
+
+    /// A tree of about `size` nodes of every kind, its constants drawn from
+    /// [`sample_operands`], from a fixed linear congruential sequence.
+    fn sample_tree(size: usize, seed: u64) -> Tree {
+        let constants: Vec<f64> = sample_operands()
+            .into_iter()
+            .filter_map(|o| match o {
+                Operand::Const(c) => Some(c),
+                _ => None,
+            })
+            .collect();
+        let mut state = seed;
+        let mut next = |n: usize| {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 33) as usize % n
+        };
+        let mut nodes = Vec::new();
+        let mut open = 1;
+        while open > 0 {
+            let node = if nodes.len() + open < size {
+                Node::FUNCTIONS[next(Node::FUNCTIONS.len())]
+            } else if next(2) == 0 {
+                Node::Input(Signal::ALL[next(Signal::COUNT)])
+            } else {
+                Node::Const(constants[next(constants.len())])
+            };
+            open = open + node.arity() - 1;
+            nodes.push(node);
+        }
+        Tree::from_prefix(nodes).unwrap()
+    }
+
+    #[test]
+    fn modules_are_what_prettyplease_writes_for_the_whole_step() {
+        let opts = options("sample", -10.0, 10.0);
+        for (size, seed) in [(1, 1), (2, 2), (40, 3), (300, 4), (300, 5)] {
+            let tree = sample_tree(size, seed);
+            let mut body = TokenStream::new();
+            step_statements(&tree, |statement| {
+                body.extend(statement.tokens()?);
+                Ok(())
+            })
+            .unwrap();
+            let whole = module(&tree, &opts, &body).unwrap();
+            assert_eq!(emit(&tree, &opts).unwrap(), whole, "{tree}");
+        }
     }
 
     #[test]
