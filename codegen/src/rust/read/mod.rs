@@ -32,7 +32,7 @@ pub use error::ReadError;
 use error::unsupported;
 use items::{ItemTokens, ItemsSeen, check_same};
 use shape::check_shape;
-use step::read_step;
+use step::{read_step, take_step_body};
 use syntax::{doc_text, line_of};
 
 /// An emitted module read back.
@@ -49,24 +49,28 @@ pub struct ReadModule {
     pub provenance_text: String,
 }
 
+/// A text that is not valid Rust, at `span`.
+fn syntax_error(span: proc_macro2::Span, message: String) -> ReadError {
+    let start = span.start();
+    ReadError::Syntax {
+        line: start.line,
+        column: start.column + 1,
+        message,
+    }
+}
+
 /// Reads an emitted module back into its tree and limits.
 pub fn read_module(src: &str) -> Result<ReadModule, ReadError> {
-    let syntax = |span: proc_macro2::Span, message: String| {
-        let start = span.start();
-        ReadError::Syntax {
-            line: start.line,
-            column: start.column + 1,
-            message,
-        }
-    };
     // The lexer and the token stream's drop are iterative; syn's parser
-    // recurses, so the shape is bounded before it sees the tokens.
+    // recurses, so the shape is bounded before it sees the tokens. The body
+    // of `step` is parsed apart, a statement at a time (`step.rs`).
     let tokens: TokenStream = src
         .parse()
-        .map_err(|e: proc_macro2::LexError| syntax(e.span(), e.to_string()))?;
-    check_shape(&tokens)?;
+        .map_err(|e: proc_macro2::LexError| syntax_error(e.span(), e.to_string()))?;
+    let (tokens, step_body) = take_step_body(tokens);
+    check_shape(&tokens, 0)?;
     let file: syn::File =
-        syn::parse2(tokens).map_err(|e: syn::Error| syntax(e.span(), e.to_string()))?;
+        syn::parse2(tokens).map_err(|e: syn::Error| syntax_error(e.span(), e.to_string()))?;
 
     let mut provenance = Vec::new();
     for attr in &file.attrs {
@@ -90,7 +94,7 @@ pub fn read_module(src: &str) -> Result<ReadModule, ReadError> {
         line: items.inherent_impl_line.unwrap_or(end_line),
         what: "`pub fn step` in `impl Controller`".to_string(),
     })?;
-    let tree = read_step(step)?;
+    let tree = read_step(step, step_body)?;
 
     let slots = items.slots.ok_or_else(|| ReadError::Missing {
         line: end_line,

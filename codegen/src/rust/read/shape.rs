@@ -21,7 +21,9 @@ const MAX_RUN_TOKENS: usize = 128;
 /// than [`MAX_GROUP_DEPTH`] deep, or a run of more than [`MAX_RUN_TOKENS`]
 /// tokens without `;` or `,` (such as a million unary minus signs). Bounded
 /// depth times bounded run length bounds syn's recursion. Iterative.
-pub(super) fn check_shape(tokens: &TokenStream) -> Result<(), ReadError> {
+/// `enclosing` is the number of bracket levels around `tokens` (0 for a
+/// whole file).
+pub(super) fn check_shape(tokens: &TokenStream, enclosing: usize) -> Result<(), ReadError> {
     let mut stack = vec![(tokens.clone().into_iter(), 0usize)];
     // `#` and `#!` open an attribute, parsed by syn in a loop: not counted.
     let mut in_attribute = false;
@@ -54,7 +56,7 @@ pub(super) fn check_shape(tokens: &TokenStream) -> Result<(), ReadError> {
             }
         }
         if let TokenTree::Group(g) = token {
-            if stack.len() >= MAX_GROUP_DEPTH {
+            if enclosing + stack.len() >= MAX_GROUP_DEPTH {
                 return Err(unsupported(
                     line,
                     format!("nesting deeper than {MAX_GROUP_DEPTH} brackets"),

@@ -4,14 +4,22 @@
 //! then the clamp, `self.c = u;` and `u`. Values are collected in a flat
 //! table and the prefix array is assembled from the root with an explicit
 //! stack, so reading never recurses on the tree's depth.
+//!
+//! A syn tree of a million statements would take gigabytes, so the body is
+//! taken out of the token stream before syn parses the module
+//! ([`take_step_body`]) and parsed a statement at a time as it is read
+//! ([`BodyStatements`]).
 
-use std::collections::HashMap;
+use std::collections::{HashMap, VecDeque};
 
+use proc_macro2::{Delimiter, Group, Span, TokenStream, TokenTree};
 use quote::{ToTokens, quote};
+use syn::parse::{ParseStream, Parser};
 use syn::{BinOp, Expr, FnArg, Lit, Pat, Stmt};
 
 use super::error::{ReadError, unsupported};
 use super::items::describe_item;
+use super::shape::check_shape;
 use super::syntax::{constant_value, describe_expr, doc_text, line_of, path_text};
 use crate::lang::tree::{Node, Signal, Tree};
 use crate::rust::emit::STEP_PARAMETERS;
@@ -98,7 +106,170 @@ enum Phase {
     },
 }
 
-pub(super) fn read_step(step: &syn::ImplItemFn) -> Result<Tree, ReadError> {
+/// Takes the body of `fn step` in `impl Controller` out of a module's
+/// tokens, leaving an empty block with the same span in its place, so that
+/// syn parses only the rest. Only the top level and the impl's top level are
+/// walked, so no nesting depth matters; a module of another shape is left
+/// whole (and `step`, if any, is read in place).
+pub(super) fn take_step_body(tokens: TokenStream) -> (TokenStream, Option<Group>) {
+    let mut body = None;
+    let mut out: Vec<TokenTree> = Vec::new();
+    for token in tokens {
+        match token {
+            TokenTree::Group(group)
+                if body.is_none()
+                    && is_block(&group)
+                    && ends_with(&out, &["impl", "Controller"]) =>
+            {
+                let (members, taken) = take_from_impl(group);
+                body = taken;
+                out.push(TokenTree::Group(members));
+            }
+            other => out.push(other),
+        }
+    }
+    (out.into_iter().collect(), body)
+}
+
+/// The impl's group with the body of its first `fn step (..) -> f64 { .. }`
+/// emptied, and that body.
+fn take_from_impl(group: Group) -> (Group, Option<Group>) {
+    let span = group.span();
+    // `stream` shares the group's tokens; with the group gone, it owns
+    // them and its iterator moves them instead of copying.
+    let stream = group.stream();
+    drop(group);
+    let mut body = None;
+    let mut members: Vec<TokenTree> = Vec::new();
+    for token in stream {
+        match token {
+            TokenTree::Group(block)
+                if body.is_none() && is_block(&block) && ends_with_step_signature(&members) =>
+            {
+                let mut empty = Group::new(Delimiter::Brace, TokenStream::new());
+                empty.set_span(block.span());
+                members.push(TokenTree::Group(empty));
+                body = Some(block);
+            }
+            other => members.push(other),
+        }
+    }
+    let mut members = Group::new(Delimiter::Brace, members.into_iter().collect());
+    members.set_span(span);
+    (members, body)
+}
+
+fn is_block(group: &Group) -> bool {
+    group.delimiter() == Delimiter::Brace
+}
+
+/// Whether `tokens` ends with the identifiers `idents`.
+fn ends_with(tokens: &[TokenTree], idents: &[&str]) -> bool {
+    tokens.len() >= idents.len()
+        && tokens[tokens.len() - idents.len()..]
+            .iter()
+            .zip(idents)
+            .all(|(token, ident)| matches!(token, TokenTree::Ident(i) if i == ident))
+}
+
+/// Whether `tokens` ends with `fn step (..) -> f64`.
+fn ends_with_step_signature(tokens: &[TokenTree]) -> bool {
+    let Some(head) = tokens.len().checked_sub(4) else {
+        return false;
+    };
+    let punct =
+        |token: &TokenTree, ch: char| matches!(token, TokenTree::Punct(p) if p.as_char() == ch);
+    ends_with(&tokens[..head], &["fn", "step"])
+        && matches!(&tokens[head], TokenTree::Group(g) if g.delimiter() == Delimiter::Parenthesis)
+        && punct(&tokens[head + 1], '-')
+        && punct(&tokens[head + 2], '>')
+        && ends_with(tokens, &["f64"])
+}
+
+/// Bracket levels around a statement of `step`: the braces of the impl and of the body.
+const STATEMENT_LEVELS: usize = 2;
+
+/// The statements of `step`'s body, parsed one `;`-ended run of tokens at a
+/// time (at a block's top level a `;` always ends a statement), each run
+/// shape-checked first; or the statements syn parsed in place.
+struct BodyStatements {
+    tokens: Option<proc_macro2::token_stream::IntoIter>,
+    /// The body's span, for errors at the end of a run.
+    span: Span,
+    parsed: VecDeque<Stmt>,
+}
+
+impl BodyStatements {
+    fn new(step: &syn::ImplItemFn, body: Option<Group>) -> BodyStatements {
+        match body {
+            Some(group) => {
+                let span = group.span();
+                let stream = group.stream();
+                drop(group);
+                BodyStatements {
+                    tokens: Some(stream.into_iter()),
+                    span,
+                    parsed: VecDeque::new(),
+                }
+            }
+            None => BodyStatements {
+                tokens: None,
+                span: step.block.brace_token.span.join(),
+                parsed: step.block.stmts.iter().cloned().collect(),
+            },
+        }
+    }
+
+    /// Parses runs until a statement is at hand or the body ends.
+    fn fill(&mut self) -> Result<(), ReadError> {
+        let Some(tokens) = self.tokens.as_mut() else {
+            return Ok(());
+        };
+        while self.parsed.is_empty() {
+            let mut run = Vec::new();
+            for token in tokens.by_ref() {
+                let end = matches!(&token, TokenTree::Punct(p) if p.as_char() == ';');
+                run.push(token);
+                if end {
+                    break;
+                }
+            }
+            if run.is_empty() {
+                self.tokens = None;
+                return Ok(());
+            }
+            let run: TokenStream = run.into_iter().collect();
+            check_shape(&run, STATEMENT_LEVELS)?;
+            // In a block of the body's span, so that an error at the end of
+            // the run points at the body's closing brace, as for the whole body.
+            let mut block = Group::new(Delimiter::Brace, run);
+            block.set_span(self.span);
+            let statements = (|input: ParseStream| {
+                let content;
+                syn::braced!(content in input);
+                syn::Block::parse_within(&content)
+            })
+            .parse2(TokenTree::Group(block).into())
+            .map_err(|e| super::syntax_error(e.span(), e.to_string()))?;
+            self.parsed.extend(statements);
+        }
+        Ok(())
+    }
+
+    fn next(&mut self) -> Result<Option<Stmt>, ReadError> {
+        self.fill()?;
+        Ok(self.parsed.pop_front())
+    }
+
+    fn peek(&mut self) -> Result<Option<&Stmt>, ReadError> {
+        self.fill()?;
+        Ok(self.parsed.front())
+    }
+}
+
+/// Reads `step` into the tree; `body` is its body if [`take_step_body`]
+/// took it out (else the statements syn parsed in place are read).
+pub(super) fn read_step(step: &syn::ImplItemFn, body: Option<Group>) -> Result<Tree, ReadError> {
     let line = step.sig.fn_token.span.start().line;
     let mut reader = StepReader {
         names: HashMap::new(),
@@ -106,24 +277,23 @@ pub(super) fn read_step(step: &syn::ImplItemFn) -> Result<Tree, ReadError> {
     };
     reader.signature(step, line)?;
 
-    let stmts = &step.block.stmts;
+    let mut stmts = BodyStatements::new(step, body);
     let mut phase = Phase::Computing;
-    let mut i = 0;
-    while i < stmts.len() {
-        let stmt = &stmts[i];
-        let line = stmt_line(stmt);
+    while let Some(stmt) = stmts.next()? {
+        let line = stmt_line(&stmt);
         phase = match phase {
-            Phase::Computing => match stmt {
+            Phase::Computing => match &stmt {
                 Stmt::Local(local) => {
-                    let next = stmts.get(i + 1);
-                    let (phase, consumed) = reader.local(local, next)?;
-                    i += consumed - 1;
+                    let (phase, consumed) = reader.local(local, stmts.peek()?)?;
+                    if consumed == 2 {
+                        stmts.next()?;
+                    }
                     phase
                 }
                 other => return Err(statement_error(other)),
             },
             Phase::Clamped { root, output } => {
-                let stores = matches!(stmt, Stmt::Expr(Expr::Assign(assign), Some(_))
+                let stores = matches!(&stmt, Stmt::Expr(Expr::Assign(assign), Some(_))
                     if is_self_field(&assign.left, "c") && is_name(&assign.right, &output));
                 if !stores {
                     return Err(ReadError::Missing {
@@ -134,7 +304,7 @@ pub(super) fn read_step(step: &syn::ImplItemFn) -> Result<Tree, ReadError> {
                 Phase::Stored { root, output }
             }
             Phase::Stored { root, output } => {
-                if !matches!(stmt, Stmt::Expr(expr, None) if is_name(expr, &output)) {
+                if !matches!(&stmt, Stmt::Expr(expr, None) if is_name(expr, &output)) {
                     return Err(ReadError::Missing {
                         line,
                         what: format!("the result `{output}` as the last expression of `step`"),
@@ -150,7 +320,6 @@ pub(super) fn read_step(step: &syn::ImplItemFn) -> Result<Tree, ReadError> {
                 ));
             }
         };
-        i += 1;
     }
     let Phase::Done { root } = phase else {
         return Err(ReadError::Missing {
