@@ -48,13 +48,22 @@ pub enum ExportError {
     Manifest(String),
 }
 
+/// An emitted champion module.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ChampionModule {
+    /// The module's source text.
+    pub text: String,
+    /// The nodes of the canonical form it computes.
+    pub simplified_nodes: usize,
+}
+
 /// The module of `tree`'s canonical form, with the provenance of `record` if it came from a run.
 pub fn champion_module(
     tree: &Tree,
     name: &str,
     plant: &PlantParams,
     record: Option<&RunRecord>,
-) -> Result<String, codegen::rust::emit::EmitError> {
+) -> Result<ChampionModule, codegen::rust::emit::EmitError> {
     let provenance = record.map(|r| Origin {
         configuration: r.config.name.clone(),
         seed: r.seed,
@@ -77,7 +86,7 @@ fn module_with_origin(
     name: &str,
     plant: &PlantParams,
     origin: Option<&Origin>,
-) -> Result<String, codegen::rust::emit::EmitError> {
+) -> Result<ChampionModule, codegen::rust::emit::EmitError> {
     let canon = codegen::simplify(tree);
     let provenance = Provenance {
         configuration: origin.map(|o| o.configuration.clone()),
@@ -95,7 +104,11 @@ fn module_with_origin(
         control_max: plant.control_max,
         provenance,
     };
-    emit(&canon.to_tree(), &options)
+    let simplified = canon.to_tree();
+    Ok(ChampionModule {
+        text: emit(&simplified, &options)?,
+        simplified_nodes: simplified.len(),
+    })
 }
 
 /// One champion of the `generated/` crate.
@@ -198,13 +211,12 @@ pub fn render_crate(manifest: &Manifest) -> Result<Vec<(String, String)>, Export
             generation: c.generation,
             j: c.j,
         };
-        let text = module_with_origin(&tree, &c.name, &config.servo.plant, Some(&origin)).map_err(
-            |source| ExportError::Emit {
+        let module = module_with_origin(&tree, &c.name, &config.servo.plant, Some(&origin))
+            .map_err(|source| ExportError::Emit {
                 name: err_name(),
                 source,
-            },
-        )?;
-        files.push((format!("{}.rs", c.name), text));
+            })?;
+        files.push((format!("{}.rs", c.name), module.text));
     }
     for p in &manifest.pid {
         if names.contains(&p.name.as_str()) {

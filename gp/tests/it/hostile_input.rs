@@ -805,8 +805,9 @@ fn a_million_levels_pass_every_stage() {
     };
     let levels = 1_000_000;
     write(d, "deep.sexp", deep(levels).as_bytes());
-    // The emitter goes through syn and prettyplease, several KB per node: a
-    // tenth of the depth keeps the test's memory modest; it is as flat at any size.
+    // Reading the module back parses each statement of `step` with syn, tens
+    // of microseconds apiece: a tenth of the depth keeps the test short
+    // (`export.rs` exports a million levels, under a memory limit).
     write(d, "deep-export.sexp", deep(levels / 10).as_bytes());
     // Ten control cycles: the stages are what is tested, not the servo.
     write(d, "short.csv", b"t,p\n0,0\n0.01,0.001\n");

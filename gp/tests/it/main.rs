@@ -11,6 +11,7 @@ mod common;
 mod crash_safety;
 mod engine_run;
 mod experiment;
+mod export;
 mod hostile_input;
 mod lanes_equivalence;
 mod numerics;
