@@ -12,6 +12,10 @@
 //! 3. fastest: JIT + lockstep lanes, one thread (compile time included);
 //! 4. fastest on all rayon threads.
 //!
+//! The fastest path runs a chunk of fewer than [`MIN_LANE_TREES`] trees in
+//! the scalar loop, and a lane group advances all [`LANES`] plants however
+//! few its trees, so with fewer trees than lanes the report says so.
+//!
 //! Then the controllers alone ([`bench_controllers`]): interpreter against
 //! JIT on the same trees and input sequence, and the JIT's compile time.
 
@@ -25,7 +29,7 @@ use serde_json::json;
 
 use codegen::Tree;
 use gp::eval::evaluator::{
-    fitness_tree, simulate_fastest, simulate_fastest_parallel, simulate_jit_scalar,
+    MIN_LANE_TREES, fitness_tree, simulate_fastest, simulate_fastest_parallel, simulate_jit_scalar,
     simulate_reference,
 };
 use gp::json_float::number_or_null;
@@ -159,6 +163,7 @@ pub fn run(a: BenchArgs) -> anyhow::Result<ExitCode> {
             "canonical_nodes": nodes,
             "threads": threads,
             "lanes": LANES,
+            "min_lane_trees": MIN_LANE_TREES,
             "kernel": kernel.name(),
             "cpu_features": features,
             "reference_evals_per_s": number_or_null(rate(&results[0])),
@@ -217,6 +222,15 @@ pub fn run(a: BenchArgs) -> anyhow::Result<ExitCode> {
                 rate(r) / rate(&results[0]),
                 ns_per_cycle(r),
                 ns_per_substep(r)
+            );
+        }
+        if canonical.len() < LANES {
+            println!(
+                "note            {} trees fill less than one lane group of {LANES}: a group \
+                 advances all {LANES} plants however few its trees, and a chunk of fewer than \
+                 {MIN_LANE_TREES} trees runs in the scalar loop instead, so the lane rows gain \
+                 little over the scalar ones here (and are noisy); compare paths on more trees",
+                canonical.len()
             );
         }
         println!(

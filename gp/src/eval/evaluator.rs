@@ -20,8 +20,10 @@
 //!   loops, one `f64x2` function; the modules of one batch compile in
 //!   parallel and are freed as soon as their trees are simulated) that read
 //!   their open-loop subtrees from columns ([`crate::eval::open_loop`]), and
-//!   simulated [`LANES`] at a time in lockstep by [`crate::sim::closed_loop`].
-//!   A tree the JIT rejects is interpreted instead (same bits).
+//!   simulated [`LANES`] at a time in lockstep by [`crate::sim::closed_loop`]
+//!   (a chunk of fewer than [`MIN_LANE_TREES`] trees one by one in the
+//!   scalar loop, where lanes would cost more). A tree the JIT rejects is
+//!   interpreted instead (same bits).
 
 use std::borrow::Borrow;
 use std::collections::HashMap;
@@ -280,7 +282,8 @@ pub fn simulate_jit_scalar<T: Borrow<Tree>>(scn: &Scenario, trees: &[T]) -> Vec<
 
 /// The fastest path on the current thread: [`LANES`] trees per JIT module,
 /// simulated in lockstep, the columns of their open-loop subtrees computed
-/// once for the call.
+/// once for the call (a last chunk of fewer than [`MIN_LANE_TREES`] trees
+/// in the scalar loop).
 pub fn simulate_fastest<T: Borrow<Tree>>(scn: &Scenario, trees: &[T]) -> Vec<Outcome> {
     let refs = tree_refs(trees);
     let store = OpenLoopStore::for_scenario(scn);
@@ -315,11 +318,23 @@ fn simulate_parallel_with<T: Borrow<Tree> + Sync>(
     parts.into_iter().flatten().collect()
 }
 
+/// The fewest trees a chunk simulates in lockstep lanes; a smaller chunk
+/// runs each tree in the scalar loop. A lane group advances all [`LANES`]
+/// plants whatever its trees: on an AVX-512 Xeon it costs about as much as
+/// six scalar plants, and `servogp bench --limit N --threads 1` broke even
+/// between 6 and 8 trees (one tree: 15 times slower in lanes). Every path
+/// gives the same bits, so this changes only speed.
+pub const MIN_LANE_TREES: usize = 8;
+
 /// Compiles up to [`LANES`] trees into one JIT module, as pair functions
 /// (an odd last tree paired with itself, its second root then costing
 /// nothing) that read the chunk's open-loop subtrees from their columns,
-/// and simulates them in lockstep.
+/// and simulates them in lockstep; fewer than [`MIN_LANE_TREES`] trees are
+/// simulated one by one in the scalar loop instead.
 fn simulate_chunk(scn: &Scenario, trees: &[&Tree], store: &OpenLoopStore) -> Vec<Outcome> {
+    if trees.len() < MIN_LANE_TREES {
+        return simulate_singles(scn, trees, Plants::Scalar);
+    }
     // Consecutive trees: pairing by shared subtrees measured no faster.
     let lanes: Vec<[usize; 2]> = (0..trees.len())
         .step_by(2)
@@ -337,13 +352,22 @@ fn simulate_chunk(scn: &Scenario, trees: &[&Tree], store: &OpenLoopStore) -> Vec
             };
             simulate_group(scn, &mut group)
         }
-        Err(_) => simulate_singles(scn, trees),
+        Err(_) => simulate_singles(scn, trees, Plants::Lanes),
     }
 }
 
-/// Trees beyond the pair JIT (e.g. its node limit): each compiled alone, or
-/// interpreted where the JIT rejects it, and simulated in lockstep.
-fn simulate_singles(scn: &Scenario, trees: &[&Tree]) -> Vec<Outcome> {
+/// How [`simulate_singles`] runs the plants.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Plants {
+    /// In lockstep, [`LANES`] at a time.
+    Lanes,
+    /// One loop at a time, in the scalar loop.
+    Scalar,
+}
+
+/// Each tree compiled alone, or interpreted where the JIT rejects it (e.g.
+/// over its node limit, or in a chunk the pair JIT rejects), and simulated.
+fn simulate_singles(scn: &Scenario, trees: &[&Tree], plants: Plants) -> Vec<Outcome> {
     let singles: Vec<Option<JitBatch>> =
         trees.iter().map(|t| JitBatch::compile(&[t]).ok()).collect();
     let mut controllers: Vec<LaneController<'_>> = trees
@@ -354,7 +378,10 @@ fn simulate_singles(scn: &Scenario, trees: &[&Tree]) -> Vec<Outcome> {
             None => LaneController::Interp(Interpreter::new(t)),
         })
         .collect();
-    simulate_lanes(scn, &mut controllers)
+    match plants {
+        Plants::Lanes => simulate_lanes(scn, &mut controllers),
+        Plants::Scalar => controllers.iter_mut().map(|c| simulate(scn, c)).collect(),
+    }
 }
 
 /// Lanes run by pair functions: pair `p` drives lanes `lanes[p]` (both the
@@ -426,13 +453,30 @@ mod tests {
             .map(|s| codegen::parse(s).unwrap()),
         );
         let refs: Vec<&Tree> = trees.iter().collect();
+        // Enough trees for the chunk to run in lanes.
+        assert!(refs.len() >= MIN_LANE_TREES);
+        let small = &refs[..MIN_LANE_TREES - 1];
         let reference = simulate_reference(&scn, &refs);
         let store = OpenLoopStore::for_scenario(&scn);
-        for (name, outcomes) in [
-            ("pairs", simulate_chunk(&scn, &refs, &store)),
-            ("singles", simulate_singles(&scn, &refs)),
+        for (name, count, outcomes) in [
+            ("pairs", refs.len(), simulate_chunk(&scn, &refs, &store)),
+            (
+                "singles in lanes",
+                refs.len(),
+                simulate_singles(&scn, &refs, Plants::Lanes),
+            ),
+            (
+                "singles, scalar",
+                refs.len(),
+                simulate_singles(&scn, &refs, Plants::Scalar),
+            ),
+            (
+                "a chunk too small for lanes",
+                small.len(),
+                simulate_chunk(&scn, small, &store),
+            ),
         ] {
-            assert_eq!(outcomes.len(), trees.len());
+            assert_eq!(outcomes.len(), count, "{name}");
             for (i, (got, want)) in outcomes.iter().zip(&reference).enumerate() {
                 assert_eq!(got.bits(), want.bits(), "{name}, tree {i}");
             }
