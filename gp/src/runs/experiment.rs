@@ -391,8 +391,7 @@ impl Experiment {
 /// when the scenario cannot be built.
 fn pid_json(servo: &crate::sim::params::ServoParams) -> serde_json::Value {
     match crate::sim::Scenario::new(servo) {
-        Ok(scenario) => serde_json::to_value(crate::sim::pid::at_paper_ts(&scenario))
-            .expect("PID outcomes serialize"),
+        Ok(scenario) => json!({ "at_paper_ts": crate::sim::pid::at_paper_ts(&scenario) }),
         Err(e) => json!({ "error": e.to_string() }),
     }
 }

@@ -73,3 +73,13 @@ pub(super) fn unsupported(line: usize, construct: String, detail: &str) -> ReadE
         detail: detail.to_string(),
     }
 }
+
+/// A text that is not valid Rust, at `span`.
+pub(super) fn syntax_error(span: proc_macro2::Span, message: String) -> ReadError {
+    let start = span.start();
+    ReadError::Syntax {
+        line: start.line,
+        column: start.column + 1,
+        message,
+    }
+}

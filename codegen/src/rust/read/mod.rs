@@ -29,7 +29,7 @@ use quote::ToTokens;
 use crate::lang::tree::{Node, Tree};
 use crate::rust::emit;
 pub use error::ReadError;
-use error::unsupported;
+use error::{syntax_error, unsupported};
 use items::{ItemTokens, ItemsSeen, check_same};
 use shape::check_shape;
 use step::{read_step, take_step_body};
@@ -47,16 +47,6 @@ pub struct ReadModule {
     /// The module's `//!` lines (provenance and documentation), one per line,
     /// without the leading space.
     pub provenance_text: String,
-}
-
-/// A text that is not valid Rust, at `span`.
-fn syntax_error(span: proc_macro2::Span, message: String) -> ReadError {
-    let start = span.start();
-    ReadError::Syntax {
-        line: start.line,
-        column: start.column + 1,
-        message,
-    }
 }
 
 /// Reads an emitted module back into its tree and limits.

@@ -17,7 +17,7 @@ use quote::{ToTokens, quote};
 use syn::parse::{ParseStream, Parser};
 use syn::{BinOp, Expr, FnArg, Lit, Pat, Stmt};
 
-use super::error::{ReadError, unsupported};
+use super::error::{ReadError, syntax_error, unsupported};
 use super::items::describe_item;
 use super::shape::check_shape;
 use super::syntax::{constant_value, describe_expr, doc_text, line_of, path_text};
@@ -250,7 +250,7 @@ impl BodyStatements {
                 syn::Block::parse_within(&content)
             })
             .parse2(TokenTree::Group(block).into())
-            .map_err(|e| super::syntax_error(e.span(), e.to_string()))?;
+            .map_err(|e| syntax_error(e.span(), e.to_string()))?;
             self.parsed.extend(statements);
         }
         Ok(())
