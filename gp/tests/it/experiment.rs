@@ -236,3 +236,48 @@ fn a_changed_setting_is_named_and_repetitions_can_be_raised() {
     assert!(j > 0.0 && j < 1e-12, "{pid}");
     assert_eq!(summary["paper_pid"]["j"], 9.5e-6);
 }
+
+#[test]
+fn progress_names_the_run_in_progress_and_the_whole_experiment() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_servogp"))
+        .args([
+            "experiment",
+            "--configs",
+            "NA02,F01",
+            "--reps",
+            "2",
+            "--pop",
+            "20",
+            "--gens",
+            "2",
+            "--out",
+            "e",
+            "--threads",
+            "1",
+            "--progress-every",
+            "0",
+        ])
+        .current_dir(dir.path())
+        .output()
+        .expect("servogp runs");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("run 3 of 4: F01 rep 0: 2 generations\n"),
+        "{err}"
+    );
+    assert!(
+        err.contains("run 3 of 4: F01 rep 0: 1/2 generations, ETA"),
+        "{err}"
+    );
+    // The experiment's share counts the generations of every selected run: 6 of 8 done.
+    assert!(
+        err.contains("run 3 of 4: F01 rep 0: 2/2 generations, ETA 0s, experiment 75 % ETA"),
+        "{err}"
+    );
+    assert!(
+        err.contains("run 4 of 4: F01 rep 1: 2/2 generations, ETA 0s, experiment 100 % ETA 0s"),
+        "{err}"
+    );
+}
