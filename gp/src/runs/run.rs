@@ -171,9 +171,7 @@ pub enum RunError {
         checkpoint.display()
     )]
     Interrupted {
-        /// The run directory.
-        dir: PathBuf,
-        /// The checkpoint written.
+        /// The checkpoint written (in the run directory).
         checkpoint: PathBuf,
         /// Generations evaluated.
         done: usize,
@@ -380,7 +378,6 @@ fn drive(
             // earlier result, in case this run failed).
             remove_results(&options.out_dir)?;
             return Err(RunError::Interrupted {
-                dir: options.out_dir.clone(),
                 checkpoint: checkpoint_file,
                 done: engine.generation(),
                 total,

@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use crate::common::{Delays, run_maybe_killed};
+use crate::common::{Delays, run_maybe_killed, servogp as run_in};
 use serde_json::Value;
 
 const ARGS: [&str; 16] = [
@@ -191,12 +191,7 @@ fn a_changed_setting_is_named_and_repetitions_can_be_raised() {
             "1",
             "--json",
         ];
-        Command::new(env!("CARGO_BIN_EXE_servogp"))
-            .args(base)
-            .args(extra)
-            .current_dir(cwd)
-            .output()
-            .expect("servogp runs")
+        run_in(&[&base[..], extra].concat(), cwd)
     };
     let first = run(&["--reps", "1"]);
     assert!(
@@ -240,8 +235,8 @@ fn a_changed_setting_is_named_and_repetitions_can_be_raised() {
 #[test]
 fn progress_names_the_run_in_progress_and_the_whole_experiment() {
     let dir = tempfile::tempdir().unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_servogp"))
-        .args([
+    let out = run_in(
+        &[
             "experiment",
             "--configs",
             "NA02,F01",
@@ -257,10 +252,9 @@ fn progress_names_the_run_in_progress_and_the_whole_experiment() {
             "1",
             "--progress-every",
             "0",
-        ])
-        .current_dir(dir.path())
-        .output()
-        .expect("servogp runs");
+        ],
+        dir.path(),
+    );
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
     assert!(
