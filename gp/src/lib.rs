@@ -12,6 +12,7 @@
 
 pub mod engine;
 pub mod eval;
+pub mod figures;
 pub mod export;
 pub mod json_float;
 pub mod median;
