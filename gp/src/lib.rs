@@ -10,10 +10,11 @@
 //! `null`) and [`median`]. The `servogp` binary is a thin command line over
 //! this library.
 
+pub mod analysis;
 pub mod engine;
 pub mod eval;
-pub mod figures;
 pub mod export;
+pub mod figures;
 pub mod json_float;
 pub mod median;
 pub mod runs;

@@ -7,19 +7,24 @@
 mod bench;
 mod bench_controllers;
 mod config;
+mod controller_args;
 mod diff;
 mod eval;
 mod evolve;
 mod experiment;
+mod explain;
 mod export;
 mod interrupt;
 mod load;
 mod pid;
 mod progress;
 mod report;
+mod sensitivity;
 mod servo_args;
 mod simplify;
 mod threads;
+mod track;
+mod tree;
 
 use std::process::ExitCode;
 
@@ -45,6 +50,14 @@ enum Command {
     Eval(eval::EvalArgs),
     /// Simulate the PID baseline for one settling time or sweep the settling time.
     Pid(pid::PidArgs),
+    /// Figures of a controller's tracking and control, beside the PID's, optionally switched with it.
+    Track(track::TrackArgs),
+    /// Figures of J as each servo parameter is scaled, for a controller and the PID.
+    Sensitivity(sensitivity::SensitivityArgs),
+    /// Figures of a controller's parse tree and its simplified form (SVG, PNG, DOT).
+    Tree(tree::TreeArgs),
+    /// What a controller does in PID terms: a least-squares fit of its control signal.
+    Explain(explain::ExplainArgs),
     /// Simplify a controller into its linear part and nonlinear remainder.
     Simplify(simplify::SimplifyArgs),
     /// Write a controller as a standalone Rust module.
@@ -66,6 +79,10 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Experiment(a) => experiment::run(a),
         Command::Eval(a) => eval::run(a),
         Command::Pid(a) => pid::run(a),
+        Command::Track(a) => track::run(a),
+        Command::Sensitivity(a) => sensitivity::run(a),
+        Command::Tree(a) => tree::run(a),
+        Command::Explain(a) => explain::run(a),
         Command::Simplify(a) => simplify::run(a),
         Command::Export(a) => export::run(a),
         Command::Diff(a) => diff::run(a),

@@ -211,3 +211,51 @@ fn duration(seconds: f64) -> String {
         (h, min, _) => format!("{h}h{min:02}m"),
     }
 }
+
+/// A bar over a known number of steps (simulations of an analysis), on a
+/// terminal only, shown once the work has taken [`STEPS_BAR_AFTER`]: a
+/// command that ends sooner prints nothing. Shared by worker threads.
+pub struct StepProgress {
+    bar: Option<ProgressBar>,
+}
+
+/// How long an analysis runs before its bar appears.
+pub const STEPS_BAR_AFTER: Duration = Duration::from_secs(1);
+
+impl StepProgress {
+    /// A bar for `total` steps of `what` (e.g. "simulations").
+    pub fn new(what: &str, total: usize) -> StepProgress {
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let bar = ProgressBar::with_draw_target(
+                Some(total as u64),
+                indicatif::ProgressDrawTarget::hidden(),
+            );
+            bar.set_style(
+                ProgressStyle::with_template(&format!(
+                    "{{elapsed_precise}} [{{bar:30}}] {{pos}}/{{len}} {what} ETA {{eta}}"
+                ))
+                .expect("valid template")
+                .progress_chars("=> "),
+            );
+            bar
+        });
+        StepProgress { bar }
+    }
+
+    /// One step done.
+    pub fn step(&self) {
+        if let Some(bar) = &self.bar {
+            bar.inc(1);
+            if bar.is_hidden() && bar.elapsed() >= STEPS_BAR_AFTER {
+                bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+            }
+        }
+    }
+
+    /// Removes the bar.
+    pub fn finish(&self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+    }
+}

@@ -202,9 +202,8 @@ impl Figure for Chart {
 
 /// The x and y ranges a panel shows.
 fn panel_ranges(panel: &Panel) -> (Range<f64>, Range<f64>) {
-    let shown = |axis: &Axis, value: f64| {
-        value.is_finite() && (axis.scale == Scale::Linear || value > 0.0)
-    };
+    let shown =
+        |axis: &Axis, value: f64| value.is_finite() && (axis.scale == Scale::Linear || value > 0.0);
     let xs = panel
         .series
         .iter()

@@ -29,8 +29,13 @@ impl Table {
     /// # Panics
     /// If the row's length is not the number of columns (a programming error).
     pub fn push(&mut self, row: Vec<Cell>) {
-        assert_eq!(row.len(), self.header.len(), "a row has one cell per column");
-        self.rows.push(row.into_iter().map(|c| c.to_string()).collect());
+        assert_eq!(
+            row.len(),
+            self.header.len(),
+            "a row has one cell per column"
+        );
+        self.rows
+            .push(row.into_iter().map(|c| c.to_string()).collect());
     }
 
     /// The CSV text, header first.

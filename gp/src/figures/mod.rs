@@ -68,7 +68,8 @@ pub fn render_svg<F: Figure + ?Sized>(figure: &F) -> Result<String, FigureError>
     {
         let backend = SVGBackend::with_string(&mut svg, figure.size());
         let area = backend.into_drawing_area();
-        area.fill(&WHITE).map_err(|e| FigureError::draw("background", e))?;
+        area.fill(&WHITE)
+            .map_err(|e| FigureError::draw("background", e))?;
         figure.draw(&area)?;
         area.present().map_err(|e| FigureError::draw("SVG", e))?;
     }
@@ -83,7 +84,8 @@ pub fn render_png<F: Figure + ?Sized>(figure: &F) -> Result<Vec<u8>, FigureError
     {
         let backend = BitMapBackend::with_buffer(&mut rgb, (width, height));
         let area = backend.into_drawing_area();
-        area.fill(&WHITE).map_err(|e| FigureError::draw("background", e))?;
+        area.fill(&WHITE)
+            .map_err(|e| FigureError::draw("background", e))?;
         figure.draw(&area)?;
         area.present().map_err(|e| FigureError::draw("PNG", e))?;
     }

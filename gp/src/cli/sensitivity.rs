@@ -1,0 +1,20 @@
+//! `servogp sensitivity` (being written).
+
+use std::process::ExitCode;
+
+use clap::Args;
+
+use super::controller_args::{ControllerArgs, OutputArgs};
+
+#[derive(Debug, Args)]
+pub struct SensitivityArgs {
+    #[command(flatten)]
+    controller: ControllerArgs,
+    #[command(flatten)]
+    output: OutputArgs,
+}
+
+pub fn run(a: SensitivityArgs) -> anyhow::Result<ExitCode> {
+    let _ = (&a.controller, &a.output);
+    anyhow::bail!("servogp sensitivity is being written")
+}
