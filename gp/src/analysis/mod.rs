@@ -10,3 +10,4 @@
 pub mod explain;
 pub mod sensitivity;
 pub mod switched;
+pub mod track;

@@ -1,1 +1,383 @@
-//! (being written)
+//! How J moves when one servo parameter is scaled (the paper's Figure 11),
+//! for an evolved controller and for the PID.
+//!
+//! Each of K, I, F_s, F_c, F_v, v_s and the learning trajectory's slope is
+//! multiplied by factors on a log grid while everything else stays nominal.
+//! Both controllers stay as they are: the PID keeps the gains of the nominal
+//! plant, as a tuned controller would when the plant it was tuned for
+//! drifts. A factor that makes the settings invalid (F_c above F_s, F_s
+//! beyond the force the control can apply, …) is recorded with the reason
+//! and not simulated. Points are simulated in parallel and collected in
+//! grid order, so the result does not depend on the number of threads.
+//!
+//! The rounding check scales each parameter by 1 ± 1e-12: a controller
+//! whose J or zero crossings move under a last-bit change sits on the
+//! zero-crossing cliff, and another libm or CPU could score it differently.
+
+use rayon::prelude::*;
+
+use codegen::Tree;
+
+use crate::eval::Backend;
+use crate::eval::evaluator::simulate_with;
+use crate::sim::closed_loop::simulate;
+use crate::sim::fitness::Outcome;
+use crate::sim::params::{ServoParams, TrajectoryKind};
+use crate::sim::pid::{Pid, PidGains};
+use crate::sim::scenario::Scenario;
+
+/// A servo parameter the analysis scales.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+pub enum Parameter {
+    Gain,
+    Inertia,
+    StaticFriction,
+    CoulombFriction,
+    ViscousFriction,
+    StribeckVelocity,
+    Slope,
+}
+
+impl Parameter {
+    /// Every parameter, in the paper's order.
+    pub const ALL: [Parameter; 7] = [
+        Parameter::Gain,
+        Parameter::Inertia,
+        Parameter::StaticFriction,
+        Parameter::CoulombFriction,
+        Parameter::ViscousFriction,
+        Parameter::StribeckVelocity,
+        Parameter::Slope,
+    ];
+
+    /// The symbol of the model (K, I, F_s, F_c, F_v, v_s, slope).
+    pub fn symbol(self) -> &'static str {
+        match self {
+            Parameter::Gain => "K",
+            Parameter::Inertia => "I",
+            Parameter::StaticFriction => "F_s",
+            Parameter::CoulombFriction => "F_c",
+            Parameter::ViscousFriction => "F_v",
+            Parameter::StribeckVelocity => "v_s",
+            Parameter::Slope => "slope",
+        }
+    }
+
+    /// The setting it scales.
+    pub fn key(self) -> &'static str {
+        match self {
+            Parameter::Gain => "servo.plant.gain",
+            Parameter::Inertia => "servo.plant.inertia",
+            Parameter::StaticFriction => "servo.plant.static_friction",
+            Parameter::CoulombFriction => "servo.plant.coulomb_friction",
+            Parameter::ViscousFriction => "servo.plant.viscous_friction",
+            Parameter::StribeckVelocity => "servo.plant.stribeck_velocity",
+            Parameter::Slope => "servo.trajectory.slope",
+        }
+    }
+
+    fn value_mut(self, params: &mut ServoParams) -> &mut f64 {
+        let p = &mut params.plant;
+        match self {
+            Parameter::Gain => &mut p.gain,
+            Parameter::Inertia => &mut p.inertia,
+            Parameter::StaticFriction => &mut p.static_friction,
+            Parameter::CoulombFriction => &mut p.coulomb_friction,
+            Parameter::ViscousFriction => &mut p.viscous_friction,
+            Parameter::StribeckVelocity => &mut p.stribeck_velocity,
+            Parameter::Slope => &mut params.trajectory.slope,
+        }
+    }
+
+    /// `params` with this parameter multiplied by `factor`.
+    pub fn scaled(self, params: &ServoParams, factor: f64) -> ServoParams {
+        let mut out = params.clone();
+        *self.value_mut(&mut out) *= factor;
+        out
+    }
+
+    /// The parameters that change the simulation of `params` (the slope
+    /// belongs to the learning trajectory only).
+    pub fn applicable(params: &ServoParams) -> Vec<Parameter> {
+        Parameter::ALL
+            .into_iter()
+            .filter(|p| {
+                *p != Parameter::Slope || params.trajectory.kind == TrajectoryKind::Learning
+            })
+            .collect()
+    }
+}
+
+/// Why a grid was refused.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum GridError {
+    #[error("--range: need 0 < FROM < TO, both finite, got {from}:{to}")]
+    Range { from: f64, to: f64 },
+    #[error("--points: need 2 to 10001 points, got {0}")]
+    Points(usize),
+}
+
+/// `points` factors from `from` to `to`, evenly spaced in log scale; when
+/// 1 lies inside, the point nearest it is exactly 1 (so the nominal servo is on
+/// the grid bit for bit), unless another point is closer than a tenth of a step.
+pub fn log_grid(from: f64, to: f64, points: usize) -> Result<Vec<f64>, GridError> {
+    if !(from.is_finite() && to.is_finite() && from > 0.0 && from < to) {
+        return Err(GridError::Range { from, to });
+    }
+    if !(2..=10_001).contains(&points) {
+        return Err(GridError::Points(points));
+    }
+    let (a, b) = (from.log10(), to.log10());
+    let step = (b - a) / (points - 1) as f64;
+    let mut grid: Vec<f64> = (0..points)
+        .map(|i| match i {
+            0 => from,
+            i if i == points - 1 => to,
+            i => 10f64.powf(a + i as f64 * step),
+        })
+        .collect();
+    if from < 1.0 && 1.0 < to {
+        let nearest = (-a / step).round() as usize;
+        if nearest > 0 && nearest < points - 1 {
+            grid[nearest] = 1.0;
+        }
+    }
+    Ok(grid)
+}
+
+/// The outcome of one simulation, or why the settings could not be simulated.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[serde(untagged)]
+pub enum Simulated {
+    Ran(Outcome),
+    Refused { setting_error: String },
+}
+
+impl Simulated {
+    /// J, or NaN when not simulated.
+    pub fn j(&self) -> f64 {
+        match self {
+            Simulated::Ran(o) => o.j,
+            Simulated::Refused { .. } => f64::NAN,
+        }
+    }
+
+    /// The outcome, when simulated.
+    pub fn outcome(&self) -> Option<&Outcome> {
+        match self {
+            Simulated::Ran(o) => Some(o),
+            Simulated::Refused { .. } => None,
+        }
+    }
+}
+
+/// One point of a sensitivity curve.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Point {
+    pub parameter: Parameter,
+    pub factor: f64,
+    /// The evolved controller.
+    pub controller: Simulated,
+    /// The PID, with the gains of the nominal plant.
+    pub pid: Simulated,
+}
+
+/// What the analysis simulates: the nominal servo and the two controllers.
+#[derive(Debug)]
+pub struct Subjects<'a> {
+    pub nominal: &'a ServoParams,
+    /// The evolved controller as simulated (its fitness form).
+    pub controller: &'a Tree,
+    pub backend: Backend,
+    /// The PID's gains, kept for every factor.
+    pub pid: PidGains,
+}
+
+impl Subjects<'_> {
+    /// Simulates both controllers with `parameter` scaled by `factor`.
+    pub fn point(&self, parameter: Parameter, factor: f64) -> Point {
+        let params = parameter.scaled(self.nominal, factor);
+        let (controller, pid) = match Scenario::new(&params) {
+            Ok(scn) => {
+                let mut pid = Pid::new(self.pid, params.clock.control_period);
+                (
+                    Simulated::Ran(simulate_with(&scn, self.controller, self.backend)),
+                    Simulated::Ran(simulate(&scn, &mut pid)),
+                )
+            }
+            Err(e) => {
+                let refused = Simulated::Refused {
+                    setting_error: e.to_string(),
+                };
+                (refused.clone(), refused)
+            }
+        };
+        Point {
+            parameter,
+            factor,
+            controller,
+            pid,
+        }
+    }
+
+    /// Every (parameter, factor) point, in that order, on all rayon threads;
+    /// `done()` is called after each point.
+    pub fn sweep(
+        &self,
+        parameters: &[Parameter],
+        grid: &[f64],
+        done: &(dyn Fn() + Sync),
+    ) -> Vec<Point> {
+        let jobs: Vec<(Parameter, f64)> = parameters
+            .iter()
+            .flat_map(|&p| grid.iter().map(move |&f| (p, f)))
+            .collect();
+        jobs.par_iter()
+            .map(|&(parameter, factor)| {
+                let point = self.point(parameter, factor);
+                done();
+                point
+            })
+            .collect()
+    }
+}
+
+/// The factor of the rounding check: one part in 10¹².
+pub const ROUNDING: f64 = 1e-12;
+
+/// The largest relative change of J a rounding-sized perturbation may
+/// cause before the controller counts as depending on the last bit.
+pub const ROUNDING_TOLERANCE: f64 = 1e-6;
+
+/// How one controller's J moves when each parameter is scaled by 1 ± [`ROUNDING`].
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct RoundingCheck {
+    pub parameter: Parameter,
+    /// J at 1 − 1e-12, nominal, 1 + 1e-12.
+    pub j: [f64; 3],
+    /// Zero crossings at the same three factors.
+    pub zero_crossings: [u32; 3],
+    /// Largest |J(1 ± 1e-12) − J(1)| / |J(1)| (∞ when J(1) = 0 and J moved).
+    pub relative_change: f64,
+    /// Whether the zero-crossing penalty applies at one factor and not another.
+    pub penalty_flips: bool,
+}
+
+impl RoundingCheck {
+    /// Whether this parameter's last bit moves J beyond the tolerance, the
+    /// zero crossings, or the penalty.
+    pub fn fragile(&self) -> bool {
+        self.relative_change > ROUNDING_TOLERANCE
+            || self.penalty_flips
+            || self
+                .zero_crossings
+                .iter()
+                .any(|&z| z != self.zero_crossings[1])
+    }
+
+    fn of(parameter: Parameter, outcomes: [&Simulated; 3]) -> RoundingCheck {
+        let j = outcomes.map(Simulated::j);
+        let zero_crossings = outcomes.map(|s| s.outcome().map_or(u32::MAX, |o| o.zero_crossings));
+        let penalized = outcomes.map(|s| s.outcome().is_some_and(|o| o.penalized));
+        let nominal = j[1];
+        let relative_change = [j[0], j[2]]
+            .into_iter()
+            .map(|x| {
+                if x == nominal {
+                    0.0
+                } else if nominal == 0.0 || !nominal.is_finite() || !x.is_finite() {
+                    f64::INFINITY
+                } else {
+                    ((x - nominal) / nominal).abs()
+                }
+            })
+            .fold(0.0, f64::max);
+        RoundingCheck {
+            parameter,
+            j,
+            zero_crossings,
+            relative_change,
+            penalty_flips: penalized.iter().any(|&p| p != penalized[1]),
+        }
+    }
+}
+
+/// The rounding check of both controllers, per parameter.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Rounding {
+    pub controller: Vec<RoundingCheck>,
+    pub pid: Vec<RoundingCheck>,
+}
+
+impl Rounding {
+    /// Runs the check for `parameters` (in parallel; `done()` after each simulation pair).
+    pub fn check(
+        subjects: &Subjects<'_>,
+        parameters: &[Parameter],
+        done: &(dyn Fn() + Sync),
+    ) -> Rounding {
+        let factors = [1.0 - ROUNDING, 1.0, 1.0 + ROUNDING];
+        let points = subjects.sweep(parameters, &factors, done);
+        let mut controller = Vec::new();
+        let mut pid = Vec::new();
+        for (parameter, three) in parameters.iter().zip(points.chunks(3)) {
+            controller.push(RoundingCheck::of(
+                *parameter,
+                [
+                    &three[0].controller,
+                    &three[1].controller,
+                    &three[2].controller,
+                ],
+            ));
+            pid.push(RoundingCheck::of(
+                *parameter,
+                [&three[0].pid, &three[1].pid, &three[2].pid],
+            ));
+        }
+        Rounding { controller, pid }
+    }
+
+    /// The controller's parameters whose last bit matters.
+    pub fn fragile_parameters(&self) -> Vec<Parameter> {
+        self.controller
+            .iter()
+            .filter(|c| c.fragile())
+            .map(|c| c.parameter)
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_grid_holds_exactly_one_and_its_ends() {
+        let g = log_grid(0.1, 10.0, 41).unwrap();
+        assert_eq!(g.len(), 41);
+        assert_eq!((g[0], g[20], g[40]), (0.1, 1.0, 10.0));
+        assert!(g.windows(2).all(|w| w[0] < w[1]));
+        let z = log_grid(0.5, 2.0, 41).unwrap();
+        assert_eq!(z[20], 1.0);
+        assert!(log_grid(2.0, 5.0, 3).unwrap().iter().all(|&f| f != 1.0));
+        assert_eq!(
+            log_grid(1.0, 0.5, 5),
+            Err(GridError::Range { from: 1.0, to: 0.5 })
+        );
+        assert_eq!(log_grid(0.1, 10.0, 1), Err(GridError::Points(1)));
+    }
+
+    #[test]
+    fn scaling_changes_one_setting_only() {
+        let nominal = ServoParams::default();
+        let scaled = Parameter::CoulombFriction.scaled(&nominal, 0.5);
+        assert_eq!(
+            scaled.plant.coulomb_friction,
+            nominal.plant.coulomb_friction * 0.5
+        );
+        let mut back = scaled.clone();
+        back.plant.coulomb_friction = nominal.plant.coulomb_friction;
+        assert_eq!(back, nominal);
+        assert_eq!(Parameter::Gain.scaled(&nominal, 1.0), nominal);
+    }
+}

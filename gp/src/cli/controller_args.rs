@@ -1,6 +1,6 @@
 //! The options of the commands that look at one controller (`track`,
 //! `sensitivity`, `tree`, `explain`): where the controller comes from, the
-//! servo it runs on, and the folder its figures go to.
+//! servo it runs on, the PID it is set beside, and the folder its figures go to.
 
 use std::path::{Path, PathBuf};
 
@@ -12,6 +12,9 @@ use gp::runs::config::{RunConfig, overrides_from_preset};
 use gp::runs::run::RunRecord;
 use gp::sim::Scenario;
 
+use gp::sim::pid::{DEFAULT_SWEEP, best, settling_time_grid, sweep_observed};
+
+use super::progress::StepProgress;
 use super::servo_args::{ServoArgs, flag_overrides};
 
 /// Where the controller comes from: exactly one of the three.
@@ -127,4 +130,46 @@ impl OutputArgs {
             .with_context(|| format!("--out: cannot create {}", self.out.display()))?;
         Ok(&self.out)
     }
+}
+
+/// The PID's settling time: given, or the sweep's best on the tuning scenario.
+pub struct PidChoice {
+    pub ts: f64,
+    /// Whether it came from the sweep (else from the command line).
+    pub swept: bool,
+}
+
+/// `--pid-ts` checked, or the best of the default sweep on the servo of
+/// `servo` and `chosen` (the configuration's own trajectory: the PID is
+/// tuned where the controller was evolved).
+pub fn pid_choice(
+    given: Option<f64>,
+    servo: &ServoArgs,
+    chosen: &Chosen,
+) -> anyhow::Result<PidChoice> {
+    if let Some(ts) = given {
+        anyhow::ensure!(
+            ts > 0.0 && ts.is_finite(),
+            "--pid-ts must be a positive number of seconds, got {ts}"
+        );
+        return Ok(PidChoice { ts, swept: false });
+    }
+    let tuning_args = ServoArgs {
+        config: servo.config.clone(),
+        config_file: servo.config_file.clone(),
+        overrides: servo.overrides.clone(),
+        sensor: servo.sensor,
+        trajectory: None,
+    };
+    let tuning = tuning_args.scenario_for(chosen)?;
+    let (from, to, step) = DEFAULT_SWEEP;
+    let grid = settling_time_grid(from, to, step);
+    let progress = StepProgress::new("PID sweep simulations", grid.len());
+    let points = sweep_observed(&tuning, &grid, &|| progress.step());
+    progress.finish();
+    let best = best(&points).expect("the default grid is not empty");
+    Ok(PidChoice {
+        ts: best.ts,
+        swept: true,
+    })
 }

@@ -6,29 +6,37 @@ use std::process::ExitCode;
 use clap::Args;
 use serde_json::json;
 
+use gp::figures;
 use gp::json_float::number_or_null;
 use gp::sim::pid::{
-    PAPER_J as PAPER_PID_J, PAPER_TS as PAPER_PID_TS, Pid, PidGains, best, settling_time_grid,
-    sweep,
+    PAPER_J as PAPER_PID_J, PAPER_TS as PAPER_PID_TS, Pid, PidGains, SweepPoint, best,
+    settling_time_grid, sweep_observed,
 };
-use gp::sim::{simulate, simulate_traced};
+use gp::sim::{Scenario, simulate, simulate_traced};
 
+use super::progress::StepProgress;
 use super::report::{print_json, print_outcome, print_windows, windows_json, write_trace};
 use super::servo_args::ServoArgs;
 
 #[derive(Debug, Args)]
 pub struct PidArgs {
-    /// Settling time t_s in seconds (gains from eq. 5).
+    /// Settling time t_s in seconds (gains from eq. 5; default 0.57). With
+    /// `--sweep --plot`, the settling times whose responses are drawn, e.g.
+    /// 0.57,2.0 (default: 0.57 and the sweep's minimum).
     #[arg(
         long,
-        default_value_t = 0.57,
-        conflicts_with = "sweep",
+        value_name = "SECONDS[,...]",
+        value_delimiter = ',',
         allow_negative_numbers = true
     )]
-    ts: f64,
+    ts: Option<Vec<f64>>,
     /// Sweep t_s over a grid and report J(t_s) and its minimum.
     #[arg(long)]
     sweep: bool,
+    /// With --sweep: write the figures of J(t_s) and of the responses at the
+    /// --ts settling times (SVG, PNG) and their data (CSV) into DIR.
+    #[arg(long, value_name = "DIR", requires = "sweep")]
+    plot: Option<PathBuf>,
     /// Sweep start, s.
     #[arg(long, default_value_t = gp::sim::pid::DEFAULT_SWEEP.0, requires = "sweep")]
     from: f64,
@@ -52,7 +60,17 @@ pub struct PidArgs {
 pub fn run(a: PidArgs) -> anyhow::Result<ExitCode> {
     let scenario = a.servo.scenario()?;
     let plant = &scenario.params().plant;
+    for &ts in a.ts.iter().flatten() {
+        anyhow::ensure!(
+            ts > 0.0 && ts.is_finite(),
+            "--ts must be a positive number of seconds, got {ts}"
+        );
+    }
     if a.sweep {
+        anyhow::ensure!(
+            a.ts.is_none() || a.plot.is_some(),
+            "--ts with --sweep chooses the responses drawn by --plot DIR; give --plot, or drop --ts"
+        );
         anyhow::ensure!(
             a.from > 0.0
                 && a.to >= a.from
@@ -70,8 +88,14 @@ pub fn run(a: PidArgs) -> anyhow::Result<ExitCode> {
             "--step: the sweep would have {} points",
             grid.len()
         );
-        let points = sweep(&scenario, &grid);
+        let progress = StepProgress::new("PID simulations", grid.len());
+        let points = sweep_observed(&scenario, &grid, &|| progress.step());
+        progress.finish();
         let best = best(&points).expect("the grid is not empty");
+        let plotted = match &a.plot {
+            Some(dir) => Some(plot(dir, &scenario, &points, best, a.ts.as_deref())?),
+            None => None,
+        };
         if a.json {
             let rows: Vec<_> = points
                 .iter()
@@ -81,6 +105,7 @@ pub fn run(a: PidArgs) -> anyhow::Result<ExitCode> {
                 "points": rows,
                 "best": {"ts": best.ts, "j": number_or_null(best.outcome.j), "zero_crossings": best.outcome.zero_crossings, "penalized": best.outcome.penalized},
                 "paper_best": {"ts": PAPER_PID_TS, "j": PAPER_PID_J},
+                "plot": plotted,
             }));
         } else {
             println!("{:>6}  {:>13}  {:>5}", "t_s", "J", "Z");
@@ -100,14 +125,19 @@ pub fn run(a: PidArgs) -> anyhow::Result<ExitCode> {
                 best.outcome.j, best.ts
             );
             println!("paper (reference only): J = {PAPER_PID_J:e} at t_s = {PAPER_PID_TS} s");
+            if let Some(files) = &plotted {
+                for path in files.as_object().into_iter().flat_map(|o| o.values()) {
+                    println!("wrote          {}", path.as_str().unwrap_or_default());
+                }
+            }
         }
     } else {
-        anyhow::ensure!(
-            a.ts > 0.0 && a.ts.is_finite(),
-            "--ts must be a positive number of seconds, got {}",
-            a.ts
-        );
-        let gains = PidGains::from_settling_time(a.ts, plant);
+        let ts = match a.ts.as_deref() {
+            None => PAPER_PID_TS,
+            Some(&[ts]) => ts,
+            Some(_) => anyhow::bail!("--ts: one settling time without --sweep --plot"),
+        };
+        let gains = PidGains::from_settling_time(ts, plant);
         let mut pid = Pid::new(gains, scenario.params().clock.control_period);
         let outcome = match &a.trace {
             Some(path) => {
@@ -119,7 +149,7 @@ pub fn run(a: PidArgs) -> anyhow::Result<ExitCode> {
         };
         if a.json {
             print_json(&json!({
-                "ts": a.ts,
+                "ts": ts,
                 "j": number_or_null(outcome.j),
                 "mse": number_or_null(outcome.mse),
                 "zero_crossings": outcome.zero_crossings,
@@ -128,7 +158,7 @@ pub fn run(a: PidArgs) -> anyhow::Result<ExitCode> {
                 "windows": windows_json(&scenario),
             }));
         } else {
-            println!("t_s            {} s", a.ts);
+            println!("t_s            {ts} s");
             println!(
                 "gains          kp = {:.6}, ki = {:.6}, kd = {:.6}",
                 gains.kp, gains.ki, gains.kd
@@ -141,4 +171,57 @@ pub fn run(a: PidArgs) -> anyhow::Result<ExitCode> {
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Writes the sweep and response figures and their CSVs into `dir`; returns the paths as JSON.
+fn plot(
+    dir: &std::path::Path,
+    scenario: &Scenario,
+    points: &[SweepPoint],
+    best: &SweepPoint,
+    ts: Option<&[f64]>,
+) -> anyhow::Result<serde_json::Value> {
+    use anyhow::Context;
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("--plot: cannot create {}", dir.display()))?;
+    let servo = format!(
+        "{} trajectory, {} sensor",
+        scenario.params().trajectory.kind.name(),
+        scenario.params().sensor.kind.name()
+    );
+    let sweep_files = figures::save(
+        &figures::pid::sweep_chart(&format!("PID settling-time sweep ({servo})"), points, best),
+        dir,
+        "pid-sweep",
+    )?;
+    let sweep_csv = dir.join("pid-sweep.csv");
+    figures::pid::sweep_table(points).write(&sweep_csv)?;
+
+    let mut chosen: Vec<f64> = match ts {
+        Some(list) => list.to_vec(),
+        None => vec![PAPER_PID_TS, best.ts],
+    };
+    chosen.dedup();
+    let period = scenario.params().clock.control_period;
+    let runs: Vec<(f64, Vec<gp::sim::TraceRow>)> = chosen
+        .iter()
+        .map(|&ts| {
+            let gains = PidGains::from_settling_time(ts, &scenario.params().plant);
+            (
+                ts,
+                simulate_traced(scenario, &mut Pid::new(gains, period)).1,
+            )
+        })
+        .collect();
+    let response_files = figures::save(
+        &figures::pid::response_chart(&format!("PID responses ({servo})"), &runs),
+        dir,
+        "pid-response",
+    )?;
+    let response_csv = dir.join("pid-response.csv");
+    figures::pid::response_table(&runs).write(&response_csv)?;
+    Ok(json!({
+        "sweep_svg": sweep_files.svg, "sweep_png": sweep_files.png, "sweep_csv": sweep_csv,
+        "response_svg": response_files.svg, "response_png": response_files.png, "response_csv": response_csv,
+    }))
 }

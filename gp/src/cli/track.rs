@@ -1,20 +1,129 @@
-//! `servogp track` (being written).
+//! `servogp track`: how a controller tracks a trajectory, beside the PID
+//! and optionally switched with it, as a figure (SVG, PNG) and its CSV.
 
 use std::process::ExitCode;
 
 use clap::Args;
+use serde_json::json;
 
-use super::controller_args::{ControllerArgs, OutputArgs};
+use gp::analysis::switched::Intervals;
+use gp::analysis::track::{Tracked, track};
+use gp::eval::fitness_tree;
+use gp::figures;
+use gp::json_float::number_or_null;
+use gp::sim::Scenario;
+use gp::sim::pid::PidGains;
+
+use super::controller_args::{Chosen, ControllerArgs, OutputArgs, PidChoice, pid_choice};
+use super::report::{print_json, windows_json};
+use super::servo_args::ServoArgs;
 
 #[derive(Debug, Args)]
 pub struct TrackArgs {
     #[command(flatten)]
     controller: ControllerArgs,
     #[command(flatten)]
+    servo: ServoArgs,
+    /// The PID's settling time in seconds (default: the best of the PID sweep
+    /// on the same servo and sensor, on the configuration's own trajectory).
+    #[arg(long, value_name = "SECONDS")]
+    pid_ts: Option<f64>,
+    /// Let the PID drive in these intervals [FROM, TO) s, the controller elsewhere,
+    /// e.g. 0:3,11:14 (both are stepped every cycle; each sees the applied control as C).
+    #[arg(long, value_name = "FROM:TO,...", allow_hyphen_values = true)]
+    switch_pid: Option<String>,
+    #[command(flatten)]
     output: OutputArgs,
 }
 
 pub fn run(a: TrackArgs) -> anyhow::Result<ExitCode> {
-    let _ = (&a.controller, &a.output);
-    anyhow::bail!("servogp track is being written")
+    let chosen = a.controller.load()?;
+    let scenario = a.servo.scenario_for(&chosen)?;
+    let switch = match &a.switch_pid {
+        Some(text) => {
+            Some(Intervals::parse(text).map_err(|e| anyhow::anyhow!("--switch-pid: {e}"))?)
+        }
+        None => None,
+    };
+    let out = a.output.create()?;
+    let pid = pid_choice(a.pid_ts, &a.servo, &chosen)?;
+    let gains = PidGains::from_settling_time(pid.ts, &scenario.params().plant);
+    let runs = track(
+        &scenario,
+        &fitness_tree(&chosen.tree),
+        gains,
+        switch.as_ref(),
+    );
+
+    let title = format!(
+        "{} on the {} trajectory, {} sensor; PID t_s = {} s",
+        chosen.label,
+        scenario.params().trajectory.kind.name(),
+        scenario.params().sensor.kind.name(),
+        pid.ts
+    );
+    let files = figures::save(
+        &figures::track::chart(&title, &scenario, &runs, switch.as_ref()),
+        out,
+        "track",
+    )?;
+    let csv = out.join("track.csv");
+    figures::track::table(&runs, switch.as_ref()).write(&csv)?;
+
+    if a.output.json {
+        print_json(&json!({
+            "controller": chosen.label,
+            "trajectory": scenario.params().trajectory.kind.name(),
+            "sensor": scenario.params().sensor.kind.name(),
+            "windows": windows_json(&scenario),
+            "pid": {"ts": pid.ts, "from_sweep": pid.swept, "kp": gains.kp, "ki": gains.ki, "kd": gains.kd},
+            "switch_pid": switch.as_ref().map(|s| s.as_slice().to_vec()),
+            "runs": runs.iter().map(run_json).collect::<Vec<_>>(),
+            "files": {"svg": files.svg, "png": files.png, "csv": csv},
+        }));
+    } else {
+        print_report(&chosen, &scenario, &pid, &runs);
+        println!("figure         {} and .png", files.svg.display());
+        println!("data           {}", csv.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn run_json(r: &Tracked) -> serde_json::Value {
+    json!({
+        "driver": r.driver.name(),
+        "j": number_or_null(r.outcome.j),
+        "mse": number_or_null(r.outcome.mse),
+        "zero_crossings": r.outcome.zero_crossings,
+        "penalized": r.outcome.penalized,
+        "valid": r.outcome.valid,
+    })
+}
+
+fn print_report(chosen: &Chosen, scenario: &Scenario, pid: &PidChoice, runs: &[Tracked]) {
+    println!("controller     {}", chosen.label);
+    super::report::print_windows(scenario);
+    println!(
+        "PID            t_s = {} s ({})",
+        pid.ts,
+        if pid.swept {
+            "the sweep's best on this servo and sensor"
+        } else {
+            "--pid-ts"
+        }
+    );
+    println!("{:<8} {:>13} {:>6}", "", "J", "Z");
+    for r in runs {
+        let mark = match (r.outcome.valid, r.outcome.penalized) {
+            (false, _) => "  invalid: non-finite control",
+            (true, true) => "  penalized",
+            _ => "",
+        };
+        println!(
+            "{:<8} {:>13.6e} {:>6}{mark}",
+            r.driver.label(),
+            r.outcome.j,
+            r.outcome.zero_crossings
+        );
+    }
 }

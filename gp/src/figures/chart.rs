@@ -177,8 +177,10 @@ impl Figure for Chart {
             .map_err(|e| FigureError::draw("title", e))?;
         let columns = self.columns.clamp(1, self.panels.len().max(1));
         let cells = body.split_evenly((self.rows(), columns));
+        // One legend width for all panels, so that their plots line up.
+        let legend_width = self.panels.iter().map(legend_width).max().unwrap_or(0);
         for (panel, cell) in self.panels.iter().zip(&cells) {
-            draw_panel(panel, cell)?;
+            draw_panel(panel, cell, legend_width)?;
         }
         Ok(())
     }
@@ -253,42 +255,86 @@ fn fit_range(axis: &Axis, values: impl Iterator<Item = f64>) -> Range<f64> {
     }
 }
 
+/// The pixels kept right of a panel's plot for its legend.
+fn legend_width(panel: &Panel) -> u32 {
+    legend_entries(panel)
+        .iter()
+        .map(|(label, _)| 36 + (6.6 * label.chars().count() as f64) as u32)
+        .max()
+        .map_or(0, |w| w + 8)
+}
+
 fn draw_panel<DB: DrawingBackend>(
     panel: &Panel,
     area: &DrawingArea<DB, Shift>,
+    legend_width: u32,
 ) -> Result<(), FigureError> {
     let (x, y) = panel_ranges(panel);
+    let log = |r: &Range<f64>| {
+        let (bold, light) = log_ticks(r);
+        r.clone()
+            .log_scale()
+            .with_key_points(bold)
+            .with_light_points(light)
+    };
     match (panel.x.scale, panel.y.scale) {
-        (Scale::Linear, Scale::Linear) => draw_in(panel, area, x.clone(), y.clone(), x, y),
-        (Scale::Linear, Scale::Log) => draw_in(panel, area, x.clone(), y.clone().log_scale(), x, y),
-        (Scale::Log, Scale::Linear) => draw_in(panel, area, x.clone().log_scale(), y.clone(), x, y),
-        (Scale::Log, Scale::Log) => draw_in(
-            panel,
-            area,
-            x.clone().log_scale(),
-            y.clone().log_scale(),
-            x,
-            y,
-        ),
+        (Scale::Linear, Scale::Linear) => {
+            draw_in(panel, area, legend_width, x.clone(), y.clone(), x, y)
+        }
+        (Scale::Linear, Scale::Log) => draw_in(panel, area, legend_width, x.clone(), log(&y), x, y),
+        (Scale::Log, Scale::Linear) => draw_in(panel, area, legend_width, log(&x), y.clone(), x, y),
+        (Scale::Log, Scale::Log) => draw_in(panel, area, legend_width, log(&x), log(&y), x, y),
     }
 }
 
-/// A tick label: decades on a log axis as `1e-6` (other ticks unlabelled),
-/// plain numbers on a linear one.
+/// The labelled and the light ticks of a log axis over `range`: over a few
+/// decades 1, 2 and 5 times each power of ten (light: 1 to 9 times), over
+/// more every decade or every few (light: every decade), at most about 12 labels.
+fn log_ticks(range: &Range<f64>) -> (Vec<f64>, Vec<f64>) {
+    let (lo, hi) = (range.start.log10(), range.end.log10());
+    let (first, last) = (lo.floor() as i32, hi.ceil() as i32);
+    let inside = |v: &f64| *v >= range.start * (1.0 - 1e-12) && *v <= range.end * (1.0 + 1e-12);
+    let decade = |e: i32| 10f64.powi(e);
+    if hi - lo <= 2.5 {
+        let bold = (first..=last)
+            .flat_map(|e| [1.0, 2.0, 5.0].map(|m| m * decade(e)))
+            .filter(inside)
+            .collect();
+        let light = (first..=last)
+            .flat_map(|e| (1..10).map(move |m| f64::from(m) * decade(e)))
+            .filter(inside)
+            .collect();
+        return (bold, light);
+    }
+    let step = ((hi - lo) / 12.0).ceil().max(1.0) as i32;
+    let bold = (first..=last)
+        .filter(|e| e.rem_euclid(step) == 0)
+        .map(decade)
+        .filter(inside)
+        .collect();
+    let light = (first..=last).map(decade).filter(inside).collect();
+    (bold, light)
+}
+
+/// A tick label: on a log axis `m·10^e` as `0.5`, `2`, `20` near 1 and
+/// `2e-6` elsewhere; on a linear one the number, without trailing zeros.
 fn tick_label(scale: Scale, v: f64) -> String {
     match scale {
         Scale::Log => {
-            let exponent = v.log10().round();
-            if (v / 10f64.powf(exponent) - 1.0).abs() < 1e-9 {
-                match exponent as i32 {
-                    0 => "1".into(),
-                    1 => "10".into(),
-                    -1 => "0.1".into(),
-                    e => format!("1e{e}"),
-                }
-            } else {
-                String::new()
+            let exponent = v.log10().floor() as i32;
+            let mantissa = (v / 10f64.powi(exponent)).round();
+            match exponent {
+                -1..=1 => format!("{}", mantissa * 10f64.powi(exponent)),
+                e => format!("{mantissa}e{e}"),
             }
+        }
+        Scale::Linear if v == 0.0 || v.abs() < 1e-300 => "0".into(),
+        Scale::Linear if v.abs() < 1e-3 || v.abs() >= 1e5 => {
+            // Small or large ticks as `2.5e-8`: three significant digits, trailing zeros dropped.
+            let text = format!("{v:.2e}");
+            let (mantissa, exponent) = text.split_once('e').unwrap_or((&text, "0"));
+            let mantissa = mantissa.trim_end_matches('0').trim_end_matches('.');
+            format!("{mantissa}e{exponent}")
         }
         Scale::Linear => {
             let s = format!("{v:.6}");
@@ -298,17 +344,10 @@ fn tick_label(scale: Scale, v: f64) -> String {
     }
 }
 
-/// Number of labelled ticks a log axis asks for: one per decade (at most 12).
-fn tick_count(scale: Scale, range: &Range<f64>, linear: usize) -> usize {
-    match scale {
-        Scale::Log => ((range.end / range.start).log10().round() as usize).clamp(1, 12),
-        Scale::Linear => linear,
-    }
-}
-
 fn draw_in<DB, X, Y>(
     panel: &Panel,
     area: &DrawingArea<DB, Shift>,
+    legend_width: u32,
     x_coord: X,
     y_coord: Y,
     x: Range<f64>,
@@ -325,10 +364,12 @@ where
         let what = format!("{} ({what})", panel.title);
         move |e: DrawingAreaErrorKind<DB::ErrorType>| FigureError::draw(&what, e)
     };
+    let legend = legend_entries(panel);
     let mut chart = ChartBuilder::on(area)
         .caption(&panel.title, (SANS, 17))
-        .margin(10)
-        .margin_right(24)
+        .margin(12)
+        .margin_right(24 + legend_width)
+        .margin_top(6)
         .x_label_area_size(42)
         .y_label_area_size(78)
         .build_cartesian_2d(x_coord, y_coord)
@@ -340,8 +381,8 @@ where
         .y_desc(&panel.y.label)
         .label_style((SANS, 13))
         .axis_desc_style((SANS, 14))
-        .x_labels(tick_count(x_scale, &x, 10))
-        .y_labels(tick_count(y_scale, &y, 8))
+        .x_labels(10)
+        .y_labels(8)
         .x_label_formatter(&|v| tick_label(x_scale, *v))
         .y_label_formatter(&|v| tick_label(y_scale, *v))
         .light_line_style(RGBColor(0xF0, 0xF0, 0xF0))
@@ -349,24 +390,17 @@ where
         .draw()
         .map_err(err("mesh"))?;
 
-    let mut legend = false;
-    for (i, span) in panel.spans.iter().enumerate() {
+    for span in &panel.spans {
         let (from, to) = (span.from.max(x.start), span.to.min(x.end));
         if from >= to {
             continue;
         }
-        let band = chart
+        chart
             .draw_series(std::iter::once(Rectangle::new(
                 [(from, y.start), (to, y.end)],
                 SPAN_COLOR.mix(0.45).filled(),
             )))
             .map_err(err("spans"))?;
-        if i == 0 && !panel.span_label.is_empty() {
-            legend = true;
-            band.label(&panel.span_label).legend(|(px, py)| {
-                Rectangle::new([(px, py - 5), (px + 18, py + 5)], SPAN_COLOR.filled())
-            });
-        }
     }
 
     let width = area.dim_in_pixel().0 as usize;
@@ -377,32 +411,25 @@ where
             && (y_scale == Scale::Linear || *py > 0.0)
     };
     for s in &panel.series {
-        let style = ShapeStyle::from(s.color).stroke_width(2);
-        let mut first = true;
+        // One pixel: plotters joins thick bitmap lines with miters, which
+        // turn every sharp reversal of a bang-bang control into a long spike.
+        let style = ShapeStyle::from(s.color).stroke_width(1);
         for segment in segments(&s.points, visible) {
             let inside: Vec<(f64, f64)> = segment
                 .iter()
                 .copied()
                 .filter(|p| p.0 >= x.start && p.0 <= x.end)
                 .collect();
-            let drawn = envelope(&inside, 2 * width);
-            let annotation = if s.dashed {
+            let drawn = envelope(&inside, width);
+            if s.dashed {
                 chart
                     .draw_series(DashedLineSeries::new(drawn, 8, 5, style))
-                    .map_err(err(&s.label))?
+                    .map_err(err(&s.label))?;
             } else {
                 chart
                     .draw_series(LineSeries::new(drawn, style))
-                    .map_err(err(&s.label))?
-            };
-            if first && !s.label.is_empty() {
-                legend = true;
-                let color = s.color;
-                annotation.label(&s.label).legend(move |(px, py)| {
-                    PathElement::new([(px, py), (px + 18, py)], color.stroke_width(2))
-                });
+                    .map_err(err(&s.label))?;
             }
-            first = false;
         }
     }
 
@@ -418,23 +445,70 @@ where
                 4,
                 style,
             ))
-            .map_err(err("reference line"))?
-            .label(&r.label)
-            .legend(move |(px, py)| PathElement::new([(px, py), (px + 18, py)], style));
-        legend = true;
+            .map_err(err("reference line"))?;
     }
 
-    if legend {
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .label_font((SANS, 13))
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(0xA0, 0xA0, 0xA0))
-            .draw()
-            .map_err(err("legend"))?;
+    // The legend sits right of the plot, in the margin kept for it, so it never hides a curve.
+    let (cell_width, _) = area.dim_in_pixel();
+    let left = cell_width as i32 - legend_width as i32;
+    let draw = |e: DrawingAreaErrorKind<DB::ErrorType>| FigureError::draw("legend", e);
+    for (i, (label, mark)) in legend.iter().enumerate() {
+        let y = 40 + 20 * i as i32;
+        match *mark {
+            Mark::Line(color, dashed) => {
+                let style = ShapeStyle::from(color).stroke_width(2);
+                if dashed {
+                    for x in [left, left + 12] {
+                        area.draw(&PathElement::new([(x, y), (x + 7, y)], style))
+                            .map_err(draw)?;
+                    }
+                } else {
+                    area.draw(&PathElement::new([(left, y), (left + 20, y)], style))
+                        .map_err(draw)?;
+                }
+            }
+            Mark::Band => {
+                area.draw(&Rectangle::new(
+                    [(left, y - 6), (left + 20, y + 6)],
+                    SPAN_COLOR.filled(),
+                ))
+                .map_err(draw)?;
+            }
+        }
+        area.draw(&Text::new(
+            label.clone(),
+            (left + 28, y - 7),
+            (SANS, 13).into_font(),
+        ))
+        .map_err(draw)?;
     }
     Ok(())
+}
+
+/// How a legend entry is drawn.
+#[derive(Clone, Copy, Debug)]
+enum Mark {
+    /// A line sample in a colour, dashed or solid.
+    Line(RGBColor, bool),
+    /// A shaded band.
+    Band,
+}
+
+/// The legend of a panel: its labelled series, the shaded spans, the reference lines.
+fn legend_entries(panel: &Panel) -> Vec<(String, Mark)> {
+    let mut entries: Vec<(String, Mark)> = panel
+        .series
+        .iter()
+        .filter(|s| !s.label.is_empty())
+        .map(|s| (s.label.clone(), Mark::Line(s.color, s.dashed)))
+        .collect();
+    if !panel.spans.is_empty() && !panel.span_label.is_empty() {
+        entries.push((panel.span_label.clone(), Mark::Band));
+    }
+    for r in &panel.references {
+        entries.push((r.label.clone(), Mark::Line(REFERENCE_COLOR, true)));
+    }
+    entries
 }
 
 /// The runs of consecutive points that can be drawn.
@@ -498,12 +572,28 @@ mod tests {
     }
 
     #[test]
-    fn log_ticks_label_decades_only() {
+    fn log_ticks_are_decades_over_many_decades_and_1_2_5_over_few() {
+        let (bold, _) = log_ticks(&(1e-34..1e6));
+        assert!(bold.len() <= 13 && bold.len() >= 8, "{bold:?}");
+        assert!(bold.contains(&1.0));
+        let (bold, light) = log_ticks(&(0.5..2.0));
+        assert_eq!(bold, vec![0.5, 1.0, 2.0]);
+        assert_eq!(light.len(), 7);
+        let (bold, _) = log_ticks(&(0.1..10.0));
+        assert_eq!(bold.len(), 7);
+    }
+
+    #[test]
+    fn tick_labels_read_as_numbers() {
         assert_eq!(tick_label(Scale::Log, 1e-6), "1e-6");
         assert_eq!(tick_label(Scale::Log, 1.0), "1");
-        assert_eq!(tick_label(Scale::Log, 3e-6), "");
+        assert_eq!(tick_label(Scale::Log, 0.5), "0.5");
+        assert_eq!(tick_label(Scale::Log, 20.0), "20");
+        assert_eq!(tick_label(Scale::Log, 2e-6), "2e-6");
         assert_eq!(tick_label(Scale::Linear, 0.25), "0.25");
         assert_eq!(tick_label(Scale::Linear, -0.0), "0");
+        assert_eq!(tick_label(Scale::Linear, 2.0000000000000003e-8), "2e-8");
+        assert_eq!(tick_label(Scale::Linear, -1.5e-11), "-1.5e-11");
     }
 
     #[test]

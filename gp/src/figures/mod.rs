@@ -15,6 +15,9 @@
 pub mod chart;
 pub mod csv;
 mod fonts;
+pub mod pid;
+pub mod sensitivity;
+pub mod track;
 
 use std::path::{Path, PathBuf};
 

@@ -146,15 +146,22 @@ pub fn settling_time_grid(from: f64, to: f64, step: f64) -> Vec<f64> {
 
 /// Simulates the PID of every settling time in `ts` (in parallel); results in input order.
 pub fn sweep(scn: &Scenario, ts: &[f64]) -> Vec<SweepPoint> {
+    sweep_observed(scn, ts, &|| {})
+}
+
+/// [`sweep`], calling `done()` after each simulation (for a progress bar).
+pub fn sweep_observed(scn: &Scenario, ts: &[f64], done: &(dyn Fn() + Sync)) -> Vec<SweepPoint> {
     let plant = &scn.params().plant;
     let control_period = scn.params().clock.control_period;
     ts.par_iter()
         .map(|&ts| {
             let mut pid = Pid::new(PidGains::from_settling_time(ts, plant), control_period);
-            SweepPoint {
+            let point = SweepPoint {
                 ts,
                 outcome: simulate(scn, &mut pid),
-            }
+            };
+            done();
+            point
         })
         .collect()
 }
