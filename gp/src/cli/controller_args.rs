@@ -24,7 +24,8 @@ pub struct ControllerArgs {
     /// The controller as an s-expression, e.g. "(- (* 600 (- R P)) (* 40 V))".
     #[arg(long, value_name = "SEXP")]
     pub expr: Option<String>,
-    /// Read the controller's s-expression from FILE (for trees too long for a command line).
+    /// Read the controller from FILE: an s-expression, or an emitted `.rs` module
+    /// (for trees too long for a command line).
     #[arg(long, value_name = "FILE")]
     pub expr_file: Option<PathBuf>,
     /// A run directory: its best of run, on its own servo settings unless

@@ -17,7 +17,8 @@ pub struct EvalArgs {
     /// The controller as an s-expression, e.g. "(- (* 600 (- R P)) (* 40 V))".
     #[arg(long, value_name = "SEXP", required_unless_present = "expr_file")]
     expr: Option<String>,
-    /// Read the controller's s-expression from FILE (for trees too long for a command line).
+    /// Read the controller from FILE: an s-expression, or an emitted `.rs` module
+    /// (for trees too long for a command line).
     #[arg(long, value_name = "FILE", conflicts_with = "expr")]
     expr_file: Option<PathBuf>,
     #[command(flatten)]

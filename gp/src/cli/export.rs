@@ -23,7 +23,8 @@ pub struct ExportArgs {
         required_unless_present_any = ["run", "expr_file"]
     )]
     expr: Option<String>,
-    /// Read the controller's s-expression from FILE (for trees too long for a command line).
+    /// Read the controller from FILE: an s-expression, or an emitted `.rs` module
+    /// (for trees too long for a command line).
     #[arg(long, value_name = "FILE", conflicts_with_all = ["expr", "run"])]
     expr_file: Option<PathBuf>,
     /// A run directory: exports its champion with the run's provenance and control limits.

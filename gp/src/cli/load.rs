@@ -31,17 +31,8 @@ pub fn load(spec: &str) -> anyhow::Result<Loaded> {
         });
     }
     if path.is_file() {
-        let text = std::fs::read_to_string(path)
-            .with_context(|| format!("cannot read {}", path.display()))?;
-        let tree = if path.extension().is_some_and(|e| e == "rs") {
-            codegen::rust::read::read_module(&text)
-                .with_context(|| path.display().to_string())?
-                .tree
-        } else {
-            codegen::parse(&text).with_context(|| path.display().to_string())?
-        };
         return Ok(Loaded {
-            tree,
+            tree: tree_from_file(path)?,
             label: spec.to_string(),
             run: None,
         });
@@ -61,23 +52,31 @@ pub fn load(spec: &str) -> anyhow::Result<Loaded> {
 }
 
 /// Parses the controller given as `--expr SEXP` or `--expr-file FILE` (for
-/// expressions longer than a command-line argument may be); errors name the
-/// flag or the file and the position.
+/// expressions longer than a command-line argument may be; a `.rs` file is
+/// read as an emitted module); errors name the flag or the file and the position.
 pub fn expr_or_file(expr: Option<&str>, file: Option<&Path>) -> anyhow::Result<Tree> {
     match (expr, file) {
         (Some(text), _) => codegen::parse(text).context("--expr"),
-        (None, Some(path)) => {
-            let bytes =
-                std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
-            let text = std::str::from_utf8(&bytes).map_err(|e| {
-                anyhow::anyhow!(
-                    "{}: not UTF-8 text (invalid byte at offset {})",
-                    path.display(),
-                    e.valid_up_to()
-                )
-            })?;
-            codegen::parse(text).with_context(|| path.display().to_string())
-        }
+        (None, Some(path)) => tree_from_file(path),
         (None, None) => anyhow::bail!("give the controller with --expr SEXP or --expr-file FILE"),
     }
+}
+
+/// The controller in `path`: an emitted module (`.rs`: `servogp export`,
+/// `generated/src/*.rs`) or an s-expression; errors name the file and the position.
+fn tree_from_file(path: &Path) -> anyhow::Result<Tree> {
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let text = std::str::from_utf8(&bytes).map_err(|e| {
+        anyhow::anyhow!(
+            "{}: not UTF-8 text (invalid byte at offset {})",
+            path.display(),
+            e.valid_up_to()
+        )
+    })?;
+    if path.extension().is_some_and(|e| e == "rs") {
+        return Ok(codegen::rust::read::read_module(text)
+            .with_context(|| path.display().to_string())?
+            .tree);
+    }
+    codegen::parse(text).with_context(|| path.display().to_string())
 }

@@ -35,7 +35,7 @@ pub struct SensitivityArgs {
     points: usize,
     /// The PID's settling time in seconds; its gains stay those of the nominal plant
     /// (default: the best of the PID sweep on the nominal servo and sensor).
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
     pid_ts: Option<f64>,
     #[command(flatten)]
     output: OutputArgs,

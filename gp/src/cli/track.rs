@@ -26,7 +26,7 @@ pub struct TrackArgs {
     servo: ServoArgs,
     /// The PID's settling time in seconds (default: the best of the PID sweep
     /// on the same servo and sensor, on the configuration's own trajectory).
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
     pid_ts: Option<f64>,
     /// Let the PID drive in these intervals [FROM, TO) s, the controller elsewhere,
     /// e.g. 0:3,11:14 (both are stepped every cycle; each sees the applied control as C).
