@@ -5,7 +5,8 @@ use crate::lang::tree::Signals;
 /// A discrete-time controller run once per control cycle.
 ///
 /// Implemented by the reference interpreter, the JIT, the PID baseline and
-/// the composite switching controller; the simulator is generic over it.
+/// the PID+GP switch of `servogp track --switch-pid`; the simulator is
+/// generic over it.
 pub trait Controller {
     /// Returns to the state before cycle k = 0 (delays and memories zeroed).
     fn reset(&mut self);

@@ -293,3 +293,44 @@ fn bad_figure_options_are_refused_by_name() {
     }
     assert!(!d.join("x/track.svg").exists() && !d.join("x/sensitivity.svg").exists());
 }
+
+#[test]
+fn a_run_directory_or_an_emitted_module_names_the_controller_and_the_sweep_picks_the_pid() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    servogp_ok(
+        &[
+            "evolve", "--pop", "20", "--gens", "2", "--seed", "3", "--out", "r", "--json",
+        ],
+        d,
+    );
+    let run: Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("r/run.json")).unwrap()).unwrap();
+    let v = json(&["track", "--run", "r", "--out", "t", "--json"], d);
+    assert!(v["controller"].as_str().unwrap().contains("seed 3"), "{v}");
+    // The champion's J on its own run's servo is the run's best J.
+    assert_eq!(j_of(&v["runs"][0]), run["best"]["j"].as_f64().unwrap());
+    // Without --pid-ts the PID is the sweep's best on the same servo.
+    let sweep = json(&["pid", "--sweep", "--json"], d);
+    assert_eq!(v["pid"]["from_sweep"], true);
+    assert_eq!(v["pid"]["ts"], sweep["best"]["ts"]);
+    assert_eq!(j_of(&v["runs"][1]), j_of(&sweep["best"]));
+
+    let module = Path::new(env!("CARGO_MANIFEST_DIR")).join("../generated/src/na02_seed1.rs");
+    let module = module.to_str().unwrap();
+    let v = json(
+        &[
+            "track",
+            "--expr-file",
+            module,
+            "--pid-ts",
+            "0.57",
+            "--out",
+            "m",
+            "--json",
+        ],
+        d,
+    );
+    let eval = json(&["eval", "--expr-file", module, "--json"], d);
+    assert_eq!(j_of(&v["runs"][0]), j_of(&eval));
+}
