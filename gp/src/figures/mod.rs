@@ -10,11 +10,13 @@
 //! can find the curves ([`Figure::series_classes`]).
 //!
 //! [`chart`] holds line charts (log axes with decade ticks, legends,
-//! labelled reference lines, shaded spans).
+//! labelled reference lines, shaded spans); [`tree`] the figures of an
+//! expression tree and its simplified form (with their Graphviz DOT text).
 
 pub mod chart;
 pub mod csv;
 mod fonts;
+pub mod tree;
 
 use std::path::{Path, PathBuf};
 
