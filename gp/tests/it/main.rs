@@ -13,6 +13,7 @@ mod diff;
 mod engine_run;
 mod experiment;
 mod export;
+mod figures_tree;
 mod hostile_input;
 mod interrupt_resume;
 mod lanes_equivalence;

@@ -340,7 +340,7 @@ fn summary(folded: &Folded, options: TreeOptions) -> String {
     let folds = match counts.folded {
         0 => format!("nothing below depth {} to fold", options.max_depth),
         n => format!(
-            "{n} subtree{} from depth {} folded into ⋯ boxes, hiding {} nodes",
+            "{n} subtree{} from depth {} folded into grey boxes, hiding {} nodes",
             plural(n),
             options.max_depth,
             counts.folded_nodes
@@ -379,7 +379,7 @@ fn definitions(folded: &Folded, gap: f64, wrap: f64) -> Option<Block> {
     ))
 }
 
-/// The linear part `u = c₀ + Σ c·z^-d s (+ N)` as a row of term boxes.
+/// The linear part `u = c₀ + Σ c·z^-d·s (+ N)` as a row of term boxes.
 fn linear_part(canon: &Canonical, has_nonlinear: bool, wrap: f64) -> Block {
     let mut terms: Vec<String> = Vec::new();
     if canon.constant != 0.0 {
@@ -405,8 +405,9 @@ fn linear_part(canon: &Canonical, has_nonlinear: bool, wrap: f64) -> Block {
     Block::flow(blocks, CAPTION_GAP, wrap)
 }
 
-/// `c·z⁻ᵈ·s`: the coefficient (left out when it is 1), the delay as a
-/// power of z⁻¹ (left out when 0), the signal.
+/// `c·z^-d·s`: the coefficient (left out when it is 1), the delay as a
+/// power of z (left out when 0), the signal. Plain digits: the font's
+/// superscripts are too small to read.
 fn term_text(term: &LinearTerm) -> String {
     let coef = match term.coef {
         1.0 => String::new(),
@@ -415,18 +416,9 @@ fn term_text(term: &LinearTerm) -> String {
     };
     let delay = match term.delay {
         0 => String::new(),
-        1 => "z⁻¹·".to_string(),
-        d => format!("z⁻{}·", superscript(d)),
+        d => format!("z^-{d}·"),
     };
     format!("{coef}{delay}{}", term.signal)
-}
-
-fn superscript(n: u32) -> String {
-    const DIGITS: [char; 10] = ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'];
-    n.to_string()
-        .chars()
-        .filter_map(|c| c.to_digit(10).map(|d| DIGITS[d as usize]))
-        .collect()
 }
 
 impl Figure for TreeFigure {
@@ -509,9 +501,9 @@ mod tests {
 
     #[test]
     fn linear_terms_read_as_delayed_signals() {
-        assert_eq!(term_text(&term(-40.0, 1)), "-40·z⁻¹·V");
+        assert_eq!(term_text(&term(-40.0, 1)), "-40·z^-1·V");
         assert_eq!(term_text(&term(1.0, 0)), "V");
-        assert_eq!(term_text(&term(-1.0, 12)), "-z⁻¹²·V");
+        assert_eq!(term_text(&term(-1.0, 12)), "-z^-12·V");
         assert_eq!(term_text(&term(0.5, 0)), "0.5·V");
     }
 
