@@ -14,31 +14,46 @@ use super::controller_args::{ControllerArgs, OutputArgs};
 use super::report::print_json;
 
 /// The deepest `--max-depth`: more rows than this are not legible anyway.
-const MAX_DEPTH_LIMIT: u64 = 100;
+const MAX_DEPTH_LIMIT: usize = 100;
 
 #[derive(Debug, Args)]
 pub struct TreeArgs {
     #[command(flatten)]
     controller: ControllerArgs,
     /// Fold every subtree starting at this depth (the root is depth 1) into one box.
-    #[arg(long, value_name = "N", default_value_t = TreeOptions::default().max_depth as u64,
-          value_parser = clap::value_parser!(u64).range(1..=MAX_DEPTH_LIMIT))]
-    max_depth: u64,
+    #[arg(long, value_name = "N", default_value_t = TreeOptions::default().max_depth,
+          value_parser = parse_max_depth)]
+    max_depth: usize,
     /// Draw a repeated subtree of at least N nodes once, as S1, S2, …, and refer to it where it occurs.
-    #[arg(long, value_name = "N", default_value_t = TreeOptions::default().share_min as u64,
-          value_parser = clap::value_parser!(u64).range(2..))]
-    share_min: u64,
+    #[arg(long, value_name = "N", default_value_t = TreeOptions::default().share_min,
+          value_parser = parse_share_min)]
+    share_min: usize,
     #[command(flatten)]
     output: OutputArgs,
+}
+
+fn parse_max_depth(text: &str) -> Result<usize, String> {
+    match text.parse() {
+        Ok(depth) if (1..=MAX_DEPTH_LIMIT).contains(&depth) => Ok(depth),
+        _ => Err(format!(
+            "give a depth from 1 to {MAX_DEPTH_LIMIT} (the root is depth 1)"
+        )),
+    }
+}
+
+fn parse_share_min(text: &str) -> Result<usize, String> {
+    match text.parse() {
+        Ok(nodes) if nodes >= 2 => Ok(nodes),
+        _ => Err("give a number of nodes, 2 or more".to_string()),
+    }
 }
 
 pub fn run(a: TreeArgs) -> anyhow::Result<ExitCode> {
     let chosen = a.controller.load()?;
     let dir = a.output.create()?;
     let options = TreeOptions {
-        // Both are bounded by their parsers; a share minimum beyond memory is "never".
-        max_depth: a.max_depth as usize,
-        share_min: usize::try_from(a.share_min).unwrap_or(usize::MAX),
+        max_depth: a.max_depth,
+        share_min: a.share_min,
     };
     let report = write_figures(&chosen.tree, &chosen.label, options, dir)
         .with_context(|| format!("cannot write the tree figures in {}", dir.display()))?;

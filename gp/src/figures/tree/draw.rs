@@ -17,15 +17,12 @@ use codegen::{Canonical, LinearTerm, Tree};
 use super::fold::{Folded, Shown};
 use super::layout::tidy;
 use super::{Kind, TreeOptions, compact_constant};
-use crate::figures::{Figure, FigureError, MONO, SANS};
+use crate::figures::{Figure, FigureError, MONO, SANS, fonts};
 
 /// Size of the node labels (monospace).
 const LABEL_PX: f64 = 14.0;
-/// Hack's advance width, in ems.
-const MONO_EM: f64 = 0.61;
-/// A generous average advance of Ubuntu Light, in ems (captions are
-/// measured by estimate, so they get room to spare).
-const SANS_EM: f64 = 0.55;
+/// Room added to measured text for the font an SVG viewer substitutes.
+const TEXT_SLACK: f64 = 1.08;
 /// Size of captions (the linear part, the definitions' names).
 const CAPTION_PX: f64 = 15.0;
 const BOX_HEIGHT: f64 = 24.0;
@@ -116,18 +113,26 @@ struct Block {
     height: f64,
 }
 
-fn text_width(text: &str, px: f64, em: f64) -> f64 {
-    text.chars().count() as f64 * px * em
+/// The width of `text` in the bundled font `family` at `px` pixels, as
+/// the PNG draws it, with [`TEXT_SLACK`] to spare.
+fn text_width(text: &str, family: &str, px: f64) -> f64 {
+    fonts::register();
+    let measured = (family, px)
+        .into_font()
+        .box_size(text)
+        .map(|(w, _)| f64::from(w));
+    // The bundled fonts always measure; an estimate of wide glyphs otherwise.
+    measured.unwrap_or(text.chars().count() as f64 * px * 0.6) * TEXT_SLACK
 }
 
 fn box_width(label: &str) -> f64 {
-    (text_width(label, LABEL_PX, MONO_EM) + 2.0 * BOX_PADDING).max(MIN_BOX_WIDTH)
+    (text_width(label, MONO, LABEL_PX) + 2.0 * BOX_PADDING).max(MIN_BOX_WIDTH)
 }
 
 impl Block {
     fn caption(text: &str) -> Block {
         Block {
-            width: text_width(text, CAPTION_PX, SANS_EM),
+            width: text_width(text, SANS, CAPTION_PX),
             height: BOX_HEIGHT,
             marks: vec![Mark::Caption {
                 x: 0.0,
@@ -297,8 +302,8 @@ impl TreeFigure {
         }
         let scale = (room.0 / body.width).min(room.1 / body.height).min(1.0);
         let width = (body.width * scale)
-            .max(text_width(&title, TITLE_PX, SANS_EM))
-            .max(text_width(&summary, SUMMARY_PX, SANS_EM))
+            .max(text_width(&title, SANS, TITLE_PX))
+            .max(text_width(&summary, SANS, SUMMARY_PX))
             .min(room.0)
             + 2.0 * MARGIN;
         let height = HEADER + body.height * scale + MARGIN;

@@ -216,11 +216,11 @@ mod tests {
                     );
                 }
             }
-            for i in 0..widths.len() {
+            for (i, &arity) in arities.iter().enumerate() {
                 let kids: Vec<usize> = (0..widths.len())
                     .filter(|&k| p.parent[k] == Some(i))
                     .collect();
-                assert_eq!(kids.len(), arities[i]);
+                assert_eq!(kids.len(), arity);
                 if let (Some(&first), Some(&last)) = (kids.first(), kids.last()) {
                     assert!((p.x[i] - (p.x[first] + p.x[last]) / 2.0).abs() < 1e-9);
                     assert!(kids.iter().all(|&k| p.row[k] == p.row[i] + 1));
