@@ -14,6 +14,7 @@ mod engine_run;
 mod experiment;
 mod export;
 mod figures;
+mod figures_tree;
 mod hostile_input;
 mod interrupt_resume;
 mod lanes_equivalence;
