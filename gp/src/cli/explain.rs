@@ -1,20 +1,483 @@
-//! `servogp explain` (being written).
+//! `servogp explain`: what a controller does in PID terms. Its applied
+//! control over its own closed-loop run is fitted by least squares on the
+//! error, its integral and difference, V, C, a constant and a few delays
+//! ([`gp::analysis::explain`]), on every cycle, inside the fitness windows
+//! only, and on the PID's regressors only; the equivalent gains are set
+//! beside the PID's at `--pid-ts`. Writes `explain.svg`/`.png` (u against
+//! the fits), `explain.csv` (per cycle) and `explain-coefficients.csv`.
 
+use std::path::Path;
 use std::process::ExitCode;
 
+use anyhow::Context;
 use clap::Args;
+use serde_json::json;
+
+use gp::analysis::explain::{Explanation, Fit, Regressor, WindowControl, explain_tree};
+use gp::figures::chart::{Axis, Chart, Panel, ReferenceLine, Series, Span};
+use gp::figures::csv::{Cell, Table};
+use gp::figures::{FigureFiles, PALETTE, save};
+use gp::json_float::number_or_null;
+use gp::sim::Scenario;
+use gp::sim::pid::{PAPER_TS, PidGains};
 
 use super::controller_args::{ControllerArgs, OutputArgs};
+use super::report::{print_json, print_outcome, print_windows, windows_json};
+use super::servo_args::ServoArgs;
 
 #[derive(Debug, Args)]
 pub struct ExplainArgs {
     #[command(flatten)]
     controller: ControllerArgs,
     #[command(flatten)]
+    servo: ServoArgs,
+    /// Settling time (s) of the PID whose gains (eq. 5) the equivalent gains are set beside.
+    #[arg(long, value_name = "SECONDS", default_value_t = PAPER_TS, allow_negative_numbers = true)]
+    pid_ts: f64,
+    #[command(flatten)]
     output: OutputArgs,
 }
 
+/// The files written, for the report.
+struct Written {
+    figure: FigureFiles,
+    csv: std::path::PathBuf,
+    coefficients: std::path::PathBuf,
+}
+
 pub fn run(a: ExplainArgs) -> anyhow::Result<ExitCode> {
-    let _ = (&a.controller, &a.output);
-    anyhow::bail!("servogp explain is being written")
+    anyhow::ensure!(
+        a.pid_ts.is_finite() && a.pid_ts > 0.0,
+        "--pid-ts must be a positive number of seconds, got {}",
+        a.pid_ts
+    );
+    let chosen = a.controller.load()?;
+    let scenario = a.servo.scenario_for(&chosen)?;
+    let pid = PidGains::from_settling_time(a.pid_ts, &scenario.params().plant);
+    let x = explain_tree(&scenario, &chosen.tree)
+        .with_context(|| format!("cannot explain {}", chosen.label))?;
+    let dir = a.output.create()?;
+    let written = write_outputs(&x, &scenario, &chosen.label, dir)?;
+    let summary = summary(&x, &pid, a.pid_ts);
+
+    if a.output.json {
+        let fits = json!({
+            "all": x.all,
+            "windows": x.windows,
+            "pid_only": x.pid_only,
+        });
+        print_json(&json!({
+            "controller": chosen.label,
+            "nodes": chosen.tree.len(),
+            "depth": chosen.tree.depth(),
+            "j": number_or_null(x.outcome.j),
+            "mse": number_or_null(x.outcome.mse),
+            "zero_crossings": x.outcome.zero_crossings,
+            "penalized": x.outcome.penalized,
+            "valid": x.outcome.valid,
+            "windows": windows_json(&scenario),
+            "cycles": x.cycles,
+            "saturated_cycles": x.saturated_cycles,
+            "regressors": Regressor::ALL.map(Regressor::name),
+            "pid": { "ts": a.pid_ts, "kp": pid.kp, "ki": pid.ki, "kd": pid.kd },
+            "fits": fits,
+            "window_control": x.window_control,
+            "summary": summary,
+            "files": {
+                "svg": written.figure.svg,
+                "png": written.figure.png,
+                "csv": written.csv,
+                "coefficients": written.coefficients,
+            },
+        }));
+        return Ok(ExitCode::SUCCESS);
+    }
+
+    println!("controller     {}", chosen.label);
+    println!(
+        "nodes, depth   {}, {}",
+        chosen.tree.len(),
+        chosen.tree.depth()
+    );
+    print_outcome(&x.outcome);
+    print_windows(&scenario);
+    println!(
+        "cycles fitted  {} ({} saturated at the control range)",
+        x.cycles, x.saturated_cycles
+    );
+    println!();
+    println!(
+        "{:<26}{:>12}{:>12}{:>12}{:>12}",
+        "", "k_p", "k_i (1/s)", "k_d (s)", "R²"
+    );
+    println!(
+        "{:<26}{:>12}{:>12}{:>12}{:>12}",
+        format!("PID at t_s = {} s", a.pid_ts),
+        significant(pid.kp),
+        significant(pid.ki),
+        significant(pid.kd),
+        ""
+    );
+    for (name, fit) in fits(&x) {
+        println!(
+            "{:<26}{:>12}{:>12}{:>12}{:>12}",
+            name,
+            optional(fit.gains.kp),
+            optional(fit.gains.ki),
+            optional(fit.gains.kd),
+            r_squared(fit)
+        );
+    }
+    println!();
+    println!(
+        "{:<14}{:>14}{:>14}{:>14}",
+        "coefficient", "all cycles", "windows", "PID only"
+    );
+    for r in Regressor::ALL {
+        println!(
+            "{:<14}{:>14}{:>14}{:>14}",
+            r.name(),
+            optional(x.all.coefficient(r)),
+            optional(x.windows.coefficient(r)),
+            if Regressor::PID.contains(&r) {
+                optional(x.pid_only.coefficient(r))
+            } else {
+                String::new()
+            }
+        );
+    }
+    for (name, fit) in fits(&x) {
+        for d in &fit.dropped {
+            let why = if d.aliased_with.is_empty() {
+                "its column is zero".to_string()
+            } else {
+                format!("a combination of {}", d.aliased_with.join(", "))
+            };
+            println!("dropped        {name}: {} ({why})", d.regressor);
+        }
+    }
+    println!();
+    for w in &x.window_control {
+        println!(
+            "u in ({}, {}]    mean {}, std {} ({} cycles)",
+            w.from,
+            w.to,
+            significant(w.mean),
+            significant(w.std),
+            w.cycles
+        );
+    }
+    println!();
+    println!("{summary}");
+    println!();
+    println!(
+        "figure         {}, {}",
+        written.figure.svg.display(),
+        written.figure.png.display()
+    );
+    println!(
+        "data           {}, {}",
+        written.csv.display(),
+        written.coefficients.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The three fits with their report names.
+fn fits(x: &Explanation) -> [(&'static str, &Fit); 3] {
+    [
+        ("fit, all regressors", &x.all),
+        ("fit, PID regressors only", &x.pid_only),
+        ("fit in the windows", &x.windows),
+    ]
+}
+
+/// The plain-words reading of the fits.
+fn summary(x: &Explanation, pid: &PidGains, ts: f64) -> String {
+    let gains = |f: &Fit| {
+        format!(
+            "k_p = {}, k_i = {}, k_d = {}",
+            optional(f.gains.kp),
+            optional(f.gains.ki),
+            optional(f.gains.kd)
+        )
+    };
+    let pid_part = match x.pid_only.r_squared {
+        None => format!(
+            "u is constant at {} over the whole run",
+            significant(x.control[0])
+        ),
+        Some(r2) if r2 > 0.9999 => format!(
+            "u is a PID law with {} (R² = {})",
+            gains(&x.pid_only),
+            r_squared(&x.pid_only)
+        ),
+        Some(r2) => format!(
+            "about {} of u's variance is a PID law with {}",
+            percent(r2),
+            gains(&x.pid_only)
+        ),
+    };
+    let all_part = x.all.r_squared.map_or(String::new(), |r2| {
+        format!(
+            "; all {} regressors explain {}",
+            Regressor::ALL.len(),
+            percent(r2)
+        )
+    });
+    let pid_reference = format!(
+        " (the PID at t_s = {ts} s has k_p = {}, k_i = {}, k_d = {})",
+        significant(pid.kp),
+        significant(pid.ki),
+        significant(pid.kd)
+    );
+    format!(
+        "{pid_part}{all_part}{pid_reference}. {}",
+        windows_sentence(&x.window_control, &x.windows)
+    )
+}
+
+/// What the control does inside the fitness windows.
+fn windows_sentence(windows: &[WindowControl], fit: &Fit) -> String {
+    let at = |w: &WindowControl| format!("{} in ({}, {}]", significant(w.mean), w.from, w.to);
+    let levels: Vec<String> = windows.iter().map(at).collect();
+    // "Nearly constant": its spread is under 5 % of its level in every window.
+    let steady = windows.iter().all(|w| w.std <= 0.05 * w.mean.abs());
+    let fitted = fit.r_squared.map_or(String::new(), |_| {
+        format!("; the window fit explains {}", percent_of(fit))
+    });
+    if steady {
+        format!(
+            "Inside the windows u is nearly constant at {}{fitted}.",
+            levels.join(" and ")
+        )
+    } else {
+        let spreads: Vec<String> = windows
+            .iter()
+            .map(|w| format!("{} ± {}", at(w), significant(w.std)))
+            .collect();
+        format!(
+            "Inside the windows u is not constant: {}{fitted}.",
+            spreads.join(", ")
+        )
+    }
+}
+
+/// Writes the figure and the two CSV files.
+fn write_outputs(
+    x: &Explanation,
+    scenario: &Scenario,
+    label: &str,
+    dir: &Path,
+) -> anyhow::Result<Written> {
+    let figure = save(&chart(x, scenario, label), dir, "explain")?;
+
+    let mut per_cycle = Table::new(&["t", "u", "fit_all", "fit_windows", "fit_pid", "in_window"]);
+    for k in 0..x.cycles {
+        per_cycle.push(vec![
+            Cell::from(x.t[k]),
+            Cell::from(x.control[k]),
+            Cell::from(x.all.fitted[k]),
+            Cell::from(x.windows.fitted[k]),
+            Cell::from(x.pid_only.fitted[k]),
+            Cell::from(x.in_window[k]),
+        ]);
+    }
+    let csv = dir.join("explain.csv");
+    per_cycle.write(&csv)?;
+
+    // Dropped regressors, and those a fit does not use, are empty cells.
+    let cell = |v: Option<f64>| v.map_or(Cell::from(""), Cell::from);
+    let mut table = Table::new(&["regressor", "all", "windows", "pid_only"]);
+    for r in Regressor::ALL {
+        table.push(vec![
+            Cell::from(r.name()),
+            cell(x.all.coefficient(r)),
+            cell(x.windows.coefficient(r)),
+            cell(x.pid_only.coefficient(r)),
+        ]);
+    }
+    let [all, windows, pid] = [&x.all, &x.windows, &x.pid_only];
+    table.push(vec![
+        Cell::from("r_squared"),
+        cell(all.r_squared),
+        cell(windows.r_squared),
+        cell(pid.r_squared),
+    ]);
+    table.push(vec![
+        Cell::from("rms_residual"),
+        Cell::from(all.rms_residual),
+        Cell::from(windows.rms_residual),
+        Cell::from(pid.rms_residual),
+    ]);
+    table.push(vec![
+        Cell::from("rows"),
+        Cell::from(all.rows),
+        Cell::from(windows.rows),
+        Cell::from(pid.rows),
+    ]);
+    let coefficients = dir.join("explain-coefficients.csv");
+    table.write(&coefficients)?;
+    Ok(Written {
+        figure,
+        csv,
+        coefficients,
+    })
+}
+
+/// u against the fits: the whole run, the windows, the residuals.
+fn chart(x: &Explanation, scenario: &Scenario, label: &str) -> Chart {
+    let spans: Vec<Span> = scenario
+        .window_seconds()
+        .iter()
+        .map(|&[from, to]| Span { from, to })
+        .collect();
+    let curve = |values: &[f64]| -> Vec<(f64, f64)> {
+        x.t.iter().copied().zip(values.iter().copied()).collect()
+    };
+    // Outside the windows NaN, which breaks the line.
+    let in_windows = |values: &[f64]| -> Vec<f64> {
+        values
+            .iter()
+            .zip(&x.in_window)
+            .map(|(&v, &w)| if w { v } else { f64::NAN })
+            .collect()
+    };
+    let residual = |fit: &Fit| -> Vec<f64> {
+        x.control
+            .iter()
+            .zip(&fit.fitted)
+            .map(|(u, f)| u - f)
+            .collect()
+    };
+    let control = Series::new("control", "u (applied)", PALETTE[0], curve(&x.control));
+    let shaded = |mut panel: Panel| {
+        panel.spans = spans.clone();
+        panel.span_label = "fitness windows".into();
+        panel
+    };
+
+    let mut whole = shaded(Panel::new(
+        &format!(
+            "u and its fits over the whole run (R² all regressors {}, PID only {})",
+            r_squared(&x.all),
+            r_squared(&x.pid_only)
+        ),
+        Axis::linear("t (s)"),
+        Axis::linear("u"),
+    ));
+    whole.series = vec![
+        control.clone(),
+        Series::new(
+            "fit",
+            "fit, all regressors",
+            PALETTE[1],
+            curve(&x.all.fitted),
+        )
+        .dashed(),
+        Series::new(
+            "fit-pid",
+            "fit, PID only",
+            PALETTE[2],
+            curve(&x.pid_only.fitted),
+        )
+        .dashed(),
+    ];
+
+    let (from, to) = spans
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), s| {
+            (a.min(s.from), b.max(s.to))
+        });
+    let mut zoom = shaded(Panel::new(
+        &format!(
+            "inside the fitness windows: u and the window fit (R² {})",
+            r_squared(&x.windows)
+        ),
+        Axis::linear("t (s)").over(from, to),
+        Axis::linear("u"),
+    ));
+    zoom.series = vec![
+        Series::new(
+            "control",
+            "u (applied)",
+            PALETTE[0],
+            curve(&in_windows(&x.control)),
+        ),
+        Series::new(
+            "fit-windows",
+            "window fit",
+            PALETTE[3],
+            curve(&x.windows.fitted),
+        )
+        .dashed(),
+    ];
+    zoom.references = x
+        .window_control
+        .iter()
+        .map(|w| ReferenceLine {
+            label: format!("mean u in ({}, {}] = {}", w.from, w.to, significant(w.mean)),
+            y: w.mean,
+        })
+        .collect();
+
+    let mut residuals = shaded(Panel::new(
+        "residuals u − fit",
+        Axis::linear("t (s)"),
+        Axis::linear("u − fit"),
+    ));
+    residuals.series = vec![
+        Series::new(
+            "residual",
+            "all regressors",
+            PALETTE[1],
+            curve(&residual(&x.all)),
+        ),
+        Series::new(
+            "residual-windows",
+            "window fit",
+            PALETTE[3],
+            curve(&residual(&x.windows)),
+        ),
+    ];
+
+    Chart::new(&format!("explain: {label}"), vec![whole, zoom, residuals])
+}
+
+/// A number with four significant digits (scientific outside 1e-3 … 1e6).
+fn significant(x: f64) -> String {
+    let magnitude = x.abs();
+    if x == 0.0 || !x.is_finite() {
+        format!("{x}")
+    } else if (1e-3..1e6).contains(&magnitude) {
+        let decimals = (3 - magnitude.log10().floor() as i32).max(0) as usize;
+        format!("{x:.decimals$}")
+    } else {
+        format!("{x:.3e}")
+    }
+}
+
+/// A coefficient or gain, "dropped" where the fit left the regressor out.
+fn optional(x: Option<f64>) -> String {
+    x.map_or("dropped".to_string(), significant)
+}
+
+/// A fit's R² with six decimals, "n/a" when u does not vary.
+fn r_squared(fit: &Fit) -> String {
+    fit.r_squared
+        .map_or("n/a".to_string(), |r2| format!("{r2:.6}"))
+}
+
+/// A fit's R² in per cent.
+fn percent_of(fit: &Fit) -> String {
+    fit.r_squared.map_or("n/a".to_string(), percent)
+}
+
+/// A share as "97.3 %" (more digits near 100 %).
+fn percent(share: f64) -> String {
+    if share > 0.999 && share < 1.0 {
+        format!("{:.4} %", 100.0 * share)
+    } else {
+        format!("{:.1} %", 100.0 * share)
+    }
 }

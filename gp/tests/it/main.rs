@@ -12,6 +12,7 @@ mod crash_safety;
 mod diff;
 mod engine_run;
 mod experiment;
+mod explain;
 mod export;
 mod hostile_input;
 mod interrupt_resume;
