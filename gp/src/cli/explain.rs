@@ -231,8 +231,18 @@ fn summary(x: &Explanation, pid: &PidGains, ts: f64) -> String {
         significant(pid.ki),
         significant(pid.kd)
     );
+    let saturation = if x.saturated_cycles > 0 {
+        format!(
+            " The control range clamps u in {} of the {} cycles ({}).",
+            x.saturated_cycles,
+            x.cycles,
+            percent(x.saturated_cycles as f64 / x.cycles as f64)
+        )
+    } else {
+        String::new()
+    };
     format!(
-        "{pid_part}{all_part}{pid_reference}. {}",
+        "{pid_part}{all_part}{pid_reference}. {}{saturation}",
         windows_sentence(&x.window_control, &x.windows)
     )
 }
@@ -254,7 +264,15 @@ fn windows_sentence(windows: &[WindowControl], fit: &Fit) -> String {
     } else {
         let spreads: Vec<String> = windows
             .iter()
-            .map(|w| format!("{} ± {}", at(w), significant(w.std)))
+            .map(|w| {
+                format!(
+                    "{} ± {} (mean ± std) in ({}, {}]",
+                    significant(w.mean),
+                    significant(w.std),
+                    w.from,
+                    w.to
+                )
+            })
             .collect();
         format!(
             "Inside the windows u is not constant: {}{fitted}.",
@@ -421,27 +439,46 @@ fn chart(x: &Explanation, scenario: &Scenario, label: &str) -> Chart {
         })
         .collect();
 
+    let (all_residual, window_residual) = (residual(&x.all), residual(&x.windows));
+    let (scale, unit) = residual_scale(all_residual.iter().chain(&window_residual));
+    let scaled = |values: &[f64]| curve(&values.iter().map(|r| r / scale).collect::<Vec<_>>());
     let mut residuals = shaded(Panel::new(
         "residuals u − fit",
         Axis::linear("t (s)"),
-        Axis::linear("u − fit"),
+        Axis::linear(&format!("u − fit{unit}")),
     ));
     residuals.series = vec![
         Series::new(
             "residual",
             "all regressors",
-            PALETTE[1],
-            curve(&residual(&x.all)),
+            PALETTE[4],
+            scaled(&all_residual),
         ),
         Series::new(
             "residual-windows",
             "window fit",
-            PALETTE[3],
-            curve(&residual(&x.windows)),
+            PALETTE[5],
+            scaled(&window_residual),
         ),
     ];
 
-    Chart::new(&format!("explain: {label}"), vec![whole, zoom, residuals])
+    Chart::new(
+        &format!("servogp explain: the control u and its least-squares fits ({label})"),
+        vec![whole, zoom, residuals],
+    )
+}
+
+/// The unit residuals are plotted in: a power of ten when they are so
+/// small that the axis's fixed-decimal ticks would all read 0.
+fn residual_scale<'a>(values: impl Iterator<Item = &'a f64>) -> (f64, String) {
+    let largest = values
+        .filter(|r| r.is_finite())
+        .fold(0.0_f64, |m, r| m.max(r.abs()));
+    if largest == 0.0 || largest >= 1e-2 {
+        return (1.0, String::new());
+    }
+    let exponent = largest.log10().floor() as i32;
+    (10f64.powi(exponent), format!(" (× 1e{exponent})"))
 }
 
 /// A number with four significant digits (scientific outside 1e-3 … 1e6).
