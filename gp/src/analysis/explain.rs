@@ -244,10 +244,10 @@ impl Fit {
     }
 }
 
-/// The control inside one fitness window.
+/// The control inside one fitness window (overlapping windows merged).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct WindowControl {
-    /// The window (from, to], seconds.
+    /// The window (from, to], seconds, as its cycles give it.
     pub from: f64,
     pub to: f64,
     /// Control cycles in it (k < K).
@@ -338,7 +338,8 @@ pub fn explain<C: Controller>(
         .zip(&control)
         .filter(|(raw, applied)| raw != applied)
         .count();
-    let design = Design::new(&recorder.inputs, scenario.params().clock.control_period);
+    let control_period = scenario.params().clock.control_period;
+    let design = Design::new(&recorder.inputs, control_period);
     let every = vec![true; cycles];
     let all = fit(
         &design,
@@ -361,16 +362,18 @@ pub fn explain<C: Controller>(
         &Regressor::PID,
         "the PID-only fit",
     )?;
+    // Per merged window range (overlapping windows count once, as in J); a
+    // range k = s … e is the window ((s − 1)·Δ*, e·Δ*].
     let window_control = scenario
-        .window_seconds()
+        .window_ranges()
         .iter()
-        .zip(scenario.window_ranges())
-        .map(|(&[from, to], range)| {
-            let values = &control[(*range.start()).min(cycles)..(*range.end() + 1).min(cycles)];
+        .filter(|range| *range.start() < cycles)
+        .map(|range| {
+            let values = &control[*range.start()..(*range.end() + 1).min(cycles)];
             let (mean, std) = mean_and_std(values);
             WindowControl {
-                from,
-                to,
+                from: (*range.start() as f64 - 1.0) * control_period,
+                to: *range.end() as f64 * control_period,
                 cycles: values.len(),
                 mean,
                 std,
@@ -638,26 +641,60 @@ mod tests {
             assert!((g.kd.unwrap() / gains.kd - 1.0).abs() < 1e-6, "{g:?}");
             assert!(f.r_squared.unwrap() > 1.0 - 1e-12);
         }
+        // The paper's picture: inside the windows u settles at ± the friction.
+        let [up, down] = x.window_control[..] else {
+            panic!("two windows: {:?}", x.window_control)
+        };
+        assert_eq!((up.from, up.to, up.cycles), (2.0, 5.0, 3000));
+        assert_eq!((down.from, down.to, down.cycles), (7.0, 10.0, 2999));
+        assert!((up.mean - 1.52).abs() < 1e-3 && (down.mean + 1.52).abs() < 1e-3);
     }
 
-    /// A controller whose output turns NaN at cycle 3.
-    struct BreaksAtThree(usize);
+    #[test]
+    fn overlapping_windows_count_once() {
+        let mut params = ServoParams::default();
+        params.trajectory.windows = Some(vec![[4.0, 6.0], [2.0, 5.0]]);
+        let scenario = Scenario::new(&params).expect("scenario");
+        let x = explain(
+            &scenario,
+            BreaksAfter {
+                cycle: 0,
+                limit: usize::MAX,
+            },
+        )
+        .expect("explains");
+        let [w] = x.window_control[..] else {
+            panic!("one merged window: {:?}", x.window_control)
+        };
+        assert_eq!((w.from, w.to, w.cycles), (2.0, 6.0, 4000));
+        assert_eq!(x.windows.rows, 4000);
+    }
 
-    impl Controller for BreaksAtThree {
+    /// A P law whose output turns NaN after `limit` cycles.
+    struct BreaksAfter {
+        cycle: usize,
+        limit: usize,
+    }
+
+    impl Controller for BreaksAfter {
         fn reset(&mut self) {
-            self.0 = 0;
+            self.cycle = 0;
         }
 
-        fn step(&mut self, _: &Signals) -> f64 {
-            self.0 += 1;
-            if self.0 > 3 { f64::NAN } else { 1.0 }
+        fn step(&mut self, s: &Signals) -> f64 {
+            self.cycle += 1;
+            if self.cycle > self.limit {
+                f64::NAN
+            } else {
+                600.0 * (s.r - s.p)
+            }
         }
     }
 
     #[test]
     fn a_non_finite_control_is_an_invalid_controller() {
         let scenario = Scenario::new(&ServoParams::default()).expect("default scenario");
-        let err = explain(&scenario, BreaksAtThree(0)).expect_err("invalid");
+        let err = explain(&scenario, BreaksAfter { cycle: 0, limit: 3 }).expect_err("invalid");
         assert!(
             matches!(err, ExplainError::InvalidController { cycle: 3, t: 0.003, value } if value.is_nan()),
             "{err:?}"
