@@ -68,6 +68,7 @@ pub fn run(a: ExplainArgs) -> anyhow::Result<ExitCode> {
         });
         print_json(&json!({
             "controller": chosen.label,
+            "expr": chosen.tree.to_string(),
             "nodes": chosen.tree.len(),
             "depth": chosen.tree.depth(),
             "j": number_or_null(x.outcome.j),
