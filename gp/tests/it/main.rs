@@ -12,6 +12,7 @@ mod crash_safety;
 mod diff;
 mod engine_run;
 mod experiment;
+mod explain;
 mod export;
 mod figures;
 mod figures_tree;
