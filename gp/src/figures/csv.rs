@@ -1,7 +1,8 @@
 //! The data beside a figure: columns of numbers as CSV, written atomically.
 //!
-//! Numbers use Rust's shortest round-trip formatting (`inf`, `NaN` for
-//! non-finite values), so a value read back is the value plotted, bit for bit.
+//! Numbers are written as the shortest text that reads back as the same
+//! value ([`crate::sim::CsvNumber`]), so a value read back is the value
+//! plotted, bit for bit.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -66,7 +67,7 @@ pub enum Cell {
 impl std::fmt::Display for Cell {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            Cell::Number(x) => write!(f, "{x}"),
+            Cell::Number(x) => write!(f, "{}", crate::sim::CsvNumber(*x)),
             Cell::Count(n) => write!(f, "{n}"),
             // Text cells are names the program chose (no commas or quotes).
             Cell::Text(s) => f.write_str(s),
@@ -101,5 +102,40 @@ impl From<bool> for Cell {
 impl From<&str> for Cell {
     fn from(s: &str) -> Cell {
         Cell::Text(s.to_string())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_read_back_bit_for_bit_and_tiny_ones_stay_short() {
+        for x in [
+            0.0,
+            -0.0,
+            1.0,
+            0.57,
+            2.5e-12,
+            -1.764790e-32,
+            1e300,
+            f64::MIN_POSITIVE,
+            1.0 / 3.0,
+            123456.789,
+        ] {
+            let text = Cell::from(x).to_string();
+            assert_eq!(
+                text.parse::<f64>().unwrap().to_bits(),
+                x.to_bits(),
+                "{text}"
+            );
+            assert!(text.len() <= 24, "{text}");
+        }
+        assert_eq!(Cell::from(2.5e-12).to_string(), "2.5e-12");
+        assert_eq!(Cell::from(0.25).to_string(), "0.25");
+        assert_eq!(Cell::from(f64::INFINITY).to_string(), "inf");
+        let mut t = Table::new(&["a", "b"]);
+        t.push(vec![1.0.into(), "x".into()]);
+        assert_eq!(t.to_csv(), "a,b\n1,x\n");
     }
 }

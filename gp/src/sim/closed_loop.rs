@@ -22,8 +22,9 @@
 //!   sensor reading, with `control` the control still held by the ZOH
 //!   (u*_{K−1}). If the run stops at a non-finite raw control, the last row is
 //!   that cycle with `control` the raw value (NaN or ±∞) and the trace ends there.
-//! - In the trace CSV, numbers use Rust's shortest round-trip formatting
-//!   (`NaN`, `inf`, `-inf` for non-finite values).
+//! - In the trace CSV, numbers use the shortest text that reads back as the
+//!   same value ([`CsvNumber`]: `2.5e-12` for tiny ones; `NaN`, `inf`, `-inf`
+//!   for non-finite values).
 
 use std::io::Write;
 
@@ -312,11 +313,28 @@ pub fn largest_control_difference(a: &[TraceRow], b: &[TraceRow]) -> Option<Cont
 pub fn write_trace_csv(rows: &[TraceRow], w: &mut impl Write) -> std::io::Result<()> {
     writeln!(w, "t,reference,position,measured,error,control")?;
     for r in rows {
-        writeln!(
-            w,
-            "{},{},{},{},{},{}",
-            r.t, r.reference, r.position, r.measured, r.error, r.control
-        )?;
+        let [t, reference, position, measured, error, control] =
+            [r.t, r.reference, r.position, r.measured, r.error, r.control].map(CsvNumber);
+        writeln!(w, "{t},{reference},{position},{measured},{error},{control}")?;
     }
     Ok(())
+}
+
+/// A number as CSV text: the shortest text that reads back as the same
+/// `f64`, in exponent form (`2.5e-12`) when it is below 1e-5 or from 1e16
+/// in magnitude, where plain digits would run to hundreds of zeros; `inf`,
+/// `-inf` and `NaN` for non-finite values.
+#[derive(Clone, Copy, Debug)]
+pub struct CsvNumber(pub f64);
+
+impl std::fmt::Display for CsvNumber {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let x = self.0;
+        let magnitude = x.abs();
+        if x != 0.0 && x.is_finite() && !(1e-5..1e16).contains(&magnitude) {
+            write!(f, "{x:e}")
+        } else {
+            write!(f, "{x}")
+        }
+    }
 }

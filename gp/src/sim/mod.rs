@@ -21,7 +21,7 @@ pub mod sensor;
 pub mod trajectory;
 
 pub use closed_loop::{
-    ControlDifference, TraceRow, largest_control_difference, simulate, simulate_traced,
+    ControlDifference, CsvNumber, TraceRow, largest_control_difference, simulate, simulate_traced,
     write_trace_csv,
 };
 pub use fitness::Outcome;
