@@ -6,7 +6,6 @@
 //! beside the PID's at `--pid-ts`. Writes `explain.svg`/`.png` (u against
 //! the fits), `explain.csv` (per cycle) and `explain-coefficients.csv`.
 
-use std::path::Path;
 use std::process::ExitCode;
 
 use anyhow::Context;
@@ -14,11 +13,9 @@ use clap::Args;
 use serde_json::json;
 
 use gp::analysis::explain::{Explanation, Fit, Regressor, WindowControl, explain_tree};
-use gp::figures::chart::{Axis, Chart, Panel, ReferenceLine, Series, Span};
-use gp::figures::csv::{Cell, Table};
-use gp::figures::{FigureFiles, PALETTE, save};
+use gp::figures;
+use gp::figures::explain::{r_squared, significant};
 use gp::json_float::number_or_null;
-use gp::sim::Scenario;
 use gp::sim::pid::{PAPER_TS, PidGains};
 
 use super::controller_args::{ControllerArgs, OutputArgs};
@@ -38,13 +35,6 @@ pub struct ExplainArgs {
     output: OutputArgs,
 }
 
-/// The files written, for the report.
-struct Written {
-    figure: FigureFiles,
-    csv: std::path::PathBuf,
-    coefficients: std::path::PathBuf,
-}
-
 pub fn run(a: ExplainArgs) -> anyhow::Result<ExitCode> {
     anyhow::ensure!(
         a.pid_ts.is_finite() && a.pid_ts > 0.0,
@@ -57,7 +47,7 @@ pub fn run(a: ExplainArgs) -> anyhow::Result<ExitCode> {
     let x = explain_tree(&scenario, &chosen.tree)
         .with_context(|| format!("cannot explain {}", chosen.label))?;
     let dir = a.output.create()?;
-    let written = write_outputs(&x, &scenario, &chosen.label, dir)?;
+    let written = figures::explain::write(&x, &scenario, &chosen.label, dir)?;
     let summary = summary(&x, &pid, a.pid_ts);
 
     if a.output.json {
@@ -282,228 +272,9 @@ fn windows_sentence(windows: &[WindowControl], fit: &Fit) -> String {
     }
 }
 
-/// Writes the figure and the two CSV files.
-fn write_outputs(
-    x: &Explanation,
-    scenario: &Scenario,
-    label: &str,
-    dir: &Path,
-) -> anyhow::Result<Written> {
-    let figure = save(&chart(x, scenario, label), dir, "explain")?;
-
-    let mut per_cycle = Table::new(&["t", "u", "fit_all", "fit_windows", "fit_pid", "in_window"]);
-    for k in 0..x.cycles {
-        per_cycle.push(vec![
-            Cell::from(x.t[k]),
-            Cell::from(x.control[k]),
-            Cell::from(x.all.fitted[k]),
-            Cell::from(x.windows.fitted[k]),
-            Cell::from(x.pid_only.fitted[k]),
-            Cell::from(x.in_window[k]),
-        ]);
-    }
-    let csv = dir.join("explain.csv");
-    per_cycle.write(&csv)?;
-
-    // Dropped regressors, and those a fit does not use, are empty cells.
-    let cell = |v: Option<f64>| v.map_or(Cell::from(""), Cell::from);
-    let mut table = Table::new(&["regressor", "all", "windows", "pid_only"]);
-    for r in Regressor::ALL {
-        table.push(vec![
-            Cell::from(r.name()),
-            cell(x.all.coefficient(r)),
-            cell(x.windows.coefficient(r)),
-            cell(x.pid_only.coefficient(r)),
-        ]);
-    }
-    let [all, windows, pid] = [&x.all, &x.windows, &x.pid_only];
-    table.push(vec![
-        Cell::from("r_squared"),
-        cell(all.r_squared),
-        cell(windows.r_squared),
-        cell(pid.r_squared),
-    ]);
-    table.push(vec![
-        Cell::from("rms_residual"),
-        Cell::from(all.rms_residual),
-        Cell::from(windows.rms_residual),
-        Cell::from(pid.rms_residual),
-    ]);
-    table.push(vec![
-        Cell::from("rows"),
-        Cell::from(all.rows),
-        Cell::from(windows.rows),
-        Cell::from(pid.rows),
-    ]);
-    let coefficients = dir.join("explain-coefficients.csv");
-    table.write(&coefficients)?;
-    Ok(Written {
-        figure,
-        csv,
-        coefficients,
-    })
-}
-
-/// u against the fits: the whole run, the windows, the residuals.
-fn chart(x: &Explanation, scenario: &Scenario, label: &str) -> Chart {
-    let spans: Vec<Span> = scenario
-        .window_seconds()
-        .iter()
-        .map(|&[from, to]| Span { from, to })
-        .collect();
-    let curve = |values: &[f64]| -> Vec<(f64, f64)> {
-        x.t.iter().copied().zip(values.iter().copied()).collect()
-    };
-    // Outside the windows NaN, which breaks the line.
-    let in_windows = |values: &[f64]| -> Vec<f64> {
-        values
-            .iter()
-            .zip(&x.in_window)
-            .map(|(&v, &w)| if w { v } else { f64::NAN })
-            .collect()
-    };
-    let residual = |fit: &Fit| -> Vec<f64> {
-        x.control
-            .iter()
-            .zip(&fit.fitted)
-            .map(|(u, f)| u - f)
-            .collect()
-    };
-    let control = Series::new("control", "u (applied)", PALETTE[0], curve(&x.control));
-    let shaded = |mut panel: Panel| {
-        panel.spans = spans.clone();
-        panel.span_label = "fitness windows".into();
-        panel
-    };
-
-    let mut whole = shaded(Panel::new(
-        &format!(
-            "u and its fits over the whole run (R² all regressors {}, PID only {})",
-            r_squared(&x.all),
-            r_squared(&x.pid_only)
-        ),
-        Axis::linear("t (s)"),
-        Axis::linear("u"),
-    ));
-    whole.series = vec![
-        control.clone(),
-        Series::new(
-            "fit",
-            "fit, all regressors",
-            PALETTE[1],
-            curve(&x.all.fitted),
-        )
-        .dashed(),
-        Series::new(
-            "fit-pid",
-            "fit, PID only",
-            PALETTE[2],
-            curve(&x.pid_only.fitted),
-        )
-        .dashed(),
-    ];
-
-    let (from, to) = spans
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), s| {
-            (a.min(s.from), b.max(s.to))
-        });
-    let mut zoom = shaded(Panel::new(
-        &format!(
-            "inside the fitness windows: u and the window fit (R² {})",
-            r_squared(&x.windows)
-        ),
-        Axis::linear("t (s)").over(from, to),
-        Axis::linear("u"),
-    ));
-    zoom.series = vec![
-        Series::new(
-            "control",
-            "u (applied)",
-            PALETTE[0],
-            curve(&in_windows(&x.control)),
-        ),
-        Series::new(
-            "fit-windows",
-            "window fit",
-            PALETTE[3],
-            curve(&x.windows.fitted),
-        )
-        .dashed(),
-    ];
-    zoom.references = x
-        .window_control
-        .iter()
-        .map(|w| ReferenceLine {
-            label: format!("mean u in ({}, {}] = {}", w.from, w.to, significant(w.mean)),
-            y: w.mean,
-        })
-        .collect();
-
-    let (all_residual, window_residual) = (residual(&x.all), residual(&x.windows));
-    let (scale, unit) = residual_scale(all_residual.iter().chain(&window_residual));
-    let scaled = |values: &[f64]| curve(&values.iter().map(|r| r / scale).collect::<Vec<_>>());
-    let mut residuals = shaded(Panel::new(
-        "residuals u − fit",
-        Axis::linear("t (s)"),
-        Axis::linear(&format!("u − fit{unit}")),
-    ));
-    residuals.series = vec![
-        Series::new(
-            "residual",
-            "all regressors",
-            PALETTE[4],
-            scaled(&all_residual),
-        ),
-        Series::new(
-            "residual-windows",
-            "window fit",
-            PALETTE[5],
-            scaled(&window_residual),
-        ),
-    ];
-
-    Chart::new(
-        &format!("servogp explain: the control u and its least-squares fits ({label})"),
-        vec![whole, zoom, residuals],
-    )
-}
-
-/// The unit residuals are plotted in: a power of ten when they are so
-/// small that the axis's fixed-decimal ticks would all read 0.
-fn residual_scale<'a>(values: impl Iterator<Item = &'a f64>) -> (f64, String) {
-    let largest = values
-        .filter(|r| r.is_finite())
-        .fold(0.0_f64, |m, r| m.max(r.abs()));
-    if largest == 0.0 || largest >= 1e-2 {
-        return (1.0, String::new());
-    }
-    let exponent = largest.log10().floor() as i32;
-    (10f64.powi(exponent), format!(" (× 1e{exponent})"))
-}
-
-/// A number with four significant digits (scientific outside 1e-3 … 1e6).
-fn significant(x: f64) -> String {
-    let magnitude = x.abs();
-    if x == 0.0 || !x.is_finite() {
-        format!("{x}")
-    } else if (1e-3..1e6).contains(&magnitude) {
-        let decimals = (3 - magnitude.log10().floor() as i32).max(0) as usize;
-        format!("{x:.decimals$}")
-    } else {
-        format!("{x:.3e}")
-    }
-}
-
 /// A coefficient or gain, "dropped" where the fit left the regressor out.
 fn optional(x: Option<f64>) -> String {
     x.map_or("dropped".to_string(), significant)
-}
-
-/// A fit's R² with six decimals, "n/a" when u does not vary.
-fn r_squared(fit: &Fit) -> String {
-    fit.r_squared
-        .map_or("n/a".to_string(), |r2| format!("{r2:.6}"))
 }
 
 /// A fit's R² in per cent.

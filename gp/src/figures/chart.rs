@@ -316,6 +316,16 @@ fn log_ticks(range: &Range<f64>) -> (Vec<f64>, Vec<f64>) {
     (bold, light)
 }
 
+/// `v` itself, or 0 when it is rounding noise next to the axis's span
+/// (the tick at 0 of a range like −0.01 … 0.02 comes out as 1.7e-18).
+fn snap_zero(v: f64, range: &Range<f64>) -> f64 {
+    if v.abs() < 1e-9 * (range.end - range.start).abs() {
+        0.0
+    } else {
+        v
+    }
+}
+
 /// A tick label: on a log axis `m·10^e` as `0.5`, `2`, `20` near 1 and
 /// `2e-6` elsewhere; on a linear one the number, without trailing zeros.
 fn tick_label(scale: Scale, v: f64) -> String {
@@ -383,8 +393,8 @@ where
         .axis_desc_style((SANS, 14))
         .x_labels(10)
         .y_labels(8)
-        .x_label_formatter(&|v| tick_label(x_scale, *v))
-        .y_label_formatter(&|v| tick_label(y_scale, *v))
+        .x_label_formatter(&|v| tick_label(x_scale, snap_zero(*v, &x)))
+        .y_label_formatter(&|v| tick_label(y_scale, snap_zero(*v, &y)))
         .light_line_style(RGBColor(0xF0, 0xF0, 0xF0))
         .bold_line_style(RGBColor(0xD8, 0xD8, 0xD8))
         .draw()
@@ -594,6 +604,8 @@ mod tests {
         assert_eq!(tick_label(Scale::Linear, -0.0), "0");
         assert_eq!(tick_label(Scale::Linear, 2.0000000000000003e-8), "2e-8");
         assert_eq!(tick_label(Scale::Linear, -1.5e-11), "-1.5e-11");
+        assert_eq!(snap_zero(1.73e-18, &(-0.01..0.02)), 0.0);
+        assert_eq!(snap_zero(2e-8, &(-3e-8..3e-8)), 2e-8);
     }
 
     #[test]

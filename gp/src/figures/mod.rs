@@ -15,6 +15,7 @@
 
 pub mod chart;
 pub mod csv;
+pub mod explain;
 mod fonts;
 pub mod pid;
 pub mod sensitivity;

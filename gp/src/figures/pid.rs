@@ -80,18 +80,21 @@ pub fn response_chart(title: &str, runs: &[(f64, Vec<TraceRow>)]) -> Chart {
         )
         .dashed()
     });
-    let positions: Vec<Series> = runs
-        .iter()
-        .enumerate()
-        .map(|(i, (ts, rows))| {
-            Series::new(
-                &ts_class(*ts),
-                &format!("position, t_s = {ts} s"),
-                colour(i),
-                rows.iter().map(|r| (r.t, r.position)).collect(),
-            )
-        })
-        .collect();
+    // One series per settling time of the quantity `value`.
+    let per_ts = |what: &str, value: fn(&TraceRow) -> f64| -> Vec<Series> {
+        runs.iter()
+            .enumerate()
+            .map(|(i, (ts, rows))| {
+                Series::new(
+                    &ts_class(*ts),
+                    &format!("{what}, t_s = {ts} s"),
+                    colour(i),
+                    rows.iter().map(|r| (r.t, value(r))).collect(),
+                )
+            })
+            .collect()
+    };
+    let positions = per_ts("position", |r| r.position);
     let mut whole = Panel::new(
         "reference and position",
         Axis::linear("t (s)").over(0.0, duration),
@@ -116,18 +119,7 @@ pub fn response_chart(title: &str, runs: &[(f64, Vec<TraceRow>)]) -> Chart {
             Axis::linear("t (s)").over(a, b),
             Axis::linear("p_ref − p (m)"),
         );
-        error.series = runs
-            .iter()
-            .enumerate()
-            .map(|(i, (ts, rows))| {
-                Series::new(
-                    &ts_class(*ts),
-                    &format!("error, t_s = {ts} s"),
-                    colour(i),
-                    rows.iter().map(|r| (r.t, r.error)).collect(),
-                )
-            })
-            .collect();
+        error.series = per_ts("error", |r| r.error);
         panels.push(error);
     }
     let mut control = Panel::new(
@@ -135,18 +127,7 @@ pub fn response_chart(title: &str, runs: &[(f64, Vec<TraceRow>)]) -> Chart {
         Axis::linear("t (s)").over(0.0, duration),
         Axis::linear("u (force / K)"),
     );
-    control.series = runs
-        .iter()
-        .enumerate()
-        .map(|(i, (ts, rows))| {
-            Series::new(
-                &ts_class(*ts),
-                &format!("control, t_s = {ts} s"),
-                colour(i),
-                rows.iter().map(|r| (r.t, r.control)).collect(),
-            )
-        })
-        .collect();
+    control.series = per_ts("control", |r| r.control);
     panels.push(control);
     Chart {
         panel_size: (1100, 320),

@@ -13,8 +13,8 @@ use std::fmt::Write as _;
 use codegen::Canonical;
 use codegen::lang::sexpr::format_constant;
 
-use super::Kind;
 use super::fold::{Folded, Shown};
+use super::kind::Kind;
 use super::layout::parents;
 
 /// The DOT text of a raw tree.

@@ -15,8 +15,8 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use codegen::{Canonical, LinearTerm, Tree};
 
 use super::fold::{Folded, Shown};
+use super::kind::{Kind, TreeOptions, compact_constant};
 use super::layout::tidy;
-use super::{Kind, TreeOptions, compact_constant};
 use crate::figures::{Figure, FigureError, MONO, SANS, fonts};
 
 /// Size of the node labels (monospace).

@@ -1,0 +1,232 @@
+//! The figure and data of `servogp explain`: the applied control against
+//! its least-squares fits (whole run, inside the fitness windows, the
+//! residuals), the per-cycle CSV and the table of coefficients.
+
+use std::path::Path;
+
+use crate::analysis::explain::{Explanation, Fit, Regressor};
+use crate::sim::scenario::Scenario;
+
+use super::chart::{Axis, Chart, Panel, ReferenceLine, Series, Span};
+use super::csv::{Cell, Table};
+use super::{FigureError, FigureFiles, PALETTE, save};
+
+/// The files written, for the report.
+#[derive(Clone, Debug)]
+pub struct Written {
+    pub figure: FigureFiles,
+    pub csv: std::path::PathBuf,
+    pub coefficients: std::path::PathBuf,
+}
+
+/// Writes the figure and the two CSV files.
+pub fn write(
+    x: &Explanation,
+    scenario: &Scenario,
+    label: &str,
+    dir: &Path,
+) -> Result<Written, FigureError> {
+    let figure = save(&chart(x, scenario, label), dir, "explain")?;
+
+    let mut per_cycle = Table::new(&["t", "u", "fit_all", "fit_windows", "fit_pid", "in_window"]);
+    for k in 0..x.cycles {
+        per_cycle.push(vec![
+            Cell::from(x.t[k]),
+            Cell::from(x.control[k]),
+            Cell::from(x.all.fitted[k]),
+            Cell::from(x.windows.fitted[k]),
+            Cell::from(x.pid_only.fitted[k]),
+            Cell::from(x.in_window[k]),
+        ]);
+    }
+    let csv = dir.join("explain.csv");
+    per_cycle.write(&csv).map_err(|source| FigureError::Write {
+        path: csv.clone(),
+        source,
+    })?;
+
+    // Dropped regressors, and those a fit does not use, are empty cells.
+    let cell = |v: Option<f64>| v.map_or(Cell::from(""), Cell::from);
+    let mut table = Table::new(&["regressor", "all", "windows", "pid_only"]);
+    for r in Regressor::ALL {
+        table.push(vec![
+            Cell::from(r.name()),
+            cell(x.all.coefficient(r)),
+            cell(x.windows.coefficient(r)),
+            cell(x.pid_only.coefficient(r)),
+        ]);
+    }
+    let [all, windows, pid] = [&x.all, &x.windows, &x.pid_only];
+    table.push(vec![
+        Cell::from("r_squared"),
+        cell(all.r_squared),
+        cell(windows.r_squared),
+        cell(pid.r_squared),
+    ]);
+    table.push(vec![
+        Cell::from("rms_residual"),
+        Cell::from(all.rms_residual),
+        Cell::from(windows.rms_residual),
+        Cell::from(pid.rms_residual),
+    ]);
+    table.push(vec![
+        Cell::from("rows"),
+        Cell::from(all.rows),
+        Cell::from(windows.rows),
+        Cell::from(pid.rows),
+    ]);
+    let coefficients = dir.join("explain-coefficients.csv");
+    table
+        .write(&coefficients)
+        .map_err(|source| FigureError::Write {
+            path: coefficients.clone(),
+            source,
+        })?;
+    Ok(Written {
+        figure,
+        csv,
+        coefficients,
+    })
+}
+
+/// u against the fits: the whole run, the windows, the residuals.
+pub fn chart(x: &Explanation, scenario: &Scenario, label: &str) -> Chart {
+    let spans: Vec<Span> = scenario
+        .window_seconds()
+        .iter()
+        .map(|&[from, to]| Span { from, to })
+        .collect();
+    let curve = |values: &[f64]| -> Vec<(f64, f64)> {
+        x.t.iter().copied().zip(values.iter().copied()).collect()
+    };
+    // Outside the windows NaN, which breaks the line.
+    let in_windows = |values: &[f64]| -> Vec<f64> {
+        values
+            .iter()
+            .zip(&x.in_window)
+            .map(|(&v, &w)| if w { v } else { f64::NAN })
+            .collect()
+    };
+    let residual = |fit: &Fit| -> Vec<f64> {
+        x.control
+            .iter()
+            .zip(&fit.fitted)
+            .map(|(u, f)| u - f)
+            .collect()
+    };
+    let control = Series::new("control", "u (applied)", PALETTE[0], curve(&x.control));
+    let shaded = |mut panel: Panel| {
+        panel.spans = spans.clone();
+        panel.span_label = "fitness windows".into();
+        panel
+    };
+
+    let mut whole = shaded(Panel::new(
+        &format!(
+            "u and its fits over the whole run (R² all regressors {}, PID only {})",
+            r_squared(&x.all),
+            r_squared(&x.pid_only)
+        ),
+        Axis::linear("t (s)"),
+        Axis::linear("u"),
+    ));
+    whole.series = vec![
+        control.clone(),
+        Series::new(
+            "fit",
+            "fit, all regressors",
+            PALETTE[1],
+            curve(&x.all.fitted),
+        )
+        .dashed(),
+        Series::new(
+            "fit-pid",
+            "fit, PID only",
+            PALETTE[2],
+            curve(&x.pid_only.fitted),
+        )
+        .dashed(),
+    ];
+
+    let (from, to) = spans
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), s| {
+            (a.min(s.from), b.max(s.to))
+        });
+    let mut zoom = shaded(Panel::new(
+        &format!(
+            "inside the fitness windows: u and the window fit (R² {})",
+            r_squared(&x.windows)
+        ),
+        Axis::linear("t (s)").over(from, to),
+        Axis::linear("u"),
+    ));
+    zoom.series = vec![
+        Series::new(
+            "control",
+            "u (applied)",
+            PALETTE[0],
+            curve(&in_windows(&x.control)),
+        ),
+        Series::new(
+            "fit-windows",
+            "window fit",
+            PALETTE[3],
+            curve(&x.windows.fitted),
+        )
+        .dashed(),
+    ];
+    zoom.references = x
+        .window_control
+        .iter()
+        .map(|w| ReferenceLine {
+            label: format!("mean u in ({}, {}] = {}", w.from, w.to, significant(w.mean)),
+            y: w.mean,
+        })
+        .collect();
+
+    let (all_residual, window_residual) = (residual(&x.all), residual(&x.windows));
+    let mut residuals = shaded(Panel::new(
+        "residuals u − fit",
+        Axis::linear("t (s)"),
+        Axis::linear("u − fit"),
+    ));
+    residuals.series = vec![
+        Series::new(
+            "residual",
+            "all regressors",
+            PALETTE[4],
+            curve(&all_residual),
+        ),
+        Series::new(
+            "residual-windows",
+            "window fit",
+            PALETTE[5],
+            curve(&window_residual),
+        ),
+    ];
+
+    Chart::new(
+        &format!("servogp explain: the control u and its least-squares fits ({label})"),
+        vec![whole, zoom, residuals],
+    )
+}
+
+/// A number with four significant digits (scientific outside 1e-3 … 1e6).
+pub fn significant(x: f64) -> String {
+    let magnitude = x.abs();
+    if x == 0.0 || !x.is_finite() {
+        format!("{x}")
+    } else if (1e-3..1e6).contains(&magnitude) {
+        let decimals = (3 - magnitude.log10().floor() as i32).max(0) as usize;
+        format!("{x:.decimals$}")
+    } else {
+        format!("{x:.3e}")
+    }
+}
+
+/// A fit's R² with six decimals, "n/a" when u does not vary.
+pub fn r_squared(fit: &Fit) -> String {
+    fit.r_squared
+        .map_or("n/a".to_string(), |r2| format!("{r2:.6}"))
+}
