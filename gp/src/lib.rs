@@ -7,8 +7,9 @@
 //! fitness cache, open-loop columns); [`runs`], configurations, runs,
 //! checkpoints and experiments on disk; and [`export`], champions as Rust
 //! modules. Two helpers serve several rooms: [`json_float`] (+∞ as JSON
-//! `null`) and [`median`]. The `servogp` binary is a thin command line over
-//! this library.
+//! `null`) and [`median`]. [`analysis`] and [`figures`] look at single
+//! controllers; [`report`] puts an experiment's tables and figures together.
+//! The `servogp` binary is a thin command line over this library.
 
 pub mod analysis;
 pub mod engine;
@@ -17,5 +18,6 @@ pub mod export;
 pub mod figures;
 pub mod json_float;
 pub mod median;
+pub mod report;
 pub mod runs;
 pub mod sim;

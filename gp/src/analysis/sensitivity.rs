@@ -242,6 +242,48 @@ impl Subjects<'_> {
     }
 }
 
+/// The factors of the whole range, the paper's Figure 11a.
+pub const DEFAULT_RANGE: (f64, f64) = (0.1, 10.0);
+/// The factors of the zoom, the paper's Figure 11b.
+pub const DEFAULT_ZOOM: (f64, f64) = (0.5, 2.0);
+/// Points per grid.
+pub const DEFAULT_POINTS: usize = 41;
+
+/// A whole sensitivity analysis: both sweeps and the rounding check.
+#[derive(Clone, Debug)]
+pub struct Study {
+    pub parameters: Vec<Parameter>,
+    pub whole: Vec<Point>,
+    pub zoom: Vec<Point>,
+    pub rounding: Rounding,
+}
+
+impl Subjects<'_> {
+    /// Simulations [`Subjects::study`] makes (for a progress bar).
+    pub fn study_len(parameters: &[Parameter], whole_grid: &[f64], zoom_grid: &[f64]) -> usize {
+        parameters.len() * (whole_grid.len() + zoom_grid.len() + 3)
+    }
+
+    /// Sweeps `parameters` over both grids and checks rounding; `done()` after each point.
+    pub fn study(
+        &self,
+        parameters: Vec<Parameter>,
+        whole_grid: &[f64],
+        zoom_grid: &[f64],
+        done: &(dyn Fn() + Sync),
+    ) -> Study {
+        let whole = self.sweep(&parameters, whole_grid, done);
+        let zoom = self.sweep(&parameters, zoom_grid, done);
+        let rounding = Rounding::check(self, &parameters, done);
+        Study {
+            parameters,
+            whole,
+            zoom,
+            rounding,
+        }
+    }
+}
+
 /// The factor of the rounding check: one part in 10¹².
 pub const ROUNDING: f64 = 1e-12;
 

@@ -19,6 +19,7 @@ mod load;
 mod pid;
 mod progress;
 mod report;
+mod report_cmd;
 mod sensitivity;
 mod servo_args;
 mod simplify;
@@ -70,6 +71,8 @@ enum Command {
     Bench(bench::BenchArgs),
     /// List the built-in configurations or print one as TOML.
     Config(config::ConfigArgs),
+    /// Tables 4 and 5, Figures 7, 8 and 15, the champions and one HTML page of an experiment.
+    Report(report_cmd::ReportArgs),
 }
 
 /// Runs the parsed command line.
@@ -89,5 +92,6 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Generate(a) => export::generate(a),
         Command::Bench(a) => bench::run(a),
         Command::Config(a) => config::run(a),
+        Command::Report(a) => report_cmd::run(a),
     }
 }

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use clap::Args;
 use serde_json::json;
 
-use gp::analysis::sensitivity::{Parameter, Point, Rounding, Subjects, log_grid};
+use gp::analysis::sensitivity::{Parameter, Point, Study, Subjects, log_grid};
 use gp::eval::{Backend, fitness_tree};
 use gp::figures;
 use gp::json_float::number_or_null;
@@ -71,12 +71,11 @@ pub fn run(a: SensitivityArgs) -> anyhow::Result<ExitCode> {
     };
     let parameters = Parameter::applicable(&config.servo);
 
-    let total = parameters.len() * (whole_grid.len() + zoom_grid.len() + 3);
-    let progress = StepProgress::new("points", total);
-    let step = || progress.step();
-    let whole = subjects.sweep(&parameters, &whole_grid, &step);
-    let zoom = subjects.sweep(&parameters, &zoom_grid, &step);
-    let rounding = Rounding::check(&subjects, &parameters, &step);
+    let progress = StepProgress::new(
+        "points",
+        Subjects::study_len(&parameters, &whole_grid, &zoom_grid),
+    );
+    let study = subjects.study(parameters, &whole_grid, &zoom_grid, &|| progress.step());
     progress.finish();
 
     let title = format!(
@@ -85,15 +84,14 @@ pub fn run(a: SensitivityArgs) -> anyhow::Result<ExitCode> {
         config.servo.sensor.kind.name(),
         pid.ts
     );
-    let files = figures::save(
-        &figures::sensitivity::chart(&title, &whole, &zoom, &parameters),
-        out,
-        "sensitivity",
-    )?;
-    let csv = out.join("sensitivity.csv");
-    figures::sensitivity::table(&whole, &zoom).write(&csv)?;
-    let rounding_csv = out.join("sensitivity-rounding.csv");
-    figures::sensitivity::rounding_table(&rounding).write(&rounding_csv)?;
+    let written = figures::sensitivity::write(&title, &study, out)?;
+    let (files, csv, rounding_csv) = (&written.figure, &written.csv, &written.rounding_csv);
+    let Study {
+        parameters,
+        whole,
+        zoom,
+        rounding,
+    } = study;
 
     let nominal = whole
         .iter()

@@ -62,13 +62,8 @@ pub fn run(a: TrackArgs) -> anyhow::Result<ExitCode> {
         scenario.params().sensor.kind.name(),
         pid.ts
     );
-    let files = figures::save(
-        &figures::track::chart(&title, &scenario, &runs, switch.as_ref()),
-        out,
-        "track",
-    )?;
-    let csv = out.join("track.csv");
-    figures::track::table(&runs, switch.as_ref()).write(&csv)?;
+    let (files, csv) =
+        figures::track::write(&title, &scenario, &runs, switch.as_ref(), out, "track")?;
 
     if a.output.json {
         print_json(&json!({

@@ -3,7 +3,9 @@
 //! Each [`Panel`] has labelled axes (with units in the label), linear or
 //! log scales (log axes tick and label every decade as `1e-6`), a legend,
 //! dashed labelled reference lines (such as the paper's J_minPID) and
-//! shaded x spans (fitness windows, PID intervals). Non-finite points, and
+//! shaded x spans (fitness windows, PID intervals). A series is a line or
+//! a set of markers; an x axis may be categorical (one named tick per
+//! integer position, for strip plots). Non-finite points, and
 //! non-positive ones on a log axis, break a line instead of ending the
 //! chart. Long series are drawn through a min/max envelope per pixel
 //! column, which keeps every spike; the CSV beside the figure holds every point.
@@ -29,6 +31,8 @@ pub struct Axis {
     pub label: String,
     pub scale: Scale,
     pub range: Option<(f64, f64)>,
+    /// Names of the integer positions 1, 2, … (empty: a numeric axis).
+    pub categories: Vec<String>,
 }
 
 impl Axis {
@@ -38,6 +42,16 @@ impl Axis {
             label: label.to_string(),
             scale: Scale::Linear,
             range: None,
+            categories: Vec::new(),
+        }
+    }
+
+    /// A linear x axis with one tick per category, at 1, 2, … (points
+    /// between the integers, such as jittered runs, stay in their column).
+    pub fn categories(label: &str, names: &[String]) -> Axis {
+        Axis {
+            categories: names.to_vec(),
+            ..Axis::linear(label).over(0.5, names.len() as f64 + 0.5)
         }
     }
 
@@ -66,6 +80,8 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
     pub color: RGBColor,
     pub dashed: bool,
+    /// Drawn as a dot per point instead of a line.
+    pub markers: bool,
 }
 
 impl Series {
@@ -77,7 +93,14 @@ impl Series {
             points,
             color,
             dashed: false,
+            markers: false,
         }
+    }
+
+    /// The same series drawn as dots of `MARKER_RADIUS`, not joined.
+    pub fn markers(mut self) -> Series {
+        self.markers = true;
+        self
     }
 
     /// The same series drawn dashed.
@@ -144,6 +167,8 @@ const REFERENCE_COLOR: RGBColor = RGBColor(0x40, 0x40, 0x40);
 const SPAN_COLOR: RGBColor = RGBColor(0xEE, 0xEE, 0xB0);
 /// The height of the chart's title strip.
 const TITLE_HEIGHT: u32 = 36;
+/// The radius of a marker dot in pixels.
+pub const MARKER_RADIUS: u32 = 3;
 
 impl Chart {
     /// A chart of one column.
@@ -326,6 +351,15 @@ fn snap_zero(v: f64, range: &Range<f64>) -> f64 {
     }
 }
 
+/// The category named at tick `v` (categories sit at 1, 2, …), if any.
+fn category_of(categories: &[String], v: f64) -> Option<&str> {
+    let i = v.round();
+    if (v - i).abs() > 1e-9 || i < 1.0 {
+        return None;
+    }
+    categories.get(i as usize - 1).map(String::as_str)
+}
+
 /// A tick label: on a log axis `m·10^e` as `0.5`, `2`, `20` near 1 and
 /// `2e-6` elsewhere; on a linear one the number, without trailing zeros.
 fn tick_label(scale: Scale, v: f64) -> String {
@@ -391,9 +425,19 @@ where
         .y_desc(&panel.y.label)
         .label_style((SANS, 13))
         .axis_desc_style((SANS, 14))
-        .x_labels(10)
+        // Over n + 1 units a categorical axis gets a tick at every integer.
+        .x_labels(match panel.x.categories.len() {
+            0 => 10,
+            n => n,
+        })
         .y_labels(8)
-        .x_label_formatter(&|v| tick_label(x_scale, snap_zero(*v, &x)))
+        .x_label_formatter(&|v| {
+            if panel.x.categories.is_empty() {
+                tick_label(x_scale, snap_zero(*v, &x))
+            } else {
+                category_of(&panel.x.categories, *v).unwrap_or("").to_string()
+            }
+        })
         .y_label_formatter(&|v| tick_label(y_scale, snap_zero(*v, &y)))
         .light_line_style(RGBColor(0xF0, 0xF0, 0xF0))
         .bold_line_style(RGBColor(0xD8, 0xD8, 0xD8))
@@ -424,6 +468,15 @@ where
         // One pixel: plotters joins thick bitmap lines with miters, which
         // turn every sharp reversal of a bang-bang control into a long spike.
         let style = ShapeStyle::from(s.color).stroke_width(1);
+        if s.markers {
+            let dots = s
+                .points
+                .iter()
+                .filter(|p| visible(p) && p.0 >= x.start && p.0 <= x.end)
+                .map(|&p| Circle::new(p, MARKER_RADIUS, style.filled()));
+            chart.draw_series(dots).map_err(err(&s.label))?;
+            continue;
+        }
         for segment in segments(&s.points, visible) {
             let inside: Vec<(f64, f64)> = segment
                 .iter()
@@ -477,6 +530,10 @@ where
                         .map_err(draw)?;
                 }
             }
+            Mark::Dot(color) => {
+                area.draw(&Circle::new((left + 10, y), MARKER_RADIUS, color.filled()))
+                    .map_err(draw)?;
+            }
             Mark::Band => {
                 area.draw(&Rectangle::new(
                     [(left, y - 6), (left + 20, y + 6)],
@@ -500,6 +557,8 @@ where
 enum Mark {
     /// A line sample in a colour, dashed or solid.
     Line(RGBColor, bool),
+    /// A marker dot in a colour.
+    Dot(RGBColor),
     /// A shaded band.
     Band,
 }
@@ -510,7 +569,14 @@ fn legend_entries(panel: &Panel) -> Vec<(String, Mark)> {
         .series
         .iter()
         .filter(|s| !s.label.is_empty())
-        .map(|s| (s.label.clone(), Mark::Line(s.color, s.dashed)))
+        .map(|s| {
+            let mark = if s.markers {
+                Mark::Dot(s.color)
+            } else {
+                Mark::Line(s.color, s.dashed)
+            };
+            (s.label.clone(), mark)
+        })
         .collect();
     if !panel.spans.is_empty() && !panel.span_label.is_empty() {
         entries.push((panel.span_label.clone(), Mark::Band));
@@ -591,6 +657,17 @@ mod tests {
         assert_eq!(light.len(), 7);
         let (bold, _) = log_ticks(&(0.1..10.0));
         assert_eq!(bold.len(), 7);
+    }
+
+    #[test]
+    fn categories_name_the_integer_ticks_only() {
+        let names = vec!["NA02".to_string(), "F02a".to_string()];
+        let axis = Axis::categories("configuration", &names);
+        assert_eq!(axis.range, Some((0.5, 2.5)));
+        assert_eq!(category_of(&axis.categories, 2.0), Some("F02a"));
+        assert_eq!(category_of(&axis.categories, 1.5), None);
+        assert_eq!(category_of(&axis.categories, 3.0), None);
+        assert_eq!(category_of(&axis.categories, 0.0), None);
     }
 
     #[test]

@@ -1,10 +1,12 @@
 //! The figure and data of `servogp explain`: the applied control against
 //! its least-squares fits (whole run, inside the fitness windows, the
-//! residuals), the per-cycle CSV and the table of coefficients.
+//! residuals), the per-cycle CSV and the table of coefficients, and the
+//! plain-words summary of the fits that `servogp explain` and the report print.
 
 use std::path::Path;
 
-use crate::analysis::explain::{Explanation, Fit, Regressor};
+use crate::analysis::explain::{Explanation, Fit, Regressor, WindowControl};
+use crate::sim::pid::PidGains;
 use crate::sim::scenario::Scenario;
 
 use super::chart::{Axis, Chart, Panel, ReferenceLine, Series, Span};
@@ -229,4 +231,121 @@ pub fn significant(x: f64) -> String {
 pub fn r_squared(fit: &Fit) -> String {
     fit.r_squared
         .map_or("n/a".to_string(), |r2| format!("{r2:.6}"))
+}
+
+/// The three fits with their report names.
+pub fn fits(x: &Explanation) -> [(&'static str, &Fit); 3] {
+    [
+        ("fit, all regressors", &x.all),
+        ("fit, PID regressors only", &x.pid_only),
+        ("fit in the windows", &x.windows),
+    ]
+}
+
+/// The plain-words reading of the fits.
+pub fn summary(x: &Explanation, pid: &PidGains, ts: f64) -> String {
+    let gains = |f: &Fit| {
+        format!(
+            "k_p = {}, k_i = {}, k_d = {}",
+            optional(f.gains.kp),
+            optional(f.gains.ki),
+            optional(f.gains.kd)
+        )
+    };
+    let pid_part = match x.pid_only.r_squared {
+        None => format!(
+            "u is constant at {} over the whole run",
+            significant(x.control[0])
+        ),
+        Some(r2) if r2 > 0.9999 => format!(
+            "u is a PID law with {} (R² = {})",
+            gains(&x.pid_only),
+            r_squared(&x.pid_only)
+        ),
+        Some(r2) => format!(
+            "about {} of u's variance is a PID law with {}",
+            percent(r2),
+            gains(&x.pid_only)
+        ),
+    };
+    let all_part = x.all.r_squared.map_or(String::new(), |r2| {
+        format!(
+            "; all {} regressors explain {}",
+            Regressor::ALL.len(),
+            percent(r2)
+        )
+    });
+    let pid_reference = format!(
+        " (the PID at t_s = {ts} s has k_p = {}, k_i = {}, k_d = {})",
+        significant(pid.kp),
+        significant(pid.ki),
+        significant(pid.kd)
+    );
+    let saturation = if x.saturated_cycles > 0 {
+        format!(
+            " The control range clamps u in {} of the {} cycles ({}).",
+            x.saturated_cycles,
+            x.cycles,
+            percent(x.saturated_cycles as f64 / x.cycles as f64)
+        )
+    } else {
+        String::new()
+    };
+    format!(
+        "{pid_part}{all_part}{pid_reference}. {}{saturation}",
+        windows_sentence(&x.window_control, &x.windows)
+    )
+}
+
+/// What the control does inside the fitness windows.
+fn windows_sentence(windows: &[WindowControl], fit: &Fit) -> String {
+    let at = |w: &WindowControl| format!("{} in ({}, {}]", significant(w.mean), w.from, w.to);
+    let levels: Vec<String> = windows.iter().map(at).collect();
+    // "Nearly constant": its spread is under 5 % of its level in every window.
+    let steady = windows.iter().all(|w| w.std <= 0.05 * w.mean.abs());
+    let fitted = fit.r_squared.map_or(String::new(), |_| {
+        format!("; the window fit explains {}", percent_of(fit))
+    });
+    if steady {
+        format!(
+            "Inside the windows u is nearly constant at {}{fitted}.",
+            levels.join(" and ")
+        )
+    } else {
+        let spreads: Vec<String> = windows
+            .iter()
+            .map(|w| {
+                format!(
+                    "{} ± {} (mean ± std) in ({}, {}]",
+                    significant(w.mean),
+                    significant(w.std),
+                    w.from,
+                    w.to
+                )
+            })
+            .collect();
+        format!(
+            "Inside the windows u is not constant: {}{fitted}.",
+            spreads.join(", ")
+        )
+    }
+}
+
+/// A coefficient or gain, "dropped" where the fit left the regressor out.
+pub fn optional(x: Option<f64>) -> String {
+    x.map_or("dropped".to_string(), significant)
+}
+
+/// A fit's R² in per cent.
+fn percent_of(fit: &Fit) -> String {
+    fit.r_squared.map_or("n/a".to_string(), percent)
+}
+
+/// A share as "97.3 %" (more digits near 100 %).
+fn percent(share: f64) -> String {
+    if share > 0.999 && share < 1.0 {
+        format!("{:.4} %", 100.0 * share)
+    } else {
+        format!("{:.1} %", 100.0 * share)
+    }
 }

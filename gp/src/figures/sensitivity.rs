@@ -5,10 +5,12 @@
 //! per parameter (the same colour in every panel), log axes on both, the
 //! paper's J_minPID as a dashed reference line.
 
-use crate::analysis::sensitivity::{Parameter, Point, Rounding, RoundingCheck, Simulated};
+use std::path::{Path, PathBuf};
+
+use crate::analysis::sensitivity::{Parameter, Point, Rounding, RoundingCheck, Simulated, Study};
 use crate::sim::pid::PAPER_J;
 
-use super::PALETTE;
+use super::{FigureError, FigureFiles, PALETTE, save};
 use super::chart::{Axis, Chart, Panel, ReferenceLine, Series};
 use super::csv::{Cell, Table};
 
@@ -148,4 +150,36 @@ pub fn rounding_table(rounding: &Rounding) -> Table {
         }
     }
     table
+}
+
+/// The files [`write`] leaves.
+#[derive(Clone, Debug)]
+pub struct Written {
+    pub figure: FigureFiles,
+    pub csv: PathBuf,
+    pub rounding_csv: PathBuf,
+}
+
+/// Writes `sensitivity.svg`/`.png`, `sensitivity.csv` and `sensitivity-rounding.csv` in `dir`.
+pub fn write(title: &str, study: &Study, dir: &Path) -> Result<Written, FigureError> {
+    let figure = save(
+        &chart(title, &study.whole, &study.zoom, &study.parameters),
+        dir,
+        "sensitivity",
+    )?;
+    let written = Written {
+        figure,
+        csv: dir.join("sensitivity.csv"),
+        rounding_csv: dir.join("sensitivity-rounding.csv"),
+    };
+    for (table, path) in [
+        (table(&study.whole, &study.zoom), &written.csv),
+        (rounding_table(&study.rounding), &written.rounding_csv),
+    ] {
+        table.write(path).map_err(|source| FigureError::Write {
+            path: path.clone(),
+            source,
+        })?;
+    }
+    Ok(written)
 }

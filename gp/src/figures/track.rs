@@ -10,9 +10,9 @@ use crate::analysis::track::{Driver, Tracked};
 use crate::sim::closed_loop::TraceRow;
 use crate::sim::scenario::Scenario;
 
-use super::PALETTE;
 use super::chart::{Axis, Chart, Panel, Series, Span};
 use super::csv::{Cell, Table};
+use super::{FigureError, FigureFiles, PALETTE, save};
 
 /// Zoom panels drawn at most.
 const MAX_ZOOMS: usize = 3;
@@ -143,4 +143,24 @@ pub fn table(runs: &[Tracked], switch: Option<&Intervals>) -> Table {
         table.push(row);
     }
     table
+}
+
+/// Writes the figure as `DIR/STEM.svg` and `.png` and its data as `DIR/STEM.csv`.
+pub fn write(
+    title: &str,
+    scn: &Scenario,
+    runs: &[Tracked],
+    switch: Option<&Intervals>,
+    dir: &std::path::Path,
+    stem: &str,
+) -> Result<(FigureFiles, std::path::PathBuf), FigureError> {
+    let files = save(&chart(title, scn, runs, switch), dir, stem)?;
+    let csv = dir.join(format!("{stem}.csv"));
+    table(runs, switch)
+        .write(&csv)
+        .map_err(|source| FigureError::Write {
+            path: csv.clone(),
+            source,
+        })?;
+    Ok((files, csv))
 }

@@ -205,6 +205,39 @@ impl Experiment {
         })
     }
 
+    /// Reads the experiment in `root` as it is, changing nothing (for
+    /// reports on finished or running experiments); a directory without
+    /// `experiment.json` is an error naming it.
+    pub fn read(root: &Path) -> Result<Experiment, ExperimentError> {
+        let path = root.join(MANIFEST_FILE);
+        let manifest_err = |message: String| ExperimentError::Manifest {
+            path: path.clone(),
+            message,
+        };
+        if !root.is_dir() {
+            return Err(ExperimentError::Manifest {
+                path: root.to_path_buf(),
+                message: "no such directory: not an experiment".into(),
+            });
+        }
+        let bytes = match std::fs::read(&path) {
+            Ok(bytes) => bytes,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                return Err(manifest_err(
+                    "not found: this directory holds no experiment (written by `servogp experiment`)"
+                        .into(),
+                ));
+            }
+            Err(e) => return Err(manifest_err(format!("cannot read: {e}"))),
+        };
+        let definition = decode_manifest(&bytes).map_err(manifest_err)?;
+        definition.validate()?;
+        Ok(Experiment {
+            root: root.to_path_buf(),
+            definition,
+        })
+    }
+
     /// The definition.
     pub fn definition(&self) -> &Definition {
         &self.definition

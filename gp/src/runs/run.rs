@@ -89,8 +89,10 @@ pub struct BestRecord {
     /// The champion as an s-expression.
     pub expr: String,
     /// Its fitness J (with the penalty, if it applied); `null` means +∞.
+    #[serde(deserialize_with = "crate::json_float::null_as_infinity")]
     pub j: f64,
-    /// Its mean squared tracking error over the fitness windows.
+    /// Its mean squared tracking error over the fitness windows (`null`: +∞).
+    #[serde(deserialize_with = "crate::json_float::null_as_infinity")]
     pub mse: f64,
     /// Zero crossings of its control signal.
     pub zero_crossings: u32,
