@@ -341,10 +341,11 @@ fn log_ticks(range: &Range<f64>) -> (Vec<f64>, Vec<f64>) {
     (bold, light)
 }
 
-/// `v` itself, or 0 when it is rounding noise next to the axis's span
-/// (the tick at 0 of a range like −0.01 … 0.02 comes out as 1.7e-18).
-fn snap_zero(v: f64, range: &Range<f64>) -> f64 {
-    if v.abs() < 1e-9 * (range.end - range.start).abs() {
+/// `v` itself, or 0 when it is rounding noise next to a linear axis's span
+/// (the tick at 0 of a range like −0.01 … 0.02 comes out as 1.7e-18); a
+/// log axis has no 0, and its small ticks are no noise.
+fn snap_zero(scale: Scale, v: f64, range: &Range<f64>) -> f64 {
+    if scale == Scale::Linear && v.abs() < 1e-9 * (range.end - range.start).abs() {
         0.0
     } else {
         v
@@ -433,12 +434,14 @@ where
         .y_labels(8)
         .x_label_formatter(&|v| {
             if panel.x.categories.is_empty() {
-                tick_label(x_scale, snap_zero(*v, &x))
+                tick_label(x_scale, snap_zero(x_scale, *v, &x))
             } else {
-                category_of(&panel.x.categories, *v).unwrap_or("").to_string()
+                category_of(&panel.x.categories, *v)
+                    .unwrap_or("")
+                    .to_string()
             }
         })
-        .y_label_formatter(&|v| tick_label(y_scale, snap_zero(*v, &y)))
+        .y_label_formatter(&|v| tick_label(y_scale, snap_zero(y_scale, *v, &y)))
         .light_line_style(RGBColor(0xF0, 0xF0, 0xF0))
         .bold_line_style(RGBColor(0xD8, 0xD8, 0xD8))
         .draw()
@@ -681,8 +684,9 @@ mod tests {
         assert_eq!(tick_label(Scale::Linear, -0.0), "0");
         assert_eq!(tick_label(Scale::Linear, 2.0000000000000003e-8), "2e-8");
         assert_eq!(tick_label(Scale::Linear, -1.5e-11), "-1.5e-11");
-        assert_eq!(snap_zero(1.73e-18, &(-0.01..0.02)), 0.0);
-        assert_eq!(snap_zero(2e-8, &(-3e-8..3e-8)), 2e-8);
+        assert_eq!(snap_zero(Scale::Linear, 1.73e-18, &(-0.01..0.02)), 0.0);
+        assert_eq!(snap_zero(Scale::Linear, 2e-8, &(-3e-8..3e-8)), 2e-8);
+        assert_eq!(snap_zero(Scale::Log, 1e-8, &(1e-9..1e6)), 1e-8);
     }
 
     #[test]

@@ -10,9 +10,9 @@ use std::path::{Path, PathBuf};
 use crate::analysis::sensitivity::{Parameter, Point, Rounding, RoundingCheck, Simulated, Study};
 use crate::sim::pid::PAPER_J;
 
-use super::{FigureError, FigureFiles, PALETTE, save};
 use super::chart::{Axis, Chart, Panel, ReferenceLine, Series};
 use super::csv::{Cell, Table};
+use super::{FigureError, FigureFiles, PALETTE, save};
 
 fn colour(p: Parameter) -> plotters::style::RGBColor {
     let index = Parameter::ALL.iter().position(|&q| q == p).unwrap_or(0);

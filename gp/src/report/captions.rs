@@ -37,7 +37,8 @@ pub fn table(table: &Table, paper: &PaperTables) -> String {
                 "{} {below_paper} of {}{}",
                 c.name,
                 c.counted,
-                c.min.map_or(String::new(), |m| format!(" (best {})", format_j(m)))
+                c.min
+                    .map_or(String::new(), |m| format!(" (best {})", format_j(m)))
             )
         })
         .collect();
@@ -50,8 +51,12 @@ pub fn table(table: &Table, paper: &PaperTables) -> String {
 /// The strip plot's caption (Figure 7 or 15).
 pub fn strip(kind: TableKind, configs: &[&ConfigRuns]) -> String {
     let said = match kind {
-        TableKind::Ideal => "Paper (Figure 7): the best-of-run J of every run per configuration on a log scale, with each configuration's mean and minimum and the PID line; J spans many decades, the best 3.94e-22 (NA02).",
-        TableKind::Real => "Paper (Figure 15): the same for F01–03 and NA01–03 with real sensors, scenarios a and b; no run below 1e-10.",
+        TableKind::Ideal => {
+            "Paper (Figure 7): the best-of-run J of every run per configuration on a log scale, with each configuration's mean and minimum and the PID line; J spans many decades, the best 3.94e-22 (NA02)."
+        }
+        TableKind::Real => {
+            "Paper (Figure 15): the same for F01–03 and NA01–03 with real sensors, scenarios a and b; no run below 1e-10."
+        }
     };
     let best = configs
         .iter()
@@ -116,7 +121,9 @@ pub fn bloat(configs: &[&ConfigRuns]) -> String {
                 .collect();
             let (lo, hi) = last
                 .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+                    (lo.min(v), hi.max(v))
+                });
             if last.is_empty() {
                 format!("{}: no finished run", c.config.name)
             } else {
@@ -141,7 +148,11 @@ pub fn timing(configs: &[ConfigRuns]) -> String {
     }
     let n = runs.len() as f64;
     let wall = runs.iter().map(|r| r.record.timing.wall_s).sum::<f64>() / n;
-    let evaluations = runs.iter().map(|r| r.record.evaluations as f64).sum::<f64>() / n;
+    let evaluations = runs
+        .iter()
+        .map(|r| r.record.evaluations as f64)
+        .sum::<f64>()
+        / n;
     format!(
         "Paper: almost 500 000 evaluations per run of 1000 × 500 (no times given). Here: {:.0} controllers simulated per run on average (copies are not simulated again), {:.1} s of wall time per run on average over {} runs.",
         evaluations,

@@ -147,7 +147,8 @@ pub fn write(
         "{label} on the learning trajectory, {} sensor; PID t_s = {pid_ts} s",
         sensor.name()
     );
-    let (files, _) = crate::figures::track::write(&title, &scenario, &tracking, None, dir, "track")?;
+    let (files, _) =
+        crate::figures::track::write(&title, &scenario, &tracking, None, dir, "track")?;
     figure(
         "track",
         files.svg,
@@ -239,7 +240,9 @@ pub fn write(
             figure(
                 "explain",
                 written.figure.svg,
-                format!("The champion's control fitted by PID-like terms (`servogp explain`): {summary}"),
+                format!(
+                    "The champion's control fitted by PID-like terms (`servogp explain`): {summary}"
+                ),
             );
             summary
         }
@@ -288,10 +291,10 @@ pub fn write(
 /// The simplified form as `servogp simplify` prints it.
 fn simplified_text(tree: &Tree) -> String {
     let canon = codegen::simplify(tree);
-    let nonlinear = canon
-        .nonlinear
-        .as_ref()
-        .map_or("none (the controller is affine)".to_string(), Tree::to_string);
+    let nonlinear = canon.nonlinear.as_ref().map_or(
+        "none (the controller is affine)".to_string(),
+        Tree::to_string,
+    );
     format!(
         "difference equation\n{}\n\nnonlinear part\n{nonlinear}\n\nsimplified     {canon}\nnodes          {} before, {} after\n",
         canon.difference_equation().trim_end(),

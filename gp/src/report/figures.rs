@@ -33,6 +33,12 @@ fn jittered(i: usize, k: usize, n: usize) -> f64 {
     i as f64 + 1.0 + 0.6 * spread
 }
 
+/// A bar at `y` across column `i` (from 0), then a break (NaN) before the next.
+fn column_bar(i: usize, y: f64) -> [(f64, f64); 3] {
+    let x = i as f64 + 1.0;
+    [(x - 0.4, y), (x + 0.4, y), (f64::NAN, f64::NAN)]
+}
+
 /// Wide enough that every configuration's name fits under its column.
 fn categorical_width(columns: usize) -> u32 {
     (300 + 80 * columns as u32).max(1000)
@@ -74,10 +80,11 @@ pub fn strip(
         }
         let finite: Vec<f64> = c.best_js().into_iter().filter(|j| j.is_finite()).collect();
         if !finite.is_empty() {
-            means.push((i as f64 + 1.0, finite.iter().sum::<f64>() / finite.len() as f64));
+            let mean = finite.iter().sum::<f64>() / finite.len() as f64;
+            means.extend(column_bar(i, mean));
         }
         if let Some(min) = c.best_js().into_iter().min_by(f64::total_cmp) {
-            mins.push((i as f64 + 1.0, min));
+            mins.extend(column_bar(i, min));
         }
         let refs = references.iter().find(|r| r.servo == c.config.servo);
         for r in refs.into_iter().flat_map(|r| &r.list) {
@@ -91,11 +98,7 @@ pub fn strip(
                     lines.len() - 1
                 }
             };
-            let x = i as f64 + 1.0;
-            // A short dashed bar over the column; NaN breaks the line between columns.
-            lines[at]
-                .1
-                .extend([(x - 0.45, r.j), (x + 0.45, r.j), (f64::NAN, f64::NAN)]);
+            lines[at].1.extend(column_bar(i, r.j));
         }
     }
     let mut panel = Panel::new(
@@ -116,10 +119,10 @@ pub fn strip(
         .push(Series::new("runs", "best of a run", PALETTE[0], runs).markers());
     panel
         .series
-        .push(Series::new("mean", "mean (finite J)", PALETTE[1], means).markers());
+        .push(Series::new("mean", "mean (finite J)", PALETTE[1], means));
     panel
         .series
-        .push(Series::new("min", "minimum", PALETTE[2], mins).markers());
+        .push(Series::new("min", "minimum", PALETTE[2], mins));
     for (n, (key, points)) in lines.into_iter().enumerate() {
         panel.series.push(
             Series::new(
@@ -189,7 +192,10 @@ pub fn learning(
             Axis::log("best J of the generation"),
         );
         let mut size_panel = Panel::new(
-            &format!("{name}: mean tree size per generation, {} runs", c.finished.len()),
+            &format!(
+                "{name}: mean tree size per generation, {} runs",
+                c.finished.len()
+            ),
             Axis::linear("generation"),
             Axis::linear("mean tree size (nodes)"),
         );
@@ -208,8 +214,14 @@ pub fn learning(
             }
             let color = PALETTE[k % PALETTE.len()];
             let class = format!("rep-{}", k % PALETTE.len());
-            let best: Vec<(f64, f64)> = stats.iter().map(|s| (s.generation as f64, s.best_j)).collect();
-            let size: Vec<(f64, f64)> = stats.iter().map(|s| (s.generation as f64, s.mean_size)).collect();
+            let best: Vec<(f64, f64)> = stats
+                .iter()
+                .map(|s| (s.generation as f64, s.best_j))
+                .collect();
+            let size: Vec<(f64, f64)> = stats
+                .iter()
+                .map(|s| (s.generation as f64, s.mean_size))
+                .collect();
             j_panel.series.push(Series::new(&class, "", color, best));
             size_panel.series.push(Series::new(&class, "", color, size));
         }
@@ -226,8 +238,16 @@ pub fn learning(
     }
     let mut written = Vec::new();
     for (stem, title, panels) in [
-        ("fig8-learning", "Figure 8 (paper): best J per generation, every repetition", j_panels),
-        ("bloat", "Mean tree size per generation, every repetition", size_panels),
+        (
+            "fig8-learning",
+            "Figure 8 (paper): best J per generation, every repetition",
+            j_panels,
+        ),
+        (
+            "bloat",
+            "Mean tree size per generation, every repetition",
+            size_panels,
+        ),
     ] {
         let chart = Chart::new(title, panels);
         let files = save(&chart, dir, stem)?;
@@ -276,14 +296,25 @@ pub fn timing(configs: &[ConfigRuns], dir: &Path) -> Result<Written, FigureError
         }
     }
     let panel = |title: &str, y: &str, class: &str, color, points| {
-        let mut p = Panel::new(title, Axis::categories("configuration", &names), Axis::linear(y));
-        p.series.push(Series::new(class, "a run", color, points).markers());
+        let mut p = Panel::new(
+            title,
+            Axis::categories("configuration", &names),
+            Axis::linear(y),
+        );
+        p.series
+            .push(Series::new(class, "a run", color, points).markers());
         p
     };
     let mut chart = Chart::new(
         "Cost of the runs (machine-dependent)",
         vec![
-            panel("wall time per run", "wall time (s)", "wall", PALETTE[0], wall),
+            panel(
+                "wall time per run",
+                "wall time (s)",
+                "wall",
+                PALETTE[0],
+                wall,
+            ),
             panel(
                 "controllers simulated per run",
                 "evaluations",

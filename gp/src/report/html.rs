@@ -149,12 +149,22 @@ impl Page<'_> {
                 h,
                 "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
                 escape(&c.config.name),
-                escape(&g.terminals.iter().map(|t| t.name()).collect::<Vec<_>>().join(" ")),
+                escape(
+                    &g.terminals
+                        .iter()
+                        .map(|t| t.name())
+                        .collect::<Vec<_>>()
+                        .join(" ")
+                ),
                 s.sensor.kind.name(),
                 g.population,
                 g.generations,
                 g.mutation_prob,
-                if s.fitness.penalty_enabled { "on" } else { "off" },
+                if s.fitness.penalty_enabled {
+                    "on"
+                } else {
+                    "off"
+                },
                 c.finished.len(),
                 c.in_flight,
                 c.pending

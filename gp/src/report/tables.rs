@@ -131,11 +131,15 @@ impl Table {
             TableKind::Ideal => 21,
             TableKind::Real => 9,
         };
-        let data_decades = configs.iter().flat_map(|c| c.best_js()).filter_map(|j| match bin(j) {
-            Bin::Decade(d) => Some(d),
-            _ => None,
-        });
-        let (lo, hi) = data_decades.fold((1, deepest_default), |(lo, hi), d| (lo.min(d), hi.max(d)));
+        let data_decades = configs
+            .iter()
+            .flat_map(|c| c.best_js())
+            .filter_map(|j| match bin(j) {
+                Bin::Decade(d) => Some(d),
+                _ => None,
+            });
+        let (lo, hi) =
+            data_decades.fold((1, deepest_default), |(lo, hi), d| (lo.min(d), hi.max(d)));
         let decades: Vec<i32> = (lo..=hi).collect();
         let columns = configs
             .iter()
@@ -163,10 +167,10 @@ impl Table {
     /// The rows: a key (CSV), a label (Markdown, HTML) and one cell per column.
     pub fn rows(&self) -> Vec<Row> {
         let mut rows = Vec::new();
-        let mut push = |key: String, label: String, cells: Vec<Value>| {
-            rows.push(Row { key, label, cells })
-        };
-        let each = |f: &dyn Fn(&Column) -> Value| -> Vec<Value> { self.columns.iter().map(f).collect() };
+        let mut push =
+            |key: String, label: String, cells: Vec<Value>| rows.push(Row { key, label, cells });
+        let each =
+            |f: &dyn Fn(&Column) -> Value| -> Vec<Value> { self.columns.iter().map(f).collect() };
         push(
             "runs_counted".into(),
             "runs counted (finished)".into(),
@@ -185,7 +189,11 @@ impl Table {
             );
         }
         if self.has_zero() {
-            push("j_zero".into(), "J = 0".into(), each(&|c| Value::Count(c.zero)));
+            push(
+                "j_zero".into(),
+                "J = 0".into(),
+                each(&|c| Value::Count(c.zero)),
+            );
         }
         push(
             "penalized".into(),
@@ -204,7 +212,10 @@ impl Table {
             push(
                 format!("better_than_{key}"),
                 label.into(),
-                each(&|c| c.reference(key).map_or(Value::Absent, |(_, n)| Value::Count(n))),
+                each(&|c| {
+                    c.reference(key)
+                        .map_or(Value::Absent, |(_, n)| Value::Count(n))
+                }),
             );
             if key == "paper_j_min_pid" {
                 push(
@@ -278,7 +289,11 @@ impl Table {
             match &c.paper {
                 None => notes.push(format!("{}: the paper has no such configuration.", c.name)),
                 Some(p) => {
-                    for (what, note) in [("mean", &p.mean_note), ("minimum", &p.min_note), ("decade counts", &p.counts_note)] {
+                    for (what, note) in [
+                        ("mean", &p.mean_note),
+                        ("minimum", &p.min_note),
+                        ("decade counts", &p.counts_note),
+                    ] {
                         if let Some(n) = note {
                             notes.push(format!("{} paper {what}: {n}.", c.name));
                         }
@@ -448,7 +463,12 @@ pub fn format_j(j: f64) -> String {
     }
 }
 
-fn column(c: &ConfigRuns, decades: &[i32], references: &[Reference], paper: Option<&PaperConfig>) -> Column {
+fn column(
+    c: &ConfigRuns,
+    decades: &[i32],
+    references: &[Reference],
+    paper: Option<&PaperConfig>,
+) -> Column {
     let js = c.best_js();
     let mut counts = vec![0; decades.len()];
     let (mut zero, mut penalized, mut non_finite) = (0, 0, 0);
@@ -465,7 +485,8 @@ fn column(c: &ConfigRuns, decades: &[i32], references: &[Reference], paper: Opti
         }
     }
     let finite: Vec<f64> = js.iter().copied().filter(|j| j.is_finite()).collect();
-    let mean_finite = (!finite.is_empty()).then(|| finite.iter().sum::<f64>() / finite.len() as f64);
+    let mean_finite =
+        (!finite.is_empty()).then(|| finite.iter().sum::<f64>() / finite.len() as f64);
     let min = js.iter().copied().min_by(f64::total_cmp);
     let better = references
         .iter()

@@ -20,4 +20,5 @@ mod hostile_input;
 mod interrupt_resume;
 mod lanes_equivalence;
 mod numerics;
+mod report;
 mod sim_loop;

@@ -1,0 +1,398 @@
+//! `servogp report` on small real experiments: the tables' numbers on runs
+//! whose best J were set by hand (decade boundaries, a penalized and a
+//! non-finite run, a configuration with no finished run), the errors on
+//! directories that hold no experiment, and the HTML page, checked as XML
+//! and, where Chromium is installed, rendered headless (screenshot kept).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+use crate::common::{servogp, servogp_ok};
+
+/// Runs a tiny experiment `e` in `dir` (about a second).
+fn tiny_experiment(dir: &Path, configs: &str, reps: &str) -> PathBuf {
+    servogp_ok(
+        &[
+            "experiment",
+            "--configs",
+            configs,
+            "--reps",
+            reps,
+            "--pop",
+            "20",
+            "--gens",
+            "2",
+            "--out",
+            "e",
+        ],
+        dir,
+    );
+    dir.join("e")
+}
+
+/// Sets the best-of-run J in a run's run.json (`None`: +∞, written as `null`).
+fn set_best_j(run_dir: &Path, j: Option<f64>) {
+    let path = run_dir.join("run.json");
+    let mut record: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    record["best"]["j"] = j.map_or(Value::Null, |j| serde_json::json!(j));
+    std::fs::write(&path, serde_json::to_string_pretty(&record).unwrap()).unwrap();
+}
+
+fn json_stdout(out: &std::process::Output) -> Value {
+    serde_json::from_slice(&out.stdout).expect("--json prints one JSON object")
+}
+
+/// The column of configuration `name` in a table's JSON.
+fn column<'a>(table: &'a Value, name: &str) -> &'a Value {
+    table["columns"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["config"] == name)
+        .unwrap_or_else(|| panic!("no column {name}"))
+}
+
+#[test]
+fn report_tables_count_edited_runs_exactly() {
+    let tmp = tempfile::tempdir().unwrap();
+    let e = tiny_experiment(tmp.path(), "NA02,F02a,NA01", "4");
+    let runs = e.join("runs");
+    let just_below_1e6 = f64::from_bits(1e-6f64.to_bits() - 1);
+    for (rep, j) in [1e-6, just_below_1e6, 1e-22, 0.1].into_iter().enumerate() {
+        set_best_j(&runs.join(format!("NA02-r{rep:03}")), Some(j));
+    }
+    for (rep, j) in [Some(1e6 + 0.5), None, Some(1e-10), Some(5e-12)]
+        .into_iter()
+        .enumerate()
+    {
+        set_best_j(&runs.join(format!("F02a-r{rep:03}")), j);
+    }
+    // NA01 has no finished run: its four are missing.
+    for rep in 0..4 {
+        std::fs::remove_file(runs.join(format!("NA01-r{rep:03}/run.json"))).unwrap();
+    }
+
+    let out = servogp_ok(
+        &["report", "e", "--out", "r", "--no-champions", "--json"],
+        tmp.path(),
+    );
+    let summary = json_stdout(&out);
+    assert_eq!(summary["runs_finished"], 8);
+    assert_eq!(summary["runs_missing"], 4);
+    assert_eq!(summary["champions"], 0);
+    let r = tmp.path().join("r");
+    let read_json = |name: &str| -> Value {
+        serde_json::from_str(&std::fs::read_to_string(r.join(name)).unwrap()).unwrap()
+    };
+
+    let t4 = read_json("table4.json");
+    let na02 = column(&t4, "NA02");
+    assert_eq!(na02["runs_counted"], 4);
+    assert_eq!(na02["runs_missing"], 0);
+    assert_eq!(na02["j_in_1e-6_1e-5"], 1, "J = 1e-6 opens [1e-6, 1e-5)");
+    assert_eq!(na02["j_in_1e-7_1e-6"], 1, "one ulp below 1e-6");
+    assert_eq!(na02["j_in_1e-22_1e-21"], 1);
+    assert_eq!(na02["j_in_1e-1_1e0"], 1, "J = 0.1 gets its own row");
+    assert_eq!(na02["penalized"], 0);
+    assert_eq!(na02["better_than_paper_j_min_pid"], 3);
+    assert_eq!(
+        na02["better_than_pid_ts057"], 1,
+        "only 1e-22 beats 3.44e-14"
+    );
+    assert_eq!(na02["better_than_pid_sweep"], 0);
+    assert_eq!(na02["paper_better_than_j_min_pid"], 38);
+    assert_eq!(na02["paper_min_j"], 3.94e-22);
+    assert_eq!(na02["paper_mean_j"], Value::Null, "the seed lacks it");
+    assert_eq!(na02["min_j"], 1e-22);
+    let mean = (1e-6 + just_below_1e6 + 1e-22 + 0.1) / 4.0;
+    // serde_json's reader may round a digit string by an ulp: compare closely, not bit for bit.
+    let ours = na02["mean_j_finite"].as_f64().unwrap();
+    assert!((ours - mean).abs() <= 1e-15 * mean, "{ours} vs {mean}");
+    let na01 = column(&t4, "NA01");
+    assert_eq!(na01["runs_counted"], 0);
+    assert_eq!(na01["runs_missing"], 4);
+    assert_eq!(na01["min_j"], Value::Null);
+    assert!(
+        t4["heading"]
+            .as_str()
+            .unwrap()
+            .contains("4 runs counted, 4 missing")
+    );
+    let decades: Vec<i64> = t4["decades"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|d| d["d"].as_i64().unwrap())
+        .collect();
+    assert_eq!(
+        decades,
+        (0..=21).collect::<Vec<_>>(),
+        "extended to [1e-1, 1e0)"
+    );
+
+    let t5 = read_json("table5.json");
+    let f02a = column(&t5, "F02a");
+    assert_eq!(f02a["penalized"], 1);
+    assert_eq!(f02a["non_finite"], 1);
+    assert_eq!(f02a["j_in_1e-10_1e-9"], 1);
+    assert_eq!(f02a["j_in_1e-12_1e-11"], 1, "the range extends to the data");
+    assert_eq!(f02a["better_than_pid_ts057_nopenalty"], 2);
+    assert_eq!(
+        f02a["better_than_pid_ts057"], 2,
+        "the penalized PID is beaten by the unpenalized runs"
+    );
+    assert_eq!(f02a["paper_better_than_j_min_pid"], 16);
+    assert_eq!(f02a["min_j"], 5e-12);
+
+    let md4 = std::fs::read_to_string(r.join("table4.md")).unwrap();
+    assert!(md4.contains("| J ∈ [1e-6, 1e-5) | 1 | 0 |"), "{md4}");
+    assert!(
+        md4.contains("| runs missing (in flight or not started) | 0 | 4 |"),
+        "{md4}"
+    );
+    let md5 = std::fs::read_to_string(r.join("table5.md")).unwrap();
+    assert!(md5.contains("| penalized, J ≥ 1e6 | 1 |"), "{md5}");
+    assert!(md5.contains("| non-finite J | 1 |"), "{md5}");
+    let csv4 = std::fs::read_to_string(r.join("table4.csv")).unwrap();
+    assert!(csv4.starts_with("row,NA02,NA01\n"), "{csv4}");
+    assert!(csv4.contains("\nj_in_1e-22_1e-21,1,0\n"), "{csv4}");
+    assert!(csv4.contains("\nruns_missing,0,4\n"), "{csv4}");
+
+    let html = std::fs::read_to_string(r.join("report.html")).unwrap();
+    assert!(
+        html.contains("8 of 12 runs have finished; 4 are missing"),
+        "the partial experiment is said"
+    );
+    assert!(html.contains("Skipped (<code>--no-champions</code>)"));
+}
+
+#[test]
+fn report_refuses_directories_without_an_experiment() {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::create_dir(tmp.path().join("empty")).unwrap();
+    std::fs::create_dir(tmp.path().join("foreign")).unwrap();
+    std::fs::write(tmp.path().join("foreign/run.json"), "{}").unwrap();
+    std::fs::create_dir(tmp.path().join("broken")).unwrap();
+    std::fs::write(tmp.path().join("broken/experiment.json"), "not json").unwrap();
+    for dir in ["missing", "empty", "foreign", "broken"] {
+        let out = servogp(&["report", dir, "--no-champions"], tmp.path());
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{dir}: {stderr}");
+        assert!(
+            stderr.contains(dir),
+            "{dir}: the error names the path: {stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "{dir}: {stderr}");
+        assert!(
+            !tmp.path().join(dir).join("report").exists(),
+            "{dir}: nothing written"
+        );
+    }
+}
+
+#[test]
+fn report_html_with_champions_holds_every_figure_and_renders_in_chromium() {
+    let tmp = tempfile::tempdir().unwrap();
+    let e = tiny_experiment(tmp.path(), "NA02,F02b", "2");
+    let out = servogp_ok(&["report", "e", "--json"], tmp.path());
+    let summary = json_stdout(&out);
+    assert_eq!(summary["champions"], 2, "ideal and real-b");
+    let report = e.join("report");
+    let html_path = report.join("report.html");
+    let html = std::fs::read_to_string(&html_path).unwrap();
+    let ids: Vec<String> = summary["figures"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["id"].as_str().unwrap().to_string())
+        .collect();
+    for id in [
+        "fig7-strip-ideal",
+        "fig15-strip-real",
+        "fig8-learning",
+        "bloat",
+        "timing",
+        "champion-ideal-track",
+        "champion-ideal-composite-a",
+        "champion-ideal-sensitivity",
+        "champion-ideal-explain",
+        "champion-ideal-tree-raw",
+        "champion-real-b-tree-simplified",
+    ] {
+        assert!(ids.iter().any(|i| i == id), "figure {id} listed: {ids:?}");
+    }
+    // The page is well-formed XML: every figure is an inline <svg> inside its <figure id>.
+    let options = roxmltree::ParsingOptions {
+        allow_dtd: true,
+        ..Default::default()
+    };
+    let doc =
+        roxmltree::Document::parse_with_options(&html, options).expect("report.html parses as XML");
+    for id in &ids {
+        let figure = doc
+            .descendants()
+            .find(|n| n.attribute("id") == Some(id.as_str()))
+            .unwrap_or_else(|| panic!("no element with id {id}"));
+        assert_eq!(figure.tag_name().name(), "figure");
+        assert!(
+            figure.descendants().any(|n| n.tag_name().name() == "svg"),
+            "figure {id} has its inline SVG"
+        );
+    }
+    for table in ["table4", "table5", "configurations"] {
+        assert!(
+            doc.descendants().any(|n| n.attribute("id") == Some(table)),
+            "{table}"
+        );
+    }
+    assert!(
+        html.contains("difference equation"),
+        "the simplified forms are shown"
+    );
+    assert!(!html.contains("<script"), "no JavaScript");
+    assert!(!html.contains("http://") || html.contains("http://www.w3.org/2000/svg"));
+    assert!(!html.contains("https://"), "no network resource");
+    for f in summary["figures"].as_array().unwrap() {
+        let svg = PathBuf::from(f["svg"].as_str().unwrap());
+        let svg = if svg.is_absolute() {
+            svg
+        } else {
+            tmp.path().join(svg)
+        };
+        assert!(
+            svg.exists() && svg.with_extension("png").exists(),
+            "{svg:?}"
+        );
+    }
+
+    render_in_chromium(&html_path, &ids, tmp.path());
+}
+
+/// The Chromium binary: `$CHROMIUM`, else `chromium` or `chromium-browser` on PATH.
+fn chromium() -> Option<PathBuf> {
+    if let Some(path) = std::env::var_os("CHROMIUM") {
+        return Some(PathBuf::from(path));
+    }
+    let path = std::env::var_os("PATH")?;
+    std::env::split_paths(&path)
+        .flat_map(|dir| ["chromium", "chromium-browser"].map(|name| dir.join(name)))
+        .find(|candidate| candidate.is_file())
+}
+
+/// Runs headless Chromium with `extra` on `page`; returns (stdout, stderr).
+fn run_chromium(browser: &Path, page: &Path, profile: &Path, extra: &[String]) -> (String, String) {
+    let url = format!("file://{}", page.canonicalize().unwrap().display());
+    let mut args: Vec<String> = [
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        "--enable-logging=stderr",
+        "--v=0",
+    ]
+    .map(String::from)
+    .to_vec();
+    args.push(format!("--user-data-dir={}", profile.display()));
+    args.extend_from_slice(extra);
+    args.push(url);
+    let out_path = profile.with_extension("stdout");
+    let err_path = profile.with_extension("stderr");
+    let mut child = Command::new(browser)
+        .args(&args)
+        .stdin(Stdio::null())
+        .stdout(std::fs::File::create(&out_path).unwrap())
+        .stderr(std::fs::File::create(&err_path).unwrap())
+        .spawn()
+        .unwrap_or_else(|e| panic!("cannot start {}: {e}", browser.display()));
+    // A hung browser must not hang the suite.
+    let deadline = Instant::now() + Duration::from_secs(180);
+    loop {
+        if child.try_wait().unwrap().is_some() {
+            break;
+        }
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("chromium did not finish within 180 s: {args:?}");
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    (
+        std::fs::read_to_string(&out_path).unwrap_or_default(),
+        std::fs::read_to_string(&err_path).unwrap_or_default(),
+    )
+}
+
+fn console_errors(stderr: &str) -> Vec<&str> {
+    stderr
+        .lines()
+        .filter(|l| {
+            let lower = l.to_lowercase();
+            l.contains("CONSOLE") && (lower.contains("error") || l.contains("Uncaught"))
+        })
+        .collect()
+}
+
+/// Screenshot and DOM dump of `page`: no console error, every figure in
+/// the DOM, no `<img>` of a missing file; the screenshot is kept.
+fn render_in_chromium(page: &Path, figure_ids: &[String], tmp: &Path) {
+    let Some(browser) = chromium() else {
+        println!("browser test SKIPPED: no chromium on PATH (install Debian's chromium)");
+        return;
+    };
+    let screenshot = tmp.join("report-screenshot.png");
+    let (_, stderr) = run_chromium(
+        &browser,
+        page,
+        &tmp.join("profile-shot"),
+        &[
+            format!("--screenshot={}", screenshot.display()),
+            "--window-size=1400,4000".into(),
+        ],
+    );
+    assert!(
+        console_errors(&stderr).is_empty(),
+        "console errors: {stderr}"
+    );
+    assert!(screenshot.exists(), "no screenshot: {stderr}");
+    let png = std::fs::read(&screenshot).unwrap();
+    assert!(png.starts_with(b"\x89PNG"), "the screenshot is a PNG");
+    let target = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .parent()
+        .expect("the target directory")
+        .join("report-screenshot.png");
+    std::fs::copy(&screenshot, &target).unwrap();
+    println!("report screenshot: {}", target.display());
+
+    let (dom, stderr) = run_chromium(
+        &browser,
+        page,
+        &tmp.join("profile-dom"),
+        &["--dump-dom".into()],
+    );
+    assert!(
+        console_errors(&stderr).is_empty(),
+        "console errors: {stderr}"
+    );
+    for id in figure_ids {
+        assert!(
+            dom.contains(&format!("id=\"{id}\"")),
+            "figure {id} missing from the DOM"
+        );
+    }
+    let base = page.parent().unwrap();
+    for img in dom.split("<img").skip(1) {
+        let src = img
+            .split("src=\"")
+            .nth(1)
+            .and_then(|s| s.split('"').next())
+            .unwrap_or("");
+        assert!(base.join(src).exists(), "<img> of a missing file {src}");
+    }
+}
