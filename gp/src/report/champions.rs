@@ -117,10 +117,8 @@ pub fn write(
         source,
     };
     let scenario = Scenario::new(servo).map_err(scenario_err)?;
-    let label = format!(
-        "{} r{:03} (seed {}, J = {:.3e})",
-        record.config.name, run.rep, record.seed, record.best.j
-    );
+    // Short: it heads every figure (the seed and the directory are in the HTML).
+    let label = format!("{} r{:03}", record.config.name, run.rep);
     // The PID beside it is the sweep's best on the same servo, as `servogp track` picks it.
     let pid_ts = references
         .iter()
@@ -144,7 +142,7 @@ pub fn write(
         None,
     );
     let title = format!(
-        "{label} on the learning trajectory, {} sensor; PID t_s = {pid_ts} s",
+        "{label}: learning trajectory, {} sensor; PID t_s = {pid_ts} s",
         sensor.name()
     );
     let (files, _) =
@@ -170,7 +168,7 @@ pub fn write(
         Some(&intervals),
     );
     let title = format!(
-        "{label} on composite (a), {} sensor; PID t_s = {PAPER_TS} s drives in [0, 3) and [11, 14) s",
+        "{label}: composite (a), {} sensor; PID (t_s = {PAPER_TS} s) in [0, 3) and [11, 14) s",
         sensor.name()
     );
     let (files, _) = crate::figures::track::write(
@@ -206,7 +204,7 @@ pub fn write(
         &|| {},
     );
     let title = format!(
-        "{label}: J as one parameter is scaled ({} sensor; PID t_s = {pid_ts} s, gains of the nominal plant)",
+        "{label}: J as one parameter is scaled ({} sensor; PID t_s = {pid_ts} s)",
         sensor.name()
     );
     let written = crate::figures::sensitivity::write(&title, &study, dir)?;

@@ -231,7 +231,7 @@ impl Table {
             } else {
                 push(
                     format!("j_of_{key}"),
-                    format!("{}: its J", &label[..label.find(')').map_or(0, |i| i + 1)]),
+                    format!("{} its J", &label[..label.find(')').map_or(0, |i| i + 1)]),
                     each(&|c| {
                         c.reference(key)
                             .map_or(Value::Absent, |(r, _)| Value::J(r.j, r.ts))
@@ -454,12 +454,16 @@ impl Value {
     }
 }
 
-/// A J in 3 significant digits, `inf` when not finite.
+/// A J in 3 significant digits, `inf` when not finite; a penalized J as
+/// `1e6 + MSE`, since its MSE would vanish in 3 digits (in 2 digits: next
+/// to 10^6 a double keeps the MSE only to about 1e-10).
 pub fn format_j(j: f64) -> String {
-    if j.is_finite() {
-        format!("{j:.2e}")
-    } else {
+    if !j.is_finite() {
         "inf".into()
+    } else if (PENALIZED_FROM..2.0 * PENALIZED_FROM).contains(&j) {
+        format!("1e6 + {:.1e}", j - PENALIZED_FROM)
+    } else {
+        format!("{j:.2e}")
     }
 }
 
@@ -535,6 +539,13 @@ mod tests {
             let below = f64::from_bits(pow10(e).to_bits() - 1);
             assert_eq!(bin(below), Bin::Decade(-e), "just below 1e{e}");
         }
+    }
+
+    #[test]
+    fn penalized_j_keeps_its_mse_in_text() {
+        assert_eq!(format_j(1e6 + 4.331e-9), "1e6 + 4.3e-9");
+        assert_eq!(format_j(3.44e-14), "3.44e-14");
+        assert_eq!(format_j(f64::INFINITY), "inf");
     }
 
     #[test]
