@@ -24,19 +24,10 @@ use crate::sim::Scenario;
 use crate::sim::params::{SensorKind, TrajectoryKind};
 use crate::sim::pid::{PAPER_TS, PidGains};
 
-use super::data::{FinishedRun, Loaded, References};
+use super::data::{FinishedRun, Loaded, PageFigure, References};
 
 /// The PID's intervals on the composite trajectory, as in the paper's Figure 12.
 pub const COMPOSITE_SWITCH: &str = "0:3,11:14";
-
-/// One figure of a champion, for the HTML.
-#[derive(Clone, Debug)]
-pub struct ChampionFigure {
-    /// Unique in the report; also the `id` of its `<figure>`.
-    pub id: String,
-    pub svg: PathBuf,
-    pub caption: String,
-}
 
 /// What the champion section shows of one sensor scenario's best run.
 #[derive(Clone, Debug)]
@@ -59,7 +50,7 @@ pub struct Champion {
     pub composite: Vec<Tracked>,
     /// The PID's settling time beside the champion on its own trajectory.
     pub pid_ts: f64,
-    pub figures: Vec<ChampionFigure>,
+    pub figures: Vec<PageFigure>,
 }
 
 /// Why a champion could not be shown.
@@ -78,7 +69,7 @@ pub enum ChampionError {
     Other(String),
 }
 
-/// The best finished run of each sensor scenario present, best J first within none (scenario order).
+/// The best finished run (finite J) of each sensor scenario present, in the order ideal, real-a, real-b.
 pub fn best_per_sensor(experiment: &Loaded) -> Vec<(SensorKind, &FinishedRun)> {
     let mut out = Vec::new();
     for sensor in [SensorKind::Ideal, SensorKind::RealA, SensorKind::RealB] {
@@ -127,10 +118,12 @@ pub fn write(
         .unwrap_or(PAPER_TS);
     let plant = &scenario.params().plant;
     let mut figures = Vec::new();
-    let mut figure = |stem: &str, svg: PathBuf, caption: String| {
-        figures.push(ChampionFigure {
+    let mut figure = |stem: &str, svg: PathBuf, data: Option<PathBuf>, caption: String| {
+        figures.push(PageFigure {
             id: format!("champion-{}-{stem}", sensor.name()),
+            title: format!("{label}, {} sensor: {stem}", sensor.name()),
             svg,
+            data,
             caption,
         });
     };
@@ -145,11 +138,12 @@ pub fn write(
         "{label}: learning trajectory, {} sensor; PID t_s = {pid_ts} s",
         sensor.name()
     );
-    let (files, _) =
+    let (files, csv) =
         crate::figures::track::write(&title, &scenario, &tracking, None, dir, "track")?;
     figure(
         "track",
         files.svg,
+        Some(csv),
         format!(
             "Tracking of the learning trajectory (paper Figures 10 and 16): GP J = {:.3e}, PID (t_s = {pid_ts} s, our sweep minimum) J = {:.3e}.",
             tracking[0].outcome.j, tracking[1].outcome.j
@@ -171,7 +165,7 @@ pub fn write(
         "{label}: composite (a), {} sensor; PID (t_s = {PAPER_TS} s) in [0, 3) and [11, 14) s",
         sensor.name()
     );
-    let (files, _) = crate::figures::track::write(
+    let (files, csv) = crate::figures::track::write(
         &title,
         &composite_scenario,
         &composite,
@@ -182,6 +176,7 @@ pub fn write(
     figure(
         "composite-a",
         files.svg,
+        Some(csv),
         format!(
             "Composite trajectory (a) (paper Figure 12a): GP J = {:.3e}, PID (t_s = {PAPER_TS} s) J = {:.3e}, PID+GP J = {:.3e}; the paper shows the PID+GP switch improving on both.",
             composite[0].outcome.j, composite[1].outcome.j, composite[2].outcome.j
@@ -217,6 +212,7 @@ pub fn write(
     figure(
         "sensitivity",
         written.figure.svg,
+        Some(written.csv),
         format!(
             "Sensitivity (paper Figure 11): J of the champion and of the PID as each parameter is scaled over [0.1, 10] and [0.5, 2]. {}",
             if fragile.is_empty() {
@@ -238,6 +234,7 @@ pub fn write(
             figure(
                 "explain",
                 written.figure.svg,
+                Some(written.csv),
                 format!(
                     "The champion's control fitted by PID-like terms (`servogp explain`): {summary}"
                 ),
@@ -251,6 +248,7 @@ pub fn write(
     figure(
         "tree-raw",
         report.raw.svg,
+        None,
         format!(
             "The champion's parse tree (paper Figures 9 and 13): {} nodes, depth {}.",
             report.raw.nodes, report.raw.depth
@@ -259,6 +257,7 @@ pub fn write(
     figure(
         "tree-simplified",
         report.simplified.svg,
+        None,
         format!(
             "Its simplified form (paper Figure 14): {} linear terms and a nonlinear part of {} nodes.",
             report.linear_terms, report.nonlinear_nodes

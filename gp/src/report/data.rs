@@ -1,6 +1,6 @@
 //! What a report is made of: the experiment's definition, every finished
-//! run's record, what is still missing, the PID references per servo and
-//! where the report was made. The other report modules share these types;
+//! run's record, what is still missing, the PID references per servo, the
+//! figures written and where the report was made. The other report modules share these types;
 //! this file imports none of them.
 
 use std::path::{Path, PathBuf};
@@ -175,6 +175,19 @@ impl References {
             .find(|r| r.key == "pid_sweep")
             .and_then(|r| r.ts)
     }
+}
+
+/// One figure on the page.
+#[derive(Clone, Debug)]
+pub struct PageFigure {
+    /// The `id` of its `<figure>`.
+    pub id: String,
+    pub title: String,
+    /// The `.svg` file to inline (the `.png` sits beside it).
+    pub svg: PathBuf,
+    /// The figure's data, when it has a CSV.
+    pub data: Option<PathBuf>,
+    pub caption: String,
 }
 
 /// Where and with what the report was made.

@@ -7,19 +7,8 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use super::champions::Champion;
-use super::data::{Loaded, Provenance};
+use super::data::{Loaded, PageFigure, Provenance};
 use super::tables::{Table, format_j};
-
-/// One figure on the page.
-#[derive(Clone, Debug)]
-pub struct PageFigure {
-    /// The `id` of its `<figure>`.
-    pub id: String,
-    pub title: String,
-    /// The `.svg` file to inline.
-    pub svg: std::path::PathBuf,
-    pub caption: String,
-}
 
 /// Everything the page shows.
 #[derive(Debug)]
@@ -95,7 +84,7 @@ impl Page<'_> {
         }
         h.push_str("<h2>Figures</h2>\n");
         for f in self.figures {
-            figure_html(&mut h, &f.id, &f.title, &f.svg, &f.caption)?;
+            figure_html(&mut h, f)?;
         }
         h.push_str("<h2 id=\"champions\">Champions</h2>\n");
         match self.champions {
@@ -206,13 +195,8 @@ fn table_html(h: &mut String, table: &Table, caption: &str) {
     h.push_str("</ul>\n</section>\n");
 }
 
-fn figure_html(
-    h: &mut String,
-    id: &str,
-    title: &str,
-    svg: &Path,
-    caption: &str,
-) -> std::io::Result<()> {
+fn figure_html(h: &mut String, f: &PageFigure) -> std::io::Result<()> {
+    let svg = f.svg.as_path();
     let png = svg.with_extension("png");
     let name = |p: &Path| {
         p.file_name()
@@ -230,13 +214,16 @@ fn figure_html(
             _ => name(p),
         }
     };
+    let data = f.data.as_deref().map_or(String::new(), |csv| {
+        format!(", <a href=\"{}\">data (CSV)</a>", escape(&relative(csv)))
+    });
     let _ = writeln!(
         h,
-        "<figure id=\"{}\">\n<h3>{}</h3>\n{}\n<figcaption>{} <a href=\"{}\">SVG</a>, <a href=\"{}\">PNG</a>.</figcaption>\n</figure>",
-        escape(id),
-        escape(title),
+        "<figure id=\"{}\">\n<h3>{}</h3>\n{}\n<figcaption>{} <a href=\"{}\">SVG</a>, <a href=\"{}\">PNG</a>{data}.</figcaption>\n</figure>",
+        escape(&f.id),
+        escape(&f.title),
         inline_svg(svg)?,
-        escape(caption),
+        escape(&f.caption),
         escape(&relative(svg)),
         escape(&relative(&png))
     );
@@ -265,7 +252,7 @@ fn champion_html(h: &mut String, c: &Champion) -> std::io::Result<()> {
         escape(&c.simplified)
     );
     for f in &c.figures {
-        figure_html(h, &f.id, &f.id, &f.svg, &f.caption)?;
+        figure_html(h, f)?;
     }
     h.push_str("</section>\n");
     Ok(())

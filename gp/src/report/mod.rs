@@ -23,8 +23,8 @@ use crate::runs::atomic_file::{naming_path, write_atomic};
 use crate::runs::experiment::ExperimentError;
 
 use champions::Champion;
-use data::{Loaded, Provenance, References, TableKind};
-use html::{Page, PageFigure};
+use data::{Loaded, PageFigure, Provenance, References, TableKind};
+use html::Page;
 use paper::PaperTables;
 use tables::Table;
 
@@ -109,6 +109,7 @@ pub fn write(root: &Path, options: &Options, step: &dyn Fn(&str)) -> Result<Writ
                 kind.figure()
             ),
             svg: strip.files.svg,
+            data: Some(strip.csv),
             caption: captions::strip(kind, &configs),
         });
     }
@@ -124,12 +125,14 @@ pub fn write(root: &Path, options: &Options, step: &dyn Fn(&str)) -> Result<Writ
             id: curves.stem,
             title: "Best J per generation (paper Figure 8)".into(),
             svg: curves.files.svg,
+            data: Some(curves.csv),
             caption: captions::learning(&learning),
         });
         page_figures.push(PageFigure {
             id: bloat.stem,
             title: "Mean tree size per generation (bloat)".into(),
             svg: bloat.files.svg,
+            data: Some(bloat.csv),
             caption: captions::bloat(&learning),
         });
     }
@@ -138,6 +141,7 @@ pub fn write(root: &Path, options: &Options, step: &dyn Fn(&str)) -> Result<Writ
         id: timing.stem,
         title: "Wall time and evaluations per run".into(),
         svg: timing.files.svg,
+        data: Some(timing.csv),
         caption: captions::timing(&experiment.configs),
     });
 
@@ -167,12 +171,7 @@ pub fn write(root: &Path, options: &Options, step: &dyn Fn(&str)) -> Result<Writ
 
     let mut all_figures = page_figures;
     for c in champions.iter().flatten() {
-        all_figures.extend(c.figures.iter().map(|f| PageFigure {
-            id: f.id.clone(),
-            title: f.id.clone(),
-            svg: f.svg.clone(),
-            caption: f.caption.clone(),
-        }));
+        all_figures.extend(c.figures.iter().cloned());
     }
     let (finished, total) = experiment.counts();
     Ok(Written {

@@ -374,6 +374,7 @@ impl Table {
             .map(|(i, c)| {
                 let mut fields = serde_json::Map::new();
                 fields.insert("config".into(), c.name.clone().into());
+                fields.insert("finite_runs".into(), c.finite.into());
                 for row in &rows {
                     let v = match &row.cells[i] {
                         Value::Count(n) => json!(n),
@@ -382,6 +383,16 @@ impl Table {
                     };
                     fields.insert(row.key.clone(), v);
                 }
+                // The paper's decade counts, where the seed gives the whole column.
+                let paper_counts = c.paper.as_ref().and_then(|p| p.counts.as_ref()).map(|counts| {
+                    self.paper
+                        .decades
+                        .iter()
+                        .zip(counts)
+                        .map(|(&d, n)| json!({"d": d, "label": decade_label(d), "runs": n}))
+                        .collect::<Vec<_>>()
+                });
+                fields.insert("paper_counts".into(), json!(paper_counts));
                 fields.insert(
                     "references".into(),
                     json!(c.better.iter().map(|(r, n)| json!({"key": r.key, "label": r.label, "j": number_or_null(r.j), "ts": r.ts, "runs_better": n})).collect::<Vec<_>>()),

@@ -146,6 +146,12 @@ fn report_tables_count_edited_runs_exactly() {
     );
     assert_eq!(f02a["paper_better_than_j_min_pid"], 16);
     assert_eq!(f02a["min_j"], 5e-12);
+    assert_eq!(f02a["paper_counts"][0]["runs"], 32, "F02a, [1e-2, 1e-1)");
+    assert_eq!(
+        na02["paper_counts"],
+        Value::Null,
+        "the seed's NA02 column is incomplete"
+    );
 
     let md4 = std::fs::read_to_string(r.join("table4.md")).unwrap();
     assert!(md4.contains("| J ∈ [1e-6, 1e-5) | 1 | 0 |"), "{md4}");
