@@ -25,6 +25,7 @@ use crate::sim::params::{SensorKind, TrajectoryKind};
 use crate::sim::pid::{PAPER_TS, PidGains};
 
 use super::data::{FinishedRun, Loaded, PageFigure, References};
+use super::tables::format_j;
 
 /// The PID's intervals on the composite trajectory, as in the paper's Figure 12.
 pub const COMPOSITE_SWITCH: &str = "0:3,11:14";
@@ -145,8 +146,9 @@ pub fn write(
         files.svg,
         Some(csv),
         format!(
-            "Tracking of the learning trajectory (paper Figures 10 and 16): GP J = {:.3e}, PID (t_s = {pid_ts} s, our sweep minimum) J = {:.3e}.",
-            tracking[0].outcome.j, tracking[1].outcome.j
+            "Paper (Figures 10 and 16): the best controllers' position error and control, whole run and fitness windows; with ideal sensors the error settles at about ±2e-11 and the control is constant during ramp tracking, with real sensors the control oscillates without changing sign. Here, on the learning trajectory: GP J = {}, PID (t_s = {pid_ts} s, our sweep minimum) J = {}.",
+            format_j(tracking[0].outcome.j),
+            format_j(tracking[1].outcome.j)
         ),
     );
 
@@ -178,8 +180,10 @@ pub fn write(
         files.svg,
         Some(csv),
         format!(
-            "Composite trajectory (a) (paper Figure 12a): GP J = {:.3e}, PID (t_s = {PAPER_TS} s) J = {:.3e}, PID+GP J = {:.3e}; the paper shows the PID+GP switch improving on both.",
-            composite[0].outcome.j, composite[1].outcome.j, composite[2].outcome.j
+            "Paper (Figure 12): composite trajectories tracked by the champion, by the PID and by PID+GP switching (the PID drives in [0, 3] s and [11, 14] s). Here, composite (a): GP J = {}, PID (t_s = {PAPER_TS} s) J = {}, PID+GP J = {}.",
+            format_j(composite[0].outcome.j),
+            format_j(composite[1].outcome.j),
+            format_j(composite[2].outcome.j)
         ),
     );
 
@@ -214,12 +218,12 @@ pub fn write(
         written.figure.svg,
         Some(written.csv),
         format!(
-            "Sensitivity (paper Figure 11): J of the champion and of the PID as each parameter is scaled over [0.1, 10] and [0.5, 2]. {}",
+            "Paper (Figure 11): J of the best controller and of the PID as one of K, I, F_s, F_c, F_v, v_s or the slope is scaled over [0.1, 10] (zoom [0.5, 2]). Here, the same for this champion; {}",
             if fragile.is_empty() {
-                "J does not depend on the last bit of any parameter.".to_string()
+                "its J does not depend on the last bit of any parameter.".to_string()
             } else {
                 format!(
-                    "J depends on the last bit of {}: another CPU or libm may score it differently.",
+                    "its J depends on the last bit of {}: another CPU or libm may score it differently.",
                     fragile.join(", ")
                 )
             }
@@ -236,7 +240,7 @@ pub fn write(
                 written.figure.svg,
                 Some(written.csv),
                 format!(
-                    "The champion's control fitted by PID-like terms (`servogp explain`): {summary}"
+                    "Paper: no such fit (it reads the trees, Figures 9, 13 and 14). Here, the champion's control fitted by PID-like terms (`servogp explain`): {summary}"
                 ),
             );
             summary
@@ -250,7 +254,7 @@ pub fn write(
         report.raw.svg,
         None,
         format!(
-            "The champion's parse tree (paper Figures 9 and 13): {} nodes, depth {}.",
+            "Paper (Figures 9 and 13): the parse trees of the two globally best controllers (NA02, J = 3.94e-22; F02, J = 1.03e-21). Here, this champion's raw tree: {} nodes, depth {}.",
             report.raw.nodes, report.raw.depth
         ),
     );
@@ -259,7 +263,7 @@ pub fn write(
         report.simplified.svg,
         None,
         format!(
-            "Its simplified form (paper Figure 14): {} linear terms and a nonlinear part of {} nodes.",
+            "Paper (Figure 14): the F02 controller simplified into a linear and a nonlinear part. Here, this champion's simplified form: {} linear terms and a nonlinear part of {} nodes.",
             report.linear_terms, report.nonlinear_nodes
         ),
     );
