@@ -22,3 +22,4 @@ mod lanes_equivalence;
 mod numerics;
 mod report;
 mod sim_loop;
+mod study;

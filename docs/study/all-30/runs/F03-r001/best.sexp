@@ -1,0 +1,1 @@
+(I (- (U P) (I (* V A) (I 79 (/ (I (I (* (S V) (U (I A A R))) P 91) R 91) (U (- (+ V P) (S (* (+ (- (* C V) R) C) R))))) (+ V P)) (* P R))) (S (I (- (I (+ (/ C 42) P) (U (U V)) (I (S C) (I (- V (- P (- (* C (/ P 30)) R))) R (S V)) V)) (U R)) (U (U V)) (- V R))) (- 81 (S V)))

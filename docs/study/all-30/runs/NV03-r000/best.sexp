@@ -1,0 +1,1 @@
+(U (I (/ (I C P P) (I (+ (I 65 (+ (/ P R) (+ (S (I R A A)) (U P))) (/ (/ P R) (U P))) (/ C R)) (I 65 (+ (S (S (/ A (I P A (I 65 (S (U 26)) A))))) (+ (S (I R A A)) (S R))) A) 6)) (/ A (I (+ (- 86 C) (/ C R)) (I (+ (/ P R) (+ (S (I R A A)) (U P))) (+ A (+ (S (I R A (- R C))) (U P))) A) 6)) (- 48 A)))
