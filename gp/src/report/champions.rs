@@ -109,7 +109,7 @@ pub fn write(
         source,
     };
     let scenario = Scenario::new(servo).map_err(scenario_err)?;
-    // Short: it heads every figure (the seed and the directory are in the HTML).
+    // Short: it heads every figure (the run's seed and directory are in the HTML).
     let label = format!("{} r{:03}", record.config.name, run.rep);
     // The PID beside it is the sweep's best on the same servo, as `servogp track` picks it.
     let pid_ts = references

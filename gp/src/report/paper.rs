@@ -1,6 +1,6 @@
-//! The paper's own Tables 4 and 5, as far as the seed text states them:
+//! The paper's own Tables 4 and 5, as far as the text of the paper states them:
 //! `docs/paper/tables.toml`, compiled into the binary so that a report
-//! needs no checkout. A value the seed does not give legibly is absent and
+//! needs no checkout. A value that text does not give legibly is absent and
 //! carries a note saying so; nothing here is guessed.
 
 use serde::Deserialize;
@@ -39,7 +39,7 @@ pub struct PaperTable {
 #[serde(deny_unknown_fields)]
 pub struct PaperConfig {
     pub name: String,
-    /// Runs per decade of [`PaperTable::decades`], when the seed gives the whole column.
+    /// Runs per decade of [`PaperTable::decades`], when the paper's text gives the whole column.
     #[serde(default)]
     pub counts: Option<Vec<u32>>,
     #[serde(default)]
@@ -78,7 +78,7 @@ impl PaperTable {
         self.configs.iter().find(|c| c.name == name)
     }
 
-    /// The paper's count for decade `d` of configuration `name`, if the seed gives it.
+    /// The paper's count for decade `d` of configuration `name`, if the paper's text gives it.
     pub fn count(&self, name: &str, d: i32) -> Option<u32> {
         let counts = self.config(name)?.counts.as_ref()?;
         let row = self.decades.iter().position(|&e| e == d)?;

@@ -383,7 +383,7 @@ impl Table {
                     };
                     fields.insert(row.key.clone(), v);
                 }
-                // The paper's decade counts, where the seed gives the whole column.
+                // The paper's decade counts, where the paper's text gives the whole column.
                 let paper_counts = c.paper.as_ref().and_then(|p| p.counts.as_ref()).map(|counts| {
                     self.paper
                         .decades
@@ -449,7 +449,7 @@ pub enum Value {
     Count(usize),
     /// A J, with the PID's settling time when it is a PID's.
     J(f64, Option<f64>),
-    /// Not given (a paper value the seed lacks, a reference this servo has not).
+    /// Not given (a paper value its text lacks, a reference this servo has not).
     Absent,
 }
 
