@@ -162,6 +162,14 @@ impl Simulated {
         }
     }
 
+    /// Why the settings were refused, when they were.
+    pub fn setting_error(&self) -> Option<&str> {
+        match self {
+            Simulated::Refused { setting_error } => Some(setting_error),
+            Simulated::Ran(_) => None,
+        }
+    }
+
     /// The outcome, when simulated.
     pub fn outcome(&self) -> Option<&Outcome> {
         match self {

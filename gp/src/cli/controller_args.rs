@@ -12,7 +12,7 @@ use gp::runs::config::{RunConfig, overrides_from_preset};
 use gp::runs::run::RunRecord;
 use gp::sim::Scenario;
 
-use gp::sim::pid::{DEFAULT_SWEEP, best, settling_time_grid, sweep_observed};
+use gp::sim::pid::{default_sweep_best, default_sweep_len};
 
 use super::progress::StepProgress;
 use super::servo_args::{ServoArgs, flag_overrides};
@@ -163,12 +163,9 @@ pub fn pid_choice(
         trajectory: None,
     };
     let tuning = tuning_args.scenario_for(chosen)?;
-    let (from, to, step) = DEFAULT_SWEEP;
-    let grid = settling_time_grid(from, to, step);
-    let progress = StepProgress::new("PID sweep simulations", grid.len());
-    let points = sweep_observed(&tuning, &grid, &|| progress.step());
+    let progress = StepProgress::new("PID sweep simulations", default_sweep_len());
+    let best = default_sweep_best(&tuning, &|| progress.step());
     progress.finish();
-    let best = best(&points).expect("the default grid is not empty");
     Ok(PidChoice {
         ts: best.ts,
         swept: true,

@@ -11,6 +11,18 @@ pub(super) fn print_json(value: &serde_json::Value) {
     println!("{value}");
 }
 
+/// One closed-loop outcome as JSON: `j`, `mse` (+∞ as `null`), `zero_crossings`,
+/// `penalized`, `valid`.
+pub(super) fn outcome_json(o: &gp::sim::Outcome) -> serde_json::Value {
+    serde_json::json!({
+        "j": gp::json_float::number_or_null(o.j),
+        "mse": gp::json_float::number_or_null(o.mse),
+        "zero_crossings": o.zero_crossings,
+        "penalized": o.penalized,
+        "valid": o.valid,
+    })
+}
+
 /// The report lines of one closed-loop simulation.
 pub(super) fn print_outcome(outcome: &gp::sim::Outcome) {
     let mark = if outcome.penalized {

@@ -15,7 +15,7 @@ use gp::sim::pid::PidGains;
 
 use super::controller_args::{ControllerArgs, OutputArgs, pid_choice};
 use super::progress::StepProgress;
-use super::report::print_json;
+use super::report::{outcome_json, print_json};
 use super::servo_args::ServoArgs;
 
 #[derive(Debug, Args)]
@@ -183,21 +183,16 @@ fn span(values: impl Iterator<Item = f64>) -> String {
 }
 
 fn points_json(points: &[Point]) -> serde_json::Value {
-    json!(points
-        .iter()
-        .map(|p| json!({
-            "parameter": p.parameter.symbol(),
-            "factor": p.factor,
-            "controller": p.controller.outcome().map(outcome_json),
-            "pid": p.pid.outcome().map(outcome_json),
-            "setting_error": match &p.controller {
-                gp::analysis::sensitivity::Simulated::Refused { setting_error } => Some(setting_error.as_str()),
-                gp::analysis::sensitivity::Simulated::Ran(_) => None,
-            },
-        }))
-        .collect::<Vec<_>>())
-}
-
-fn outcome_json(o: &gp::sim::Outcome) -> serde_json::Value {
-    json!({"j": number_or_null(o.j), "zero_crossings": o.zero_crossings, "penalized": o.penalized, "valid": o.valid})
+    json!(
+        points
+            .iter()
+            .map(|p| json!({
+                "parameter": p.parameter.symbol(),
+                "factor": p.factor,
+                "controller": p.controller.outcome().map(outcome_json),
+                "pid": p.pid.outcome().map(outcome_json),
+                "setting_error": p.controller.setting_error(),
+            }))
+            .collect::<Vec<_>>()
+    )
 }

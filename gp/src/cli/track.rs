@@ -10,12 +10,11 @@ use gp::analysis::switched::Intervals;
 use gp::analysis::track::{Tracked, track};
 use gp::eval::fitness_tree;
 use gp::figures;
-use gp::json_float::number_or_null;
 use gp::sim::Scenario;
 use gp::sim::pid::PidGains;
 
 use super::controller_args::{Chosen, ControllerArgs, OutputArgs, PidChoice, pid_choice};
-use super::report::{print_json, windows_json};
+use super::report::{outcome_json, print_json, windows_json};
 use super::servo_args::ServoArgs;
 
 #[derive(Debug, Args)]
@@ -85,14 +84,9 @@ pub fn run(a: TrackArgs) -> anyhow::Result<ExitCode> {
 }
 
 fn run_json(r: &Tracked) -> serde_json::Value {
-    json!({
-        "driver": r.driver.name(),
-        "j": number_or_null(r.outcome.j),
-        "mse": number_or_null(r.outcome.mse),
-        "zero_crossings": r.outcome.zero_crossings,
-        "penalized": r.outcome.penalized,
-        "valid": r.outcome.valid,
-    })
+    let mut v = outcome_json(&r.outcome);
+    v["driver"] = json!(r.driver.name());
+    v
 }
 
 fn print_report(chosen: &Chosen, scenario: &Scenario, pid: &PidChoice, runs: &[Tracked]) {

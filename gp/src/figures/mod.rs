@@ -142,19 +142,25 @@ fn tag_series(svg: &str, classes: &[(RGBColor, String)]) -> String {
     if classes.is_empty() {
         return svg.to_string();
     }
-    let colour_names: Vec<(String, &str)> = classes
+    // The attributes that mark each series, written once.
+    let needles: Vec<(String, String, &str)> = classes
         .iter()
-        .map(|(c, name)| (format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2), name.as_str()))
+        .map(|(c, name)| {
+            let hex = format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2);
+            (
+                format!("stroke=\"{hex}\""),
+                format!("fill=\"{hex}\""),
+                name.as_str(),
+            )
+        })
         .collect();
     let mut out = String::with_capacity(svg.len() + 64 * classes.len());
     for (i, element) in svg.split('<').enumerate() {
         if i > 0 {
             out.push('<');
         }
-        let name = colour_names.iter().find_map(|(hex, name)| {
-            let stroke = format!("stroke=\"{hex}\"");
-            let fill = format!("fill=\"{hex}\"");
-            (element.contains(&stroke) || element.contains(&fill)).then_some(*name)
+        let name = needles.iter().find_map(|(stroke, fill, name)| {
+            (element.contains(stroke.as_str()) || element.contains(fill.as_str())).then_some(*name)
         });
         match (name, element.find(' ')) {
             (Some(name), Some(space)) if !element.starts_with('/') => {

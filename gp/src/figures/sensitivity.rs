@@ -102,13 +102,9 @@ pub fn table(whole: &[Point], zoom: &[Point]) -> Table {
                     None => row.extend([f64::NAN.into(), "".into(), "".into()]),
                 }
             }
-            row.push(match &p.controller {
-                // The CSV has no quoting: the reason keeps its words, not its commas.
-                Simulated::Refused { setting_error } => {
-                    setting_error.replace(',', ";").as_str().into()
-                }
-                Simulated::Ran(_) => "".into(),
-            });
+            // The CSV has no quoting: the reason keeps its words, not its commas.
+            let reason = p.controller.setting_error().unwrap_or_default();
+            row.push(reason.replace(',', ";").as_str().into());
             table.push(row);
         }
     }

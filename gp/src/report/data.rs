@@ -9,7 +9,7 @@ use crate::runs::config::RunConfig;
 use crate::runs::experiment::{Definition, Experiment, ExperimentError};
 use crate::runs::run::{DirState, RunRecord, dir_state, read_run};
 use crate::sim::params::{SensorKind, ServoParams};
-use crate::sim::pid::{DEFAULT_SWEEP, PAPER_J, at_paper_ts, best, settling_time_grid, sweep};
+use crate::sim::pid::{PAPER_J, at_paper_ts, default_sweep_best};
 use crate::sim::{Scenario, SimError};
 
 /// One finished run.
@@ -129,8 +129,6 @@ impl References {
             off.fitness.penalty_enabled = false;
             variants.push((off, "_nopenalty"));
         }
-        let (from, to, step) = DEFAULT_SWEEP;
-        let grid = settling_time_grid(from, to, step);
         for (servo, suffix) in &variants {
             let scenario = Scenario::new(servo)?;
             let note = if suffix.is_empty() {
@@ -145,15 +143,13 @@ impl References {
                 j: at.outcome.j,
                 ts: Some(at.ts),
             });
-            let points = sweep(&scenario, &grid);
-            if let Some(min) = best(&points) {
-                list.push(Reference {
-                    key: format!("pid_sweep{suffix}"),
-                    label: format!("our PID sweep minimum (t_s = {} s){note}", min.ts),
-                    j: min.outcome.j,
-                    ts: Some(min.ts),
-                });
-            }
+            let min = default_sweep_best(&scenario, &|| {});
+            list.push(Reference {
+                key: format!("pid_sweep{suffix}"),
+                label: format!("our PID sweep minimum (t_s = {} s){note}", min.ts),
+                j: min.outcome.j,
+                ts: Some(min.ts),
+            });
         }
         list.push(Reference {
             key: "paper_j_min_pid".into(),

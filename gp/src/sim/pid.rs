@@ -45,6 +45,21 @@ pub fn at_paper_ts(scn: &Scenario) -> SweepPoint {
     }
 }
 
+/// The best point of the default sweep ([`DEFAULT_SWEEP`]) on `scn`, the
+/// PID an analysis sets beside a controller unless told otherwise; `done()`
+/// after each simulation.
+pub fn default_sweep_best(scn: &Scenario, done: &(dyn Fn() + Sync)) -> SweepPoint {
+    let (from, to, step) = DEFAULT_SWEEP;
+    let points = sweep_observed(scn, &settling_time_grid(from, to, step), done);
+    *best(&points).expect("the default grid is not empty")
+}
+
+/// Points of the default sweep (for a progress bar's length).
+pub fn default_sweep_len() -> usize {
+    let (from, to, step) = DEFAULT_SWEEP;
+    settling_time_grid(from, to, step).len()
+}
+
 /// PID gains.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PidGains {
