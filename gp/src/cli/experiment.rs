@@ -14,6 +14,7 @@ use gp::runs::experiment::{
     Action, Definition, Experiment, ExperimentError, SUMMARY_FILE, Selection,
 };
 use gp::runs::run::{DEFAULT_CHECKPOINT_EVERY, DirState, RunError, RunOptions, dir_state};
+use gp::runs::shards::slurm_array;
 
 use super::progress::{ExperimentPosition, RunProgress};
 use super::report::{print_json, warn_pointless};
@@ -39,7 +40,8 @@ pub struct ExperimentArgs {
     /// Carry out only run I (0-based; runs are numbered configuration-major), e.g. a job-array task.
     #[arg(long, value_name = "I", conflicts_with = "shard")]
     only_index: Option<usize>,
-    /// Carry out only the runs whose index is K modulo N (0 ≤ K < N).
+    /// Carry out only shard K of N (0 ≤ K < N), the shards balanced by expected cost
+    /// (`servogp shards` lists them). Default inside a Slurm job array: the task's shard.
     #[arg(long, value_name = "K/N")]
     shard: Option<String>,
     /// Worker threads for fitness evaluation (default: all cores). Results do not depend on it.
@@ -79,7 +81,21 @@ pub fn run(a: ExperimentArgs) -> anyhow::Result<ExitCode> {
     let selection = match (&a.shard, a.only_index) {
         (Some(s), _) => parse_shard(s)?,
         (None, Some(i)) => Selection::Index(i),
-        (None, None) => Selection::All,
+        (None, None) => {
+            match slurm_array(|name| std::env::var(name).ok()).map_err(anyhow::Error::msg)? {
+                Some(task) => {
+                    eprintln!(
+                        "servogp: Slurm array task {} of {}: carrying out shard {}/{}",
+                        task.task, task.count, task.task, task.count
+                    );
+                    Selection::Shard {
+                        k: task.task,
+                        n: task.count,
+                    }
+                }
+                None => Selection::All,
+            }
+        }
     };
     let names = if a.configs.is_empty() {
         preset_names()
@@ -104,6 +120,12 @@ pub fn run(a: ExperimentArgs) -> anyhow::Result<ExitCode> {
     let experiment = Experiment::open(&a.out, definition)?;
     let slots = experiment.select(selection)?;
     let total = experiment.definition().len();
+    if let Selection::Shard { k, n } = selection {
+        eprintln!(
+            "servogp: shard {k}/{n} holds {} of the {total} runs",
+            slots.len()
+        );
+    }
     let generations_of =
         |config_index: usize| experiment.definition().configs[config_index].gp.generations;
     let mut position = ExperimentPosition {
@@ -123,7 +145,7 @@ pub fn run(a: ExperimentArgs) -> anyhow::Result<ExitCode> {
         ..RunOptions::new(PathBuf::new())
     };
     let every = Duration::from_secs_f64(a.progress_every);
-    let mut counts = [0usize; 3];
+    let mut counts = [0usize; 4];
     for slot in &slots {
         let name = &experiment.definition().configs[slot.config_index].name;
         let label = format!("run {} of {total}: {name} rep {}", slot.index + 1, slot.rep);
@@ -158,6 +180,7 @@ pub fn run(a: ExperimentArgs) -> anyhow::Result<ExitCode> {
                 Action::Skipped => "already finished",
                 Action::Resumed => "resumed and finished",
                 Action::Started => "finished",
+                Action::Busy => "is being carried out by another process; left to it",
             };
             eprintln!(
                 "run {} of {total}: {name} rep {} (seed {}) {verb}",
@@ -170,6 +193,7 @@ pub fn run(a: ExperimentArgs) -> anyhow::Result<ExitCode> {
     let summary = experiment.write_summary()?;
     if a.json {
         print_json(&json!({
+            "busy": counts[Action::Busy as usize],
             "skipped": counts[Action::Skipped as usize],
             "resumed": counts[Action::Resumed as usize],
             "started": counts[Action::Started as usize],
@@ -177,11 +201,13 @@ pub fn run(a: ExperimentArgs) -> anyhow::Result<ExitCode> {
         }));
     } else {
         println!(
-            "selected runs  {} of {total}: {} started, {} resumed, {} already finished",
+            "selected runs  {} of {total}: {} started, {} resumed, {} already finished, \
+             {} left to another process",
             slots.len(),
             counts[Action::Started as usize],
             counts[Action::Resumed as usize],
-            counts[Action::Skipped as usize]
+            counts[Action::Skipped as usize],
+            counts[Action::Busy as usize]
         );
         println!(
             "finished       {} of {total}",

@@ -22,6 +22,7 @@ mod report;
 mod report_cmd;
 mod sensitivity;
 mod servo_args;
+mod shards;
 mod simplify;
 mod threads;
 mod track;
@@ -47,6 +48,8 @@ enum Command {
     Evolve(evolve::EvolveArgs),
     /// Run configurations × repetitions into one directory (resumable, shardable).
     Experiment(experiment::ExperimentArgs),
+    /// How an experiment divides into N shards (job-array tasks) and how far each has got.
+    Shards(shards::ShardsArgs),
     /// Simulate one controller expression in the closed loop and report J.
     Eval(eval::EvalArgs),
     /// Simulate the PID baseline for one settling time or sweep the settling time.
@@ -92,6 +95,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Generate(a) => export::generate(a),
         Command::Bench(a) => bench::run(a),
         Command::Config(a) => config::run(a),
+        Command::Shards(a) => shards::run(a),
         Command::Report(a) => report_cmd::run(a),
     }
 }

@@ -13,10 +13,18 @@
 //! differs from the stored one is an error that names what differs, never a
 //! silent mix. Only the repetitions may be raised: a repetition's seed and
 //! directory do not depend on how many there are, so the new ones are the
-//! runs a larger experiment would have had. Several
-//! processes may work on disjoint selections of the same experiment (a job
-//! array): each writes its runs and then a summary of whatever is finished,
-//! atomically, so the last one to finish leaves the complete summary.
+//! runs a larger experiment would have had.
+//!
+//! Several processes, on one machine or on the nodes of a cluster sharing
+//! the directory, may work on the same experiment at once (the tasks of a job
+//! array, each with its own [`Selection::Shard`], balanced by expected cost in
+//! [`crate::runs::shards`]). No two of them ever write the same file: a run is
+//! carried out only under its lock (`.locks/NAME-rREP.lock`, see
+//! [`crate::runs::lock`]), so a run that another process holds is left to it
+//! ([`Action::Busy`]); the manifest and `summary.json` are written only under
+//! the experiment's lock, and each process writes the summary of whatever is
+//! finished when it stops, so the last one to finish leaves the complete
+//! summary.
 
 use std::path::{Path, PathBuf};
 
@@ -28,7 +36,9 @@ use crate::json_float::number_or_null;
 use crate::median::median;
 use crate::runs::atomic_file::{naming_path, write_atomic};
 use crate::runs::config::{RunConfig, repetition_seed, setting_differences};
+use crate::runs::lock::{lock, try_lock};
 use crate::runs::run::{DirState, RunError, RunOptions, dir_state, execute, read_run, resume};
+use crate::runs::shards::{expected_cost, plan};
 
 /// The file holding the experiment's definition.
 pub const MANIFEST_FILE: &str = "experiment.json";
@@ -36,6 +46,8 @@ pub const MANIFEST_FILE: &str = "experiment.json";
 pub const SUMMARY_FILE: &str = "summary.json";
 /// The directory holding the run directories.
 pub const RUNS_DIR: &str = "runs";
+/// The lock taken to write the manifest or the summary.
+const EXPERIMENT_LOCK: &str = "experiment";
 
 /// What determines an experiment: every run follows from it and the run's index.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -98,7 +110,7 @@ pub enum Selection {
     All,
     /// The run with this index.
     Index(usize),
-    /// Runs whose index is `k` modulo `n`.
+    /// Shard `k` of `n`, balanced by expected cost (see [`Experiment::shard_plan`]).
     Shard { k: usize, n: usize },
 }
 
@@ -111,6 +123,25 @@ pub enum Action {
     Resumed,
     /// It was run from the start.
     Started,
+    /// Another process is carrying it out; it was left alone.
+    Busy,
+}
+
+/// The state of one shard's runs, as `servogp shards` shows it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ShardStatus {
+    /// The shard number K.
+    pub shard: usize,
+    /// Indices of its runs.
+    pub runs: Vec<usize>,
+    /// How many of them are finished.
+    pub finished: usize,
+    /// How many have a checkpoint (running now, or stopped before the end).
+    pub in_flight: usize,
+    /// How many have not started.
+    pub pending: usize,
+    /// Its share of the experiment's expected cost, 0 … 1.
+    pub cost_share: f64,
 }
 
 /// An experiment directory with its definition.
@@ -163,6 +194,9 @@ impl Experiment {
     /// writes `experiment.json` if absent, or checks that the stored one is the same.
     pub fn open(root: &Path, definition: Definition) -> Result<Experiment, ExperimentError> {
         definition.validate()?;
+        // Tasks of a job array start together: one of them writes the
+        // manifest, the others then read and check it.
+        let _lock = lock(root, EXPERIMENT_LOCK)?;
         let path = root.join(MANIFEST_FILE);
         let manifest_err = |message: String| ExperimentError::Manifest {
             path: path.clone(),
@@ -278,7 +312,8 @@ impl Experiment {
                 )));
             }
             Selection::Shard { k, n } if n > 0 && k < n => {
-                all.into_iter().filter(|s| s.index % n == k).collect()
+                let shard_of = self.shard_plan(n);
+                all.into_iter().filter(|s| shard_of[s.index] == k).collect()
             }
             Selection::Shard { k, n } => {
                 return Err(ExperimentError::Selection(format!(
@@ -288,8 +323,58 @@ impl Experiment {
         })
     }
 
-    /// Carries out one run: skips it if finished, resumes it if in flight,
-    /// starts it otherwise. `how` gives the back end, the checkpoint interval
+    /// The shard (0 … n−1) of every run when the experiment is divided into
+    /// `n` shards: balanced by each run's expected cost (a configuration's
+    /// population × generations × simulated steps), so equal-cost runs go
+    /// round-robin and one configuration's repetitions spread across shards.
+    pub fn shard_plan(&self, n: usize) -> Vec<usize> {
+        let per_config: Vec<u64> = self.definition.configs.iter().map(expected_cost).collect();
+        let costs: Vec<u64> = self
+            .slots()
+            .iter()
+            .map(|s| per_config[s.config_index])
+            .collect();
+        plan(&costs, n.max(1))
+    }
+
+    /// Each of `n` shards with the state of its runs on disk now.
+    pub fn shard_status(&self, n: usize) -> Vec<ShardStatus> {
+        let n = n.max(1);
+        let shard_of = self.shard_plan(n);
+        let per_config: Vec<u64> = self.definition.configs.iter().map(expected_cost).collect();
+        let mut status: Vec<ShardStatus> = (0..n)
+            .map(|shard| ShardStatus {
+                shard,
+                runs: Vec::new(),
+                finished: 0,
+                in_flight: 0,
+                pending: 0,
+                cost_share: 0.0,
+            })
+            .collect();
+        let mut total_cost = 0.0;
+        for slot in self.slots() {
+            let s = &mut status[shard_of[slot.index]];
+            s.runs.push(slot.index);
+            match dir_state(&slot.dir) {
+                DirState::Finished => s.finished += 1,
+                DirState::InFlight => s.in_flight += 1,
+                DirState::Empty => s.pending += 1,
+            }
+            let cost = per_config[slot.config_index] as f64;
+            s.cost_share += cost;
+            total_cost += cost;
+        }
+        if total_cost > 0.0 {
+            for s in &mut status {
+                s.cost_share /= total_cost;
+            }
+        }
+        status
+    }
+
+    /// Carries out one run: leaves it if another process holds it, skips it
+    /// if finished, resumes it if in flight, starts it otherwise. `how` gives the back end, the checkpoint interval
     /// and the stop flag; the run directory is the slot's, and nothing is
     /// forced or kept beyond the run's results.
     pub fn run_slot(
@@ -309,6 +394,14 @@ impl Experiment {
             force: false,
             keep_final_state: false,
             ..how.clone()
+        };
+        let name = slot
+            .dir
+            .file_name()
+            .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+        // Held until the run is done or stopped; the system drops it if the process dies.
+        let Some(_lock) = try_lock(&self.root, &name)? else {
+            return Ok(Action::Busy);
         };
         match dir_state(&slot.dir) {
             DirState::Finished => {
@@ -338,8 +431,12 @@ impl Experiment {
         }
     }
 
-    /// Writes `summary.json` (atomically) from the run directories as they are now, and returns it.
+    /// Writes `summary.json` (atomically, under the experiment's lock) from
+    /// the run directories as they are now, and returns it. Finished runs
+    /// never change, so the summary written last holds every run finished
+    /// by then.
     pub fn write_summary(&self) -> Result<serde_json::Value, ExperimentError> {
+        let _lock = lock(&self.root, EXPERIMENT_LOCK)?;
         let d = &self.definition;
         let slots = self.slots();
         let mut runs = Vec::with_capacity(slots.len());
@@ -583,6 +680,48 @@ mod tests {
         assert!(Experiment::open(dir.path(), definition(3)).is_ok());
         let e = Experiment::open(dir.path(), definition(2)).unwrap_err();
         assert!(e.to_string().contains("raised but not lowered"), "{e}");
+    }
+
+    #[test]
+    fn a_run_another_process_holds_is_left_to_it() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut d = definition(1);
+        for c in &mut d.configs {
+            c.gp.population = 8;
+            c.gp.generations = 1;
+        }
+        let e = Experiment::open(dir.path(), d).unwrap();
+        let slot = &e.slots()[0];
+        let how = RunOptions::new(PathBuf::new());
+        let mut observer = crate::engine::NoObserver;
+        let held = try_lock(dir.path(), "NA02-r000").unwrap().expect("free");
+        assert_eq!(e.run_slot(slot, &how, &mut observer).unwrap(), Action::Busy);
+        assert_eq!(dir_state(&slot.dir), DirState::Empty);
+        drop(held);
+        assert_eq!(
+            e.run_slot(slot, &how, &mut observer).unwrap(),
+            Action::Started
+        );
+        assert_eq!(dir_state(&slot.dir), DirState::Finished);
+    }
+
+    #[test]
+    fn shards_balance_expected_cost() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut d = definition(4);
+        // F01a's runs cost three times NA02's: 4 × 1 + 4 × 3 = 16, 8 per shard.
+        d.configs[1].gp.generations *= 3;
+        let e = Experiment::open(dir.path(), d).unwrap();
+        let status = e.shard_status(2);
+        for s in &status {
+            assert_eq!(s.cost_share, 0.5, "{status:?}");
+            // Each shard holds two runs of each configuration.
+            assert_eq!(s.runs.iter().filter(|&&i| i < 4).count(), 2, "{status:?}");
+            assert_eq!(s.pending, 4);
+        }
+        let mut all: Vec<usize> = status.iter().flat_map(|s| s.runs.clone()).collect();
+        all.sort_unstable();
+        assert_eq!(all, (0..8).collect::<Vec<_>>());
     }
 
     #[test]

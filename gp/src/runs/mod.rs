@@ -3,7 +3,9 @@
 //! Owns the run configuration and its presets ([`config`]), one run with its
 //! `run.json` and champion ([`run`]), the checkpoint of a run in flight
 //! ([`checkpoint`]), configurations × repetitions in one directory
-//! ([`experiment`]) and the atomic writes all of them use ([`atomic_file`]).
+//! ([`experiment`]), its division among the tasks of a job array
+//! ([`shards`]), the locks those tasks share ([`lock`]) and the atomic
+//! writes all of them use ([`atomic_file`]).
 //! It drives the engine and the evaluator as a user would; it must not know
 //! how either works inside (no simulation, no compilation, no breeding here).
 
@@ -11,7 +13,9 @@ pub mod atomic_file;
 pub mod checkpoint;
 pub mod config;
 pub mod experiment;
+pub mod lock;
 pub mod run;
+pub mod shards;
 
 /// The program name and version written into every result file (here, not
 /// in [`run`], so that [`checkpoint`], which [`run`] uses, can use it too).

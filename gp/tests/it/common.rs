@@ -6,9 +6,28 @@ use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use serde_json::Value;
 
+/// The variables by which Slurm tells a job-array task its shard.
+pub const SLURM_ARRAY_VARS: [&str; 5] = [
+    "SLURM_ARRAY_TASK_ID",
+    "SLURM_ARRAY_TASK_COUNT",
+    "SLURM_ARRAY_TASK_MIN",
+    "SLURM_ARRAY_TASK_MAX",
+    "SLURM_ARRAY_TASK_STEP",
+];
+
+/// The `servogp` binary as a command, without the job-array variables of
+/// the environment (the tests may themselves run inside a Slurm job).
+pub fn servogp_command() -> Command {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_servogp"));
+    for var in SLURM_ARRAY_VARS {
+        command.env_remove(var);
+    }
+    command
+}
+
 /// Runs the `servogp` binary with `args` in `cwd` and waits for it.
 pub fn servogp(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_servogp"))
+    servogp_command()
         .args(args)
         .current_dir(cwd)
         .output()
@@ -28,7 +47,7 @@ pub fn servogp_ok(args: &[&str], cwd: &Path) -> Output {
 
 /// Starts `servogp args` in `cwd`, stdout discarded, stderr piped.
 pub fn spawn_piped(args: &[&str], cwd: &Path) -> Child {
-    Command::new(env!("CARGO_BIN_EXE_servogp"))
+    servogp_command()
         .args(args)
         .current_dir(cwd)
         .stdout(Stdio::null())

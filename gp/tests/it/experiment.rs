@@ -5,9 +5,11 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
-use crate::common::{Delays, run_maybe_killed, servogp as run_in};
+use crate::common::{
+    Delays, SLURM_ARRAY_VARS, run_maybe_killed, servogp as run_in, servogp_command,
+};
 use serde_json::Value;
 
 const ARGS: [&str; 16] = [
@@ -30,7 +32,7 @@ const ARGS: [&str; 16] = [
 ];
 
 fn servogp(extra: &[&str], cwd: &Path) -> Output {
-    let out = Command::new(env!("CARGO_BIN_EXE_servogp"))
+    let out = servogp_command()
         .args(ARGS)
         .args(extra)
         .current_dir(cwd)
@@ -169,6 +171,72 @@ fn shards_and_single_indices_together_equal_the_whole_experiment() {
     assert_eq!(
         summary(&dir.path().join("sharded")),
         summary(&dir.path().join("whole"))
+    );
+}
+
+#[test]
+fn a_slurm_array_task_carries_out_its_shard() {
+    let dir = tempfile::tempdir().unwrap();
+    let task = |vars: [&str; 5], extra: &[&str]| {
+        let mut command = servogp_command();
+        for (var, value) in SLURM_ARRAY_VARS.iter().zip(vars) {
+            command.env(var, value);
+        }
+        command
+            .args(ARGS)
+            .args(["--out", "array"])
+            .args(extra)
+            .current_dir(dir.path())
+            .output()
+            .expect("servogp runs")
+    };
+    // Task 2 of an array 0-2: shard 2/3, which is run 2 of the 4.
+    let out = task(["2", "3", "0", "2", "1"], &[]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("Slurm array task 2 of 3: carrying out shard 2/3"),
+        "{stderr}"
+    );
+    let shards = |extra: &[&str]| {
+        let out = run_in(
+            &[&["shards", "array", "--count", "3"], extra].concat(),
+            dir.path(),
+        );
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8(out.stdout).unwrap()
+    };
+    assert_eq!(shards(&["--unfinished"]), "0,1\n");
+    let status: Value = serde_json::from_str(&shards(&["--json"])).unwrap();
+    assert_eq!(status["shards"][2]["runs"], serde_json::json!([2]));
+    assert_eq!(status["shards"][2]["finished"], 1);
+    assert_eq!(status["shards"][0]["pending"], 2);
+    // An explicit selection wins over the array's.
+    let out = task(["0", "3", "0", "2", "1"], &["--only-index", "1"]);
+    assert!(out.status.success());
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("Slurm array task"));
+    assert_eq!(shards(&["--unfinished"]), "0\n");
+    // A resubmission of tasks 1 and 2 alone (IDs 1 … 2) does not name shards of 3.
+    let out = task(["2", "2", "1", "2", "1"], &[]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("--shard $SLURM_ARRAY_TASK_ID/N"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    let out = task(["0", "3", "0", "2", "1"], &[]);
+    assert!(out.status.success());
+    assert_eq!(shards(&["--unfinished"]), "");
+    let whole = dir.path().join("whole");
+    servogp(&["--out", "whole"], dir.path());
+    assert_eq!(
+        deterministic_runs(&dir.path().join("array")),
+        deterministic_runs(&whole)
     );
 }
 
