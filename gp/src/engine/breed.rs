@@ -15,7 +15,7 @@ use rand::RngExt;
 use super::build::{BuildMethod, Primitives};
 use super::individual::{EngineRng, Individual};
 use super::params::GpParams;
-use super::select::tournament;
+use super::select::select;
 
 /// A breeding operator.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -189,13 +189,13 @@ pub(crate) fn breed(
         match operators.pick(rng) {
             Operator::Reproduction => {
                 out.picks.reproduction += 1;
-                let winner = &parents[tournament(parents, params.tournament_size, rng)];
+                let winner = &parents[select(parents, params, rng)];
                 out.individuals.push(winner.clone());
             }
             Operator::Crossover => {
                 out.picks.crossover += 1;
-                let first = &parents[tournament(parents, params.tournament_size, rng)];
-                let second = &parents[tournament(parents, params.tournament_size, rng)];
+                let first = &parents[select(parents, params, rng)];
+                let second = &parents[select(parents, params, rng)];
                 let want_second = size - out.individuals.len() >= 2;
                 let crossed = crossover(&first.tree, &second.tree, want_second, params, rng);
                 out.push(crossed.first, first);
@@ -205,7 +205,7 @@ pub(crate) fn breed(
             }
             Operator::Mutation => {
                 out.picks.mutation += 1;
-                let parent = &parents[tournament(parents, params.tournament_size, rng)];
+                let parent = &parents[select(parents, params, rng)];
                 let child = mutate(&parent.tree, primitives, params, rng);
                 out.push(child, parent);
             }

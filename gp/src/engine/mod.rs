@@ -27,6 +27,6 @@ mod stats;
 
 pub use generations::{Engine, Evaluator, NoObserver, Observer, RunSummary};
 pub use individual::{EngineRng, Individual};
-pub use params::{GpParamError, GpParams};
+pub use params::{GpParamError, GpParams, Parsimony};
 pub use snapshot::SnapshotError;
 pub use stats::GenerationStats;

@@ -57,6 +57,65 @@ pub struct GpParams {
     /// Stop after a generation in which some individual reaches J = 0.
     /// Default true.
     pub stop_on_ideal: bool,
+    /// Bloat control in parent selection (docs/model.md §12.1). Default
+    /// `"none"`, the paper's plain tournament.
+    #[serde(skip_serializing_if = "is_default")]
+    pub parsimony: Parsimony,
+    /// Contenders of the size tournament of `"double-tournament"`: an
+    /// integer of at least 1, or a real D between 1 and 2, which means two
+    /// contenders of which the smaller wins with probability D/2 (ECJ's
+    /// `size`, or `size2` when the fitness tournament comes first). Default
+    /// 1.4. The fitness tournament has `tournament_size` contenders.
+    #[serde(skip_serializing_if = "is_default_size_tournament")]
+    pub parsimony_size_tournament: f64,
+    /// Whether the qualifying tournaments of `"double-tournament"` are by
+    /// size and the final one by fitness (true, ECJ's `do-length-first`) or
+    /// the reverse. Default true.
+    #[serde(skip_serializing_if = "is_true")]
+    pub parsimony_length_first: bool,
+}
+
+/// How parent selection weighs tree size against fitness, after ECJ's
+/// `ec.parsimony` package (Luke & Panait 2002).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Parsimony {
+    /// The plain fitness tournament.
+    #[default]
+    None,
+    /// The fitness tournament, a tie in J broken by the smaller tree
+    /// (ECJ's `LexicographicTournamentSelection`).
+    Lexicographic,
+    /// A tournament among winners of tournaments, one level by size, the
+    /// other by fitness (ECJ's `DoubleTournamentSelection`).
+    DoubleTournament,
+}
+
+impl std::fmt::Display for Parsimony {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Parsimony::None => "none",
+            Parsimony::Lexicographic => "lexicographic",
+            Parsimony::DoubleTournament => "double-tournament",
+        })
+    }
+}
+
+/// The default size tournament, Luke & Panait's recommended D = 1.4.
+const DEFAULT_SIZE_TOURNAMENT: f64 = 1.4;
+
+// The settings beyond the paper are written only when they differ from their
+// default, so the record of a run without them is what it always was.
+fn is_default<T: Default + PartialEq>(value: &T) -> bool {
+    *value == T::default()
+}
+
+fn is_default_size_tournament(value: &f64) -> bool {
+    value.to_bits() == DEFAULT_SIZE_TOURNAMENT.to_bits()
+}
+
+fn is_true(value: &bool) -> bool {
+    *value
 }
 
 impl Default for GpParams {
@@ -78,6 +137,9 @@ impl Default for GpParams {
             const_min: 1,
             const_max: 100,
             stop_on_ideal: true,
+            parsimony: Parsimony::None,
+            parsimony_size_tournament: DEFAULT_SIZE_TOURNAMENT,
+            parsimony_length_first: true,
         }
     }
 }
@@ -94,9 +156,19 @@ pub enum GpParamError {
         min: usize,
         got: usize,
     },
-    /// The tournament draws more contenders than the population holds.
-    #[error("gp.tournament_size must not exceed gp.population ({population}), got {got}")]
-    TournamentTooLarge { got: usize, population: usize },
+    /// A tournament draws more contenders than the population holds.
+    #[error("gp.{field} must not exceed gp.population ({population}), got {got}")]
+    TournamentTooLarge {
+        field: &'static str,
+        got: usize,
+        population: usize,
+    },
+    /// The size tournament is below 1, not finite, or a fraction above 2.
+    #[error(
+        "gp.parsimony_size_tournament must be an integer of at least 1 or lie between 1 and 2, \
+         got {got}"
+    )]
+    BadSizeTournament { got: f64 },
     /// An operator probability is negative, NaN or infinite.
     #[error("gp.{field} must be finite and non-negative, got {got}")]
     BadProbability { field: &'static str, got: f64 },
@@ -133,17 +205,58 @@ pub enum GpParamError {
 }
 
 impl GpParams {
+    /// The settings beyond the paper that are at their default, which the
+    /// serialization leaves out (so that records of runs without them stay
+    /// as they were), as TOML lines with a comment each: what `servogp
+    /// config --show` adds so that it shows every setting.
+    pub fn unwritten_defaults_toml(&self) -> String {
+        let mut lines = String::new();
+        if self.parsimony == Parsimony::None {
+            lines.push_str(
+                "parsimony = \"none\"  # bloat control: \"none\" (the paper's), \"lexicographic\" or \"double-tournament\"\n",
+            );
+        }
+        if is_default_size_tournament(&self.parsimony_size_tournament) {
+            lines.push_str(
+                "parsimony_size_tournament = 1.4  # double tournament: size-contest contenders; 1 < D < 2: two, the smaller wins with probability D/2\n",
+            );
+        }
+        if self.parsimony_length_first {
+            lines.push_str(
+                "parsimony_length_first = true  # double tournament: qualify by size, then pick by fitness (false: the reverse)\n",
+            );
+        }
+        lines
+    }
+
     /// Checks every field and their consistency; the first problem found is
     /// returned.
     pub fn validate(&self) -> Result<(), GpParamError> {
         at_least("population", 2, self.population)?;
         at_least("generations", 1, self.generations)?;
         at_least("tournament_size", 1, self.tournament_size)?;
-        if self.tournament_size > self.population {
-            return Err(GpParamError::TournamentTooLarge {
-                got: self.tournament_size,
-                population: self.population,
+        let size_tournament = self.parsimony_size_tournament;
+        // `contains` is false for NaN, so NaN is rejected too.
+        if !(1.0..2.0).contains(&size_tournament)
+            && !(size_tournament >= 2.0 && size_tournament.fract() == 0.0)
+        {
+            return Err(GpParamError::BadSizeTournament {
+                got: size_tournament,
             });
+        }
+        for (field, got) in [
+            ("tournament_size", self.tournament_size),
+            // The contenders a size tournament draws (two for 1 < D < 2); the
+            // cast saturates, and a saturated count exceeds any population.
+            ("parsimony_size_tournament", size_tournament.ceil() as usize),
+        ] {
+            if got > self.population {
+                return Err(GpParamError::TournamentTooLarge {
+                    field,
+                    got,
+                    population: self.population,
+                });
+            }
         }
         for (field, got) in [
             ("reproduction_prob", self.reproduction_prob),
@@ -245,6 +358,24 @@ mod tests {
     }
 
     #[test]
+    fn parsimony_settings_are_written_only_when_set() {
+        let plain = toml::to_string(&GpParams::default()).unwrap();
+        assert!(!plain.contains("parsimony"), "{plain}");
+        let p: GpParams = toml::from_str(
+            "parsimony = \"double-tournament\"\nparsimony_size_tournament = 1.2\n\
+             parsimony_length_first = false",
+        )
+        .unwrap();
+        assert_eq!(p.parsimony, Parsimony::DoubleTournament);
+        assert_eq!(p.parsimony_size_tournament, 1.2);
+        assert!(!p.parsimony_length_first);
+        let text = toml::to_string(&p).unwrap();
+        assert_eq!(toml::from_str::<GpParams>(&text).unwrap(), p);
+        let e = toml::from_str::<GpParams>("parsimony = \"tarpeian\"").unwrap_err();
+        assert!(e.to_string().contains("lexicographic"), "{e}");
+    }
+
+    #[test]
     fn each_bad_field_is_named() {
         let cases: Vec<(String, &str)> = vec![
             (
@@ -321,6 +452,23 @@ mod tests {
             (
                 error_of(|p| p.terminals = vec![Signal::R, Signal::P, Signal::R]),
                 "gp.terminals lists R more than once",
+            ),
+            (
+                error_of(|p| p.parsimony_size_tournament = 0.5),
+                "gp.parsimony_size_tournament must be an integer of at least 1 or lie between 1 and 2, got 0.5",
+            ),
+            (error_of(|p| p.parsimony_size_tournament = 2.5), "got 2.5"),
+            (
+                error_of(|p| p.parsimony_size_tournament = f64::NAN),
+                "gp.parsimony_size_tournament",
+            ),
+            (
+                error_of(|p| {
+                    p.population = 5;
+                    p.tournament_size = 2;
+                    p.parsimony_size_tournament = 6.0
+                }),
+                "gp.parsimony_size_tournament must not exceed gp.population (5), got 6",
             ),
         ];
         for (got, want) in cases {

@@ -265,16 +265,26 @@ impl RunConfig {
                 "# csv = \"reference.csv\"  # rows of t,p; read when kind = \"csv\" (or give --trajectory FILE.csv)\n",
             );
         }
-        let header = "[servo.trajectory]\n";
-        let Some(at) = text.find(header) else {
-            return text + &notes;
-        };
-        let body = at + header.len();
-        let end = text[body..]
-            .find("\n[")
-            .map_or(text.len(), |i| body + i + 1);
-        format!("{}{notes}{}", &text[..end], &text[end..])
+        let text = append_to_table(text, "[servo.trajectory]\n", &notes);
+        append_to_table(text, "[gp]\n", &self.gp.unwritten_defaults_toml())
     }
+}
+
+/// `lines` appended to the end of the table that starts with `header` in
+/// `text` (or to the end of `text` if it has no such table).
+fn append_to_table(text: String, header: &str, lines: &str) -> String {
+    let Some(at) = text.find(header) else {
+        return text + lines;
+    };
+    let body = at + header.len();
+    let mut end = text[body..]
+        .find("\n[")
+        .map_or(text.len(), |i| body + i + 1);
+    // Before the blank line that separates the table from the next.
+    if text[..end].ends_with("\n\n") {
+        end -= 1;
+    }
+    format!("{}{lines}{}", &text[..end], &text[end..])
 }
 
 /// The `key=value` overrides that turn the preset named `config.name` into

@@ -309,6 +309,8 @@ fn config_shows_every_setting_in_one_spelling_and_as_json() {
         "# windows = ",
         "# csv = ",
         "slope = 0.1",
+        "parsimony = \"none\"",
+        "parsimony_size_tournament = 1.4",
     ] {
         assert!(shown.contains(key), "{key}: {shown}");
     }
@@ -501,4 +503,71 @@ fn evolve_sets_the_champion_beside_the_pid() {
             || text.contains("(found in generation 0 of 0 … 1)"),
         "{text}"
     );
+}
+
+#[test]
+fn parsimony_is_a_setting_recorded_only_when_used() {
+    let dir = tempfile::tempdir().unwrap();
+    let evolve = |out: &str, extra: &[&str]| {
+        let args = [
+            &[
+                "evolve",
+                "--pop",
+                "200",
+                "--gens",
+                "12",
+                "--seed",
+                "3",
+                "--threads",
+                "1",
+            ][..],
+            &["--out", out],
+            extra,
+        ]
+        .concat();
+        servogp_ok(&args, dir.path());
+        run_json(&dir.path().join(out))
+    };
+    let plain = evolve("plain", &[]);
+    assert!(
+        plain["config"]["gp"].get("parsimony").is_none(),
+        "{}",
+        plain["config"]["gp"]
+    );
+    let double = evolve("double", &["--set", "gp.parsimony=double-tournament"]);
+    assert_eq!(double["config"]["gp"]["parsimony"], "double-tournament");
+    let lexicographic = evolve("lexicographic", &["--set", "gp.parsimony=lexicographic"]);
+    assert_eq!(lexicographic["config"]["gp"]["parsimony"], "lexicographic");
+    let last_mean_size = |run: &Value| {
+        run["per_generation"].as_array().unwrap().last().unwrap()["mean_size"]
+            .as_f64()
+            .unwrap()
+    };
+    assert!(
+        last_mean_size(&double) < last_mean_size(&plain),
+        "{} vs {}",
+        last_mean_size(&double),
+        last_mean_size(&plain)
+    );
+    // The champion is an ordinary controller: eval reproduces its J.
+    let best = std::fs::read_to_string(dir.path().join("double/best.sexp")).unwrap();
+    let eval = json_of(&servogp(
+        &["eval", "--expr", best.trim(), "--json"],
+        dir.path(),
+    ));
+    assert_eq!(eval["j"], double["best"]["j"]);
+    // Bad values name the setting.
+    for (set, named) in [
+        ("gp.parsimony=tarpeian", "gp.parsimony"),
+        (
+            "gp.parsimony_size_tournament=2.5",
+            "gp.parsimony_size_tournament",
+        ),
+    ] {
+        let out = servogp(&["evolve", "--set", set, "--out", "bad"], dir.path());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains(named) && !err.contains("panicked"), "{err}");
+        assert!(!dir.path().join("bad").exists());
+    }
 }

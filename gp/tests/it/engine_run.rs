@@ -366,3 +366,61 @@ fn nan_and_negative_infinity_count_as_invalid() {
     assert_eq!(first.best_j, 3.0);
     assert!(engine.population().iter().all(|i| i.fitness > 0.0));
 }
+
+/// Mean tree size of the last generation, averaged over three seeds.
+fn final_mean_size(params: &GpParams) -> f64 {
+    (1..=3)
+        .map(|seed| {
+            let summary = Engine::new(params.clone(), seed)
+                .unwrap()
+                .run(&HashEvaluator::default(), &mut NoObserver);
+            summary.stats.last().unwrap().mean_size
+        })
+        .sum::<f64>()
+        / 3.0
+}
+
+#[test]
+fn parsimony_pressure_keeps_trees_smaller() {
+    use gp::engine::Parsimony;
+    let with = |parsimony| GpParams {
+        parsimony,
+        ..small_params()
+    };
+    let none = final_mean_size(&with(Parsimony::None));
+    let double = final_mean_size(&with(Parsimony::DoubleTournament));
+    let lexicographic = final_mean_size(&with(Parsimony::Lexicographic));
+    // J is nearly always distinct here, so the lexicographic tie-break
+    // rarely applies: it may not differ much from plain selection, but the
+    // double tournament's size contest bites every time.
+    assert!(
+        double < 0.8 * none,
+        "double tournament {double} vs none {none}"
+    );
+    assert!(
+        lexicographic <= none * 1.2,
+        "lexicographic {lexicographic} vs none {none}"
+    );
+    // Thread count and checkpoints do not change a parsimony run either.
+    let params = with(Parsimony::DoubleTournament);
+    let in_pool = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                Engine::new(params.clone(), 4)
+                    .unwrap()
+                    .run(&HashEvaluator::default(), &mut NoObserver)
+            })
+    };
+    let one = in_pool(1);
+    assert_eq!(one, in_pool(2));
+    let mut engine = Engine::new(params.clone(), 4).unwrap();
+    for _ in 0..7 {
+        engine.step(&HashEvaluator::default(), &mut NoObserver);
+    }
+    let mut resumed: Engine =
+        serde_json::from_str(&serde_json::to_string(&engine).unwrap()).unwrap();
+    assert_eq!(resumed.run(&HashEvaluator::default(), &mut NoObserver), one);
+}
