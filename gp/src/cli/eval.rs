@@ -11,6 +11,17 @@ use super::servo_args::ServoArgs;
 use gp::eval::Backend;
 use gp::eval::evaluator::{simulate_traced_with, simulate_with};
 use gp::json_float::number_or_null;
+use gp::sim::{Outcome, Scenario};
+
+/// A trajectory as a user names it: `learning (slope 0.05)`, `composite-a`, a CSV file.
+fn trajectory_name(scn: &Scenario) -> String {
+    let t = &scn.params().trajectory;
+    match (t.kind, &t.csv) {
+        (gp::sim::params::TrajectoryKind::Learning, _) => format!("learning (slope {})", t.slope),
+        (_, Some(csv)) => csv.display().to_string(),
+        (kind, None) => kind.name().to_string(),
+    }
+}
 
 #[derive(Debug, Args)]
 pub struct EvalArgs {
@@ -41,22 +52,48 @@ pub struct EvalArgs {
 
 pub fn run(a: EvalArgs) -> anyhow::Result<ExitCode> {
     let tree = super::load::expr_or_file(a.expr.as_deref(), a.expr_file.as_deref())?;
-    let scenario = a.servo.scenario()?;
+    let training = a.servo.training()?;
+    let scenario = &training[0];
     let simulated = if a.raw {
         tree.clone()
     } else {
         gp::eval::fitness_tree(&tree)
     };
-    let outcome = match &a.trace {
+    let first = match &a.trace {
         Some(path) => {
-            let (outcome, rows) = simulate_traced_with(&scenario, &simulated, a.backend);
+            let (outcome, rows) = simulate_traced_with(scenario, &simulated, a.backend);
             write_trace(path, &rows)?;
             outcome
         }
-        None => simulate_with(&scenario, &simulated, a.backend),
+        None => simulate_with(scenario, &simulated, a.backend),
+    };
+    // With extra training trajectories, J is the mean over all of them.
+    let per_trajectory: Vec<Outcome> = std::iter::once(first)
+        .chain(
+            training[1..]
+                .iter()
+                .map(|scn| simulate_with(scn, &simulated, a.backend)),
+        )
+        .collect();
+    let outcome = Outcome::mean(&per_trajectory);
+    let trajectories = || {
+        training
+            .iter()
+            .zip(&per_trajectory)
+            .map(|(scn, o)| {
+                json!({
+                    "trajectory": trajectory_name(scn),
+                    "j": number_or_null(o.j),
+                    "mse": number_or_null(o.mse),
+                    "zero_crossings": o.zero_crossings,
+                    "penalized": o.penalized,
+                    "valid": o.valid,
+                })
+            })
+            .collect::<Vec<_>>()
     };
     if a.json {
-        print_json(&json!({
+        let mut report = json!({
             "j": number_or_null(outcome.j),
             "mse": number_or_null(outcome.mse),
             "zero_crossings": outcome.zero_crossings,
@@ -64,13 +101,27 @@ pub fn run(a: EvalArgs) -> anyhow::Result<ExitCode> {
             "valid": outcome.valid,
             "nodes": tree.len(),
             "depth": tree.depth(),
-            "windows": windows_json(&scenario),
-        }));
+            "windows": windows_json(scenario),
+        });
+        if training.len() > 1 {
+            report["trajectories"] = trajectories().into();
+        }
+        print_json(&report);
     } else {
         println!("controller     {tree}");
         println!("nodes, depth   {}, {}", tree.len(), tree.depth());
         print_outcome(&outcome);
-        print_windows(&scenario);
+        print_windows(scenario);
+        if training.len() > 1 {
+            println!(
+                "training       J is the mean over {} trajectories:",
+                training.len()
+            );
+            for (scn, o) in training.iter().zip(&per_trajectory) {
+                let mark = if o.penalized { "  (penalized)" } else { "" };
+                println!("  {:<28} J {:.6e}{mark}", trajectory_name(scn), o.j);
+            }
+        }
         if let Some(path) = &a.trace {
             println!("trace          {}", path.display());
         }

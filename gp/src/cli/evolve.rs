@@ -177,11 +177,11 @@ pub fn run(a: EvolveArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// The PID at the paper's t_s under the run's own scenario.
+/// The PID at the paper's t_s under the run's own scenarios.
 fn pid_reference(record: &RunRecord) -> anyhow::Result<SweepPoint> {
-    let scenario =
-        Scenario::new(&record.config.servo).context("cannot set up the run's scenario")?;
-    Ok(gp::sim::pid::at_paper_ts(&scenario))
+    let training =
+        Scenario::training(&record.config.servo).context("cannot set up the run's scenario")?;
+    Ok(gp::sim::pid::at_paper_ts_training(&training))
 }
 
 fn report(a: &EvolveArgs, record: &RunRecord, pid: &SweepPoint, out_dir: &Path) {

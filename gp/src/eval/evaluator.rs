@@ -71,14 +71,16 @@ impl CacheStats {
     }
 }
 
-/// Simulates trees on one scenario and returns their fitness J.
+/// Simulates trees on the training scenarios and returns their fitness J
+/// (on several scenarios, the mean of their J: [`Outcome::mean`]).
 #[derive(Debug)]
 pub struct SimEvaluator {
-    scenario: Scenario,
+    /// The training scenarios, the configured trajectory first.
+    scenarios: Vec<Scenario>,
     backend: Backend,
     cache: Mutex<FitnessCache>,
-    /// Open-loop columns, kept across generations.
-    open_loop: OpenLoopStore,
+    /// Open-loop columns of each scenario, kept across generations.
+    open_loop: Vec<OpenLoopStore>,
     lookups: AtomicU64,
     cache_hits: AtomicU64,
     duplicates: AtomicU64,
@@ -88,9 +90,16 @@ pub struct SimEvaluator {
 impl SimEvaluator {
     /// An evaluator for `scenario` using `backend`.
     pub fn new(scenario: Scenario, backend: Backend) -> SimEvaluator {
+        SimEvaluator::for_training(vec![scenario], backend)
+    }
+
+    /// An evaluator whose fitness is the mean J over `scenarios` (see
+    /// [`Scenario::training`]; at least one), using `backend`.
+    pub fn for_training(scenarios: Vec<Scenario>, backend: Backend) -> SimEvaluator {
+        assert!(!scenarios.is_empty(), "an evaluator needs a scenario");
         SimEvaluator {
-            open_loop: OpenLoopStore::for_scenario(&scenario),
-            scenario,
+            open_loop: scenarios.iter().map(OpenLoopStore::for_scenario).collect(),
+            scenarios,
             backend,
             cache: Mutex::new(FitnessCache::new(DEFAULT_CACHE_BYTES)),
             lookups: AtomicU64::new(0),
@@ -100,9 +109,14 @@ impl SimEvaluator {
         }
     }
 
-    /// The scenario trees are simulated on.
+    /// The first training scenario, the configured trajectory's.
     pub fn scenario(&self) -> &Scenario {
-        &self.scenario
+        &self.scenarios[0]
+    }
+
+    /// Every training scenario, the configured trajectory's first.
+    pub fn scenarios(&self) -> &[Scenario] {
+        &self.scenarios
     }
 
     /// The back end in use.
@@ -120,9 +134,10 @@ impl SimEvaluator {
         }
     }
 
-    /// The full outcome (J, MSE, zero crossings) of one tree, simulated in its canonical form.
+    /// The full outcome (J, MSE, zero crossings) of one tree, simulated in
+    /// its canonical form (over several scenarios, their [`Outcome::mean`]).
     pub fn outcome(&self, tree: &Tree) -> Outcome {
-        simulate_with(&self.scenario, &fitness_tree(tree), self.backend)
+        training_outcome(&self.scenarios, &fitness_tree(tree), self.backend)
     }
 
     /// The fast path: canonical forms, cache, duplicates simulated once, JIT + lanes in parallel.
@@ -159,7 +174,9 @@ impl SimEvaluator {
                 .collect()
         };
         let batch: Vec<&Tree> = to_simulate.iter().map(|&i| &canonical[i]).collect();
-        let outcomes = simulate_parallel_with(&self.scenario, &batch, &self.open_loop);
+        let sets: Vec<(&Scenario, &OpenLoopStore)> =
+            self.scenarios.iter().zip(&self.open_loop).collect();
+        let outcomes = simulate_parallel_with(&sets, &batch);
         {
             let mut cache = lock_shared(&self.cache);
             for (&i, outcome) in to_simulate.iter().zip(&outcomes) {
@@ -231,6 +248,16 @@ impl Controller for LaneController<'_> {
     }
 }
 
+/// One tree exactly as given (not simplified) on each of `scenarios`, on
+/// `backend`'s path, as one outcome ([`Outcome::mean`]).
+pub fn training_outcome(scenarios: &[Scenario], tree: &Tree, backend: Backend) -> Outcome {
+    let outcomes: Vec<Outcome> = scenarios
+        .iter()
+        .map(|scn| simulate_with(scn, tree, backend))
+        .collect();
+    Outcome::mean(&outcomes)
+}
+
 /// One tree exactly as given (not simplified), on `backend`'s path.
 pub fn simulate_with(scn: &Scenario, tree: &Tree, backend: Backend) -> Outcome {
     match backend {
@@ -288,7 +315,7 @@ pub fn simulate_fastest<T: Borrow<Tree>>(scn: &Scenario, trees: &[T]) -> Vec<Out
     let refs = tree_refs(trees);
     let store = OpenLoopStore::for_scenario(scn);
     refs.chunks(LANES)
-        .flat_map(|chunk| simulate_chunk(scn, chunk, &store))
+        .flat_map(|chunk| simulate_chunk(&[(scn, &store)], chunk))
         .collect()
 }
 
@@ -297,14 +324,15 @@ pub fn simulate_fastest_parallel<T: Borrow<Tree> + Sync>(
     scn: &Scenario,
     trees: &[T],
 ) -> Vec<Outcome> {
-    simulate_parallel_with(scn, trees, &OpenLoopStore::for_scenario(scn))
+    simulate_parallel_with(&[(scn, &OpenLoopStore::for_scenario(scn))], trees)
 }
 
-/// [`simulate_fastest_parallel`] with the open-loop columns kept in `store` (made for `scn`).
+/// [`simulate_fastest_parallel`] on each scenario of `sets` with the
+/// open-loop columns kept in its store, as one outcome per tree
+/// ([`Outcome::mean`]).
 fn simulate_parallel_with<T: Borrow<Tree> + Sync>(
-    scn: &Scenario,
+    sets: &[(&Scenario, &OpenLoopStore)],
     trees: &[T],
-    store: &OpenLoopStore,
 ) -> Vec<Outcome> {
     let refs = tree_refs(trees);
     // Smaller chunks when the batch is small, so both threads get work.
@@ -313,7 +341,7 @@ fn simulate_parallel_with<T: Borrow<Tree> + Sync>(
     let parts: Vec<Vec<Outcome>> = refs
         .par_chunks(chunk)
         .with_max_len(1)
-        .map(|c| simulate_chunk(scn, c, store))
+        .map(|c| simulate_chunk(sets, c))
         .collect();
     parts.into_iter().flatten().collect()
 }
@@ -330,10 +358,13 @@ pub const MIN_LANE_TREES: usize = 8;
 /// (an odd last tree paired with itself, its second root then costing
 /// nothing) that read the chunk's open-loop subtrees from their columns,
 /// and simulates them in lockstep; fewer than [`MIN_LANE_TREES`] trees are
-/// simulated one by one in the scalar loop instead.
-fn simulate_chunk(scn: &Scenario, trees: &[&Tree], store: &OpenLoopStore) -> Vec<Outcome> {
+/// simulated one by one in the scalar loop instead. The trees are compiled
+/// once and simulated on each scenario of `sets` (with its open-loop
+/// columns), the outcomes combined per tree ([`Outcome::mean`]).
+fn simulate_chunk(sets: &[(&Scenario, &OpenLoopStore)], trees: &[&Tree]) -> Vec<Outcome> {
+    let scenarios: Vec<&Scenario> = sets.iter().map(|&(scn, _)| scn).collect();
     if trees.len() < MIN_LANE_TREES {
-        return simulate_singles(scn, trees, Plants::Scalar);
+        return simulate_singles(&scenarios, trees, Plants::Scalar);
     }
     // Consecutive trees: pairing by shared subtrees measured no faster.
     let lanes: Vec<[usize; 2]> = (0..trees.len())
@@ -341,19 +372,43 @@ fn simulate_chunk(scn: &Scenario, trees: &[&Tree], store: &OpenLoopStore) -> Vec
         .map(|i| [i, (i + 1).min(trees.len() - 1)])
         .collect();
     let pairs: Vec<[&Tree; 2]> = lanes.iter().map(|&[i, j]| [trees[i], trees[j]]).collect();
-    let open_loop = OpenLoopColumns::of(trees, store);
-    match PairBatch::compile_reading_open_loop(&pairs, &open_loop.subtrees()) {
-        Ok(batch) => {
-            let mut group = PairedLanes {
-                pairs: (0..batch.len()).map(|p| batch.controller(p)).collect(),
-                lanes,
-                count: trees.len(),
-                open_loop: &open_loop,
-            };
-            simulate_group(scn, &mut group)
-        }
-        Err(_) => simulate_singles(scn, trees, Plants::Lanes),
+    // The subtrees depend on the trees alone, so every scenario's columns
+    // come in the same order and one compiled batch reads any of them.
+    let columns: Vec<OpenLoopColumns> = sets
+        .iter()
+        .map(|&(_, store)| OpenLoopColumns::of(trees, store))
+        .collect();
+    match PairBatch::compile_reading_open_loop(&pairs, &columns[0].subtrees()) {
+        Ok(batch) => mean_per_tree(
+            sets.iter()
+                .zip(&columns)
+                .map(|(&(scn, _), open_loop)| {
+                    let mut group = PairedLanes {
+                        pairs: (0..batch.len()).map(|p| batch.controller(p)).collect(),
+                        lanes: lanes.clone(),
+                        count: trees.len(),
+                        open_loop,
+                    };
+                    simulate_group(scn, &mut group)
+                })
+                .collect(),
+        ),
+        Err(_) => simulate_singles(&scenarios, trees, Plants::Lanes),
     }
+}
+
+/// The outcome of each tree over several scenarios, from the outcomes of
+/// all trees on each scenario ([`Outcome::mean`]; one scenario's as they are).
+fn mean_per_tree(mut per_scenario: Vec<Vec<Outcome>>) -> Vec<Outcome> {
+    if per_scenario.len() == 1 {
+        return per_scenario.pop().expect("one scenario");
+    }
+    (0..per_scenario[0].len())
+        .map(|tree| {
+            let outcomes: Vec<Outcome> = per_scenario.iter().map(|o| o[tree]).collect();
+            Outcome::mean(&outcomes)
+        })
+        .collect()
 }
 
 /// How [`simulate_singles`] runs the plants.
@@ -366,8 +421,9 @@ enum Plants {
 }
 
 /// Each tree compiled alone, or interpreted where the JIT rejects it (e.g.
-/// over its node limit, or in a chunk the pair JIT rejects), and simulated.
-fn simulate_singles(scn: &Scenario, trees: &[&Tree], plants: Plants) -> Vec<Outcome> {
+/// over its node limit, or in a chunk the pair JIT rejects), and simulated
+/// on each of `scenarios` (the outcomes combined per tree).
+fn simulate_singles(scenarios: &[&Scenario], trees: &[&Tree], plants: Plants) -> Vec<Outcome> {
     let singles: Vec<Option<JitBatch>> =
         trees.iter().map(|t| JitBatch::compile(&[t]).ok()).collect();
     let mut controllers: Vec<LaneController<'_>> = trees
@@ -378,10 +434,15 @@ fn simulate_singles(scn: &Scenario, trees: &[&Tree], plants: Plants) -> Vec<Outc
             None => LaneController::Interp(Interpreter::new(t)),
         })
         .collect();
-    match plants {
-        Plants::Lanes => simulate_lanes(scn, &mut controllers),
-        Plants::Scalar => controllers.iter_mut().map(|c| simulate(scn, c)).collect(),
-    }
+    mean_per_tree(
+        scenarios
+            .iter()
+            .map(|scn| match plants {
+                Plants::Lanes => simulate_lanes(scn, &mut controllers),
+                Plants::Scalar => controllers.iter_mut().map(|c| simulate(scn, c)).collect(),
+            })
+            .collect(),
+    )
 }
 
 /// Lanes run by pair functions: pair `p` drives lanes `lanes[p]` (both the
@@ -438,10 +499,8 @@ mod tests {
         .collect()
     }
 
-    #[test]
-    fn pairs_and_singles_give_the_reference_outcomes() {
-        let scn = Scenario::new(&ServoParams::default()).unwrap();
-        // The usual trees, and some with open-loop subtrees (read from columns).
+    /// The usual trees, and some with open-loop subtrees (read from columns).
+    fn trees_with_open_loop_parts() -> Vec<Tree> {
         let mut trees = trees();
         trees.extend(
             [
@@ -452,28 +511,47 @@ mod tests {
             .iter()
             .map(|s| codegen::parse(s).unwrap()),
         );
+        trees
+    }
+
+    /// Every path of the fast back end on `scenarios` against the mean of
+    /// the reference outcomes on each, bit for bit.
+    fn assert_paths_give_the_reference(scenarios: &[Scenario]) {
+        let trees = trees_with_open_loop_parts();
         let refs: Vec<&Tree> = trees.iter().collect();
         // Enough trees for the chunk to run in lanes.
         assert!(refs.len() >= MIN_LANE_TREES);
         let small = &refs[..MIN_LANE_TREES - 1];
-        let reference = simulate_reference(&scn, &refs);
-        let store = OpenLoopStore::for_scenario(&scn);
+        let per_scenario: Vec<Vec<Outcome>> = scenarios
+            .iter()
+            .map(|scn| simulate_reference(scn, &refs))
+            .collect();
+        let reference = mean_per_tree(per_scenario);
+        let stores: Vec<OpenLoopStore> =
+            scenarios.iter().map(OpenLoopStore::for_scenario).collect();
+        let sets: Vec<(&Scenario, &OpenLoopStore)> = scenarios.iter().zip(&stores).collect();
+        let plain: Vec<&Scenario> = scenarios.iter().collect();
         for (name, count, outcomes) in [
-            ("pairs", refs.len(), simulate_chunk(&scn, &refs, &store)),
+            ("pairs", refs.len(), simulate_chunk(&sets, &refs)),
             (
                 "singles in lanes",
                 refs.len(),
-                simulate_singles(&scn, &refs, Plants::Lanes),
+                simulate_singles(&plain, &refs, Plants::Lanes),
             ),
             (
                 "singles, scalar",
                 refs.len(),
-                simulate_singles(&scn, &refs, Plants::Scalar),
+                simulate_singles(&plain, &refs, Plants::Scalar),
             ),
             (
                 "a chunk too small for lanes",
                 small.len(),
-                simulate_chunk(&scn, small, &store),
+                simulate_chunk(&sets, small),
+            ),
+            (
+                "in parallel",
+                refs.len(),
+                simulate_parallel_with(&sets, &refs),
             ),
         ] {
             assert_eq!(outcomes.len(), count, "{name}");
@@ -481,6 +559,54 @@ mod tests {
                 assert_eq!(got.bits(), want.bits(), "{name}, tree {i}");
             }
         }
+    }
+
+    #[test]
+    fn pairs_and_singles_give_the_reference_outcomes() {
+        assert_paths_give_the_reference(&[Scenario::new(&ServoParams::default()).unwrap()]);
+    }
+
+    #[test]
+    fn several_training_trajectories_give_the_mean_of_their_outcomes() {
+        let mut servo = ServoParams::default();
+        servo.extra_trajectories = vec![
+            crate::sim::params::TrajectoryParams {
+                slope: 0.05,
+                ..Default::default()
+            },
+            crate::sim::params::TrajectoryParams {
+                kind: crate::sim::params::TrajectoryKind::CompositeA,
+                ..Default::default()
+            },
+        ];
+        let training = Scenario::training(&servo).unwrap();
+        assert_eq!(training.len(), 3);
+        assert_eq!(training[2].cycles(), 16_000, "composite (a) lasts 16 s");
+        assert_paths_give_the_reference(&training);
+        // Through the evaluator, on both back ends, with J the mean of each J.
+        let trees = trees_with_open_loop_parts();
+        let refs: Vec<&Tree> = trees.iter().collect();
+        let fast = SimEvaluator::for_training(training.clone(), Backend::Jit).evaluate(&refs);
+        let reference =
+            SimEvaluator::for_training(training.clone(), Backend::Interp).evaluate(&refs);
+        for (i, tree) in trees.iter().enumerate() {
+            let each: Vec<f64> = training
+                .iter()
+                .map(|scn| SimEvaluator::new(scn.clone(), Backend::Interp).evaluate(&[tree])[0])
+                .collect();
+            let mean = each.iter().sum::<f64>() / 3.0;
+            assert_eq!(fast[i].to_bits(), mean.to_bits(), "tree {i}");
+            assert_eq!(reference[i].to_bits(), mean.to_bits(), "tree {i}");
+        }
+        // The same trajectory twice is the paper's fitness exactly.
+        let once = Scenario::new(&ServoParams::default()).unwrap();
+        let twice = SimEvaluator::for_training(vec![once.clone(), once.clone()], Backend::Jit)
+            .evaluate(&refs);
+        let single = SimEvaluator::new(once, Backend::Jit).evaluate(&refs);
+        assert_eq!(
+            twice.iter().map(|j| j.to_bits()).collect::<Vec<_>>(),
+            single.iter().map(|j| j.to_bits()).collect::<Vec<_>>()
+        );
     }
 
     #[test]

@@ -520,8 +520,8 @@ impl Experiment {
 /// The PID at the paper's t_s under a configuration's servo, or `error`
 /// when the scenario cannot be built.
 fn pid_json(servo: &crate::sim::params::ServoParams) -> serde_json::Value {
-    match crate::sim::Scenario::new(servo) {
-        Ok(scenario) => json!({ "at_paper_ts": crate::sim::pid::at_paper_ts(&scenario) }),
+    match crate::sim::Scenario::training(servo) {
+        Ok(training) => json!({ "at_paper_ts": crate::sim::pid::at_paper_ts_training(&training) }),
         Err(e) => json!({ "error": e.to_string() }),
     }
 }

@@ -215,8 +215,7 @@ pub fn execute(
     }
     std::fs::create_dir_all(&options.out_dir)
         .map_err(|e| naming_path(e, "create", &options.out_dir))?;
-    let scenario = Scenario::new(&config.servo)?;
-    let evaluator = SimEvaluator::new(scenario, options.backend);
+    let evaluator = SimEvaluator::for_training(Scenario::training(&config.servo)?, options.backend);
     let engine = Engine::new(config.gp.clone(), seed)
         .map_err(|e| crate::runs::config::ConfigError::Invalid(e.to_string()))?;
     drive(config, seed, engine, 0.0, &evaluator, options, observer)
@@ -333,8 +332,8 @@ fn continue_from(
     options: &RunOptions,
     observer: &mut dyn Observer,
 ) -> Result<RunRecord, RunError> {
-    let scenario = Scenario::new(&ckpt.config.servo)?;
-    let evaluator = SimEvaluator::new(scenario, options.backend);
+    let evaluator =
+        SimEvaluator::for_training(Scenario::training(&ckpt.config.servo)?, options.backend);
     drive(
         &ckpt.config,
         ckpt.seed,

@@ -21,10 +21,12 @@ use crate::sim::Scenario;
 
 /// The expected cost of one run of `config`, in plant sub-steps simulated
 /// if every individual were simulated: population × generations × control
-/// cycles × sub-steps per cycle. Only ratios matter; a servo whose scenario
-/// cannot be built (the run will fail at once) costs as if it had one cycle.
+/// cycles (over every training trajectory) × sub-steps per cycle. Only
+/// ratios matter; a servo whose scenarios cannot be built (the run will fail
+/// at once) costs as if it had one cycle.
 pub fn expected_cost(config: &RunConfig) -> u64 {
-    let cycles = Scenario::new(&config.servo).map_or(1, |s| s.cycles()) as u64;
+    let cycles = Scenario::training(&config.servo)
+        .map_or(1, |t| t.iter().map(Scenario::cycles).sum::<usize>()) as u64;
     let substeps = u64::from(config.servo.clock.substeps.max(1));
     (config.gp.population as u64)
         .saturating_mul(config.gp.generations as u64)

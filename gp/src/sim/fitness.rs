@@ -58,6 +58,30 @@ impl Outcome {
         }
     }
 
+    /// The outcome over several training trajectories (docs/model.md §12.4),
+    /// from the outcome on each, in order: J and the MSE are the means of
+    /// theirs (summed in order, divided once), so a trajectory's penalty
+    /// counts with weight 1/n; the zero crossings are summed; penalized if
+    /// any was; valid if all were (an invalid one makes J = +∞). One
+    /// outcome is returned as it is.
+    pub fn mean(outcomes: &[Outcome]) -> Outcome {
+        match outcomes {
+            [] => panic!("a mean of no outcomes"),
+            [one] => *one,
+            many => {
+                let n = many.len() as f64;
+                let sum = |f: fn(&Outcome) -> f64| many.iter().map(f).sum::<f64>();
+                Outcome {
+                    j: sum(|o| o.j) / n,
+                    mse: sum(|o| o.mse) / n,
+                    zero_crossings: many.iter().map(|o| o.zero_crossings).sum(),
+                    penalized: many.iter().any(|o| o.penalized),
+                    valid: many.iter().all(|o| o.valid),
+                }
+            }
+        }
+    }
+
     /// J and the MSE as bit patterns, and the zero crossings: what two
     /// simulation paths must agree on, bit for bit.
     pub fn bits(&self) -> (u64, u64, u32) {
@@ -173,6 +197,37 @@ impl Score {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_outcome_over_trajectories_is_their_mean() {
+        let one = Outcome {
+            j: 1.0,
+            mse: 1.0,
+            zero_crossings: 3,
+            penalized: false,
+            valid: true,
+        };
+        assert_eq!(Outcome::mean(&[one]), one);
+        assert_eq!(
+            Outcome::mean(&[one, one]).bits(),
+            (1f64.to_bits(), 1f64.to_bits(), 6)
+        );
+        let penalized = Outcome {
+            j: 1e6 + 0.5,
+            mse: 0.5,
+            zero_crossings: 40,
+            penalized: true,
+            valid: true,
+        };
+        let m = Outcome::mean(&[one, penalized, one]);
+        assert_eq!(m.j, (1.0 + (1e6 + 0.5) + 1.0) / 3.0);
+        assert_eq!(m.mse, 2.5 / 3.0);
+        assert_eq!(m.zero_crossings, 46);
+        assert!(m.penalized && m.valid);
+        let m = Outcome::mean(&[one, Outcome::invalid(2)]);
+        assert!(m.j.is_infinite() && !m.valid && !m.penalized);
+        assert_eq!(m.zero_crossings, 5);
+    }
 
     #[test]
     fn learning_windows_are_the_papers() {

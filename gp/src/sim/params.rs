@@ -35,6 +35,12 @@ pub struct ServoParams {
     pub fitness: FitnessParams,
     /// The reference trajectory and its fitness windows.
     pub trajectory: TrajectoryParams,
+    /// Further training trajectories beyond the paper (docs/model.md §12.4):
+    /// the fitness is then the mean of the J on `trajectory` and on each of
+    /// these, under the same servo. Default none (the paper's one trajectory);
+    /// written only when set.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub extra_trajectories: Vec<TrajectoryParams>,
 }
 
 /// Clocks (docs/model.md §1).
@@ -284,6 +290,51 @@ impl ServoParams {
 
     /// Checks every field; the error names the first offending field by its path.
     pub fn validate(&self) -> Result<(), ParamError> {
+        self.validate_trajectory()?;
+        for (i, extra) in self.extra_trajectories.iter().enumerate() {
+            self.with_trajectory(extra)
+                .validate_trajectory()
+                .map_err(|e| match e {
+                    ParamError::Invalid {
+                        field,
+                        requirement,
+                        got,
+                    } => ParamError::Invalid {
+                        field: field.replacen(
+                            "servo.trajectory.",
+                            &format!("servo.extra_trajectories[{i}]."),
+                            1,
+                        ),
+                        requirement,
+                        got,
+                    },
+                    other => other,
+                })?;
+        }
+        Ok(())
+    }
+
+    /// These parameters with `trajectory` as the (only) trajectory: the
+    /// servo of one of the training trajectories.
+    pub fn with_trajectory(&self, trajectory: &TrajectoryParams) -> ServoParams {
+        ServoParams {
+            trajectory: trajectory.clone(),
+            extra_trajectories: Vec::new(),
+            ..self.clone()
+        }
+    }
+
+    /// The servo of each training trajectory: `trajectory`, then each of
+    /// `extra_trajectories`.
+    pub fn training(&self) -> Vec<ServoParams> {
+        std::iter::once(&self.trajectory)
+            .chain(&self.extra_trajectories)
+            .map(|t| self.with_trajectory(t))
+            .collect()
+    }
+
+    /// [`ServoParams::validate`] for the loop and `trajectory` alone.
+    fn validate_trajectory(&self) -> Result<(), ParamError> {
         self.validate_loop()?;
         let t = &self.trajectory;
         if !t.slope.is_finite() {

@@ -45,6 +45,16 @@ pub fn at_paper_ts(scn: &Scenario) -> SweepPoint {
     }
 }
 
+/// [`at_paper_ts`] on each training scenario (see [`Scenario::training`]),
+/// as one point whose outcome is their mean, like a controller's fitness.
+pub fn at_paper_ts_training(scenarios: &[Scenario]) -> SweepPoint {
+    let outcomes: Vec<Outcome> = scenarios.iter().map(|s| at_paper_ts(s).outcome).collect();
+    SweepPoint {
+        ts: PAPER_TS,
+        outcome: Outcome::mean(&outcomes),
+    }
+}
+
 /// The best point of the default sweep ([`DEFAULT_SWEEP`]) on `scn`, the
 /// PID an analysis sets beside a controller unless told otherwise; `done()`
 /// after each simulation.

@@ -52,6 +52,13 @@ pub enum SimError {
     /// The fitness windows do not fit the run.
     #[error("servo.trajectory.windows: {0}")]
     Window(#[from] WindowError),
+    /// An extra training trajectory could not be set up.
+    #[error("servo.extra_trajectories[{index}]: {source}")]
+    Extra {
+        index: usize,
+        #[source]
+        source: Box<SimError>,
+    },
 }
 
 /// Everything about a run that does not depend on the controller.
@@ -77,6 +84,26 @@ impl Scenario {
         params.validate()?;
         let trajectory = Trajectory::from_params(&params.trajectory)?;
         Scenario::with_trajectory(params, trajectory)
+    }
+
+    /// The training scenarios of `params` (docs/model.md §12.4): its
+    /// trajectory, then each of its extra trajectories, under the same servo.
+    pub fn training(params: &ServoParams) -> Result<Vec<Scenario>, SimError> {
+        params.validate()?;
+        params
+            .training()
+            .iter()
+            .enumerate()
+            .map(|(i, servo)| {
+                Scenario::new(servo).map_err(|e| match i {
+                    0 => e,
+                    _ => SimError::Extra {
+                        index: i - 1,
+                        source: Box::new(e),
+                    },
+                })
+            })
+            .collect()
     }
 
     /// A scenario on a given trajectory; `params.trajectory.kind`, `slope` and
@@ -176,5 +203,53 @@ impl Scenario {
     /// Δ = Δ*/N, the plant integration step in seconds.
     pub fn substep(&self) -> f64 {
         self.substep
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::params::{TrajectoryKind, TrajectoryParams};
+
+    #[test]
+    fn training_is_the_trajectory_then_the_extra_ones() {
+        let plain = Scenario::training(&ServoParams::default()).unwrap();
+        assert_eq!(plain.len(), 1);
+        let mut servo = ServoParams::default();
+        servo.extra_trajectories = vec![
+            TrajectoryParams {
+                kind: TrajectoryKind::CompositeB,
+                ..Default::default()
+            },
+            TrajectoryParams {
+                slope: 0.2,
+                windows: Some(vec![[1.0, 4.0]]),
+                ..Default::default()
+            },
+        ];
+        let training = Scenario::training(&servo).unwrap();
+        assert_eq!(training.len(), 3);
+        assert_eq!(training[0].reference(), plain[0].reference());
+        assert_eq!(training[1].trajectory().duration(), 10.0);
+        assert_eq!(
+            training[1].params().trajectory.kind,
+            TrajectoryKind::CompositeB
+        );
+        assert_eq!(training[2].window_seconds(), &[[1.0, 4.0]]);
+        assert_eq!(training[2].reference()[1000], 0.2 * 1.0);
+        // Each names the extra trajectory at fault.
+        servo.extra_trajectories[1].slope = f64::NAN;
+        let e = Scenario::training(&servo).unwrap_err().to_string();
+        assert!(
+            e.contains("servo.extra_trajectories[1].slope must be finite"),
+            "{e}"
+        );
+        servo.extra_trajectories[1].slope = 0.2;
+        servo.extra_trajectories[0].kind = TrajectoryKind::Csv;
+        let e = Scenario::training(&servo).unwrap_err().to_string();
+        assert!(
+            e.contains("servo.extra_trajectories[0].csv must name a file"),
+            "{e}"
+        );
     }
 }

@@ -571,3 +571,86 @@ fn parsimony_is_a_setting_recorded_only_when_used() {
         assert!(!dir.path().join("bad").exists());
     }
 }
+
+#[test]
+fn extra_training_trajectories_make_j_their_mean_end_to_end() {
+    let dir = tempfile::tempdir().unwrap();
+    let extra = "servo.extra_trajectories=[{kind=\"learning\",slope=0.05},{kind=\"composite-b\"}]";
+    let args = [
+        "evolve",
+        "--pop",
+        "150",
+        "--gens",
+        "4",
+        "--seed",
+        "6",
+        "--threads",
+        "2",
+        "--set",
+        extra,
+        "--out",
+        "run",
+    ];
+    servogp_ok(&args, dir.path());
+    let run = run_json(&dir.path().join("run"));
+    let recorded = &run["config"]["servo"]["extra_trajectories"];
+    assert_eq!(recorded[0]["slope"], 0.05, "{recorded}");
+    assert_eq!(recorded[1]["kind"], "composite-b", "{recorded}");
+    // eval under the same settings reproduces the champion's J, and says
+    // it is the mean of the three trajectories' J.
+    let eval = json_of(&servogp(
+        &[
+            "eval",
+            "--expr-file",
+            "run/best.sexp",
+            "--set",
+            extra,
+            "--json",
+        ],
+        dir.path(),
+    ));
+    assert_eq!(eval["j"], run["best"]["j"]);
+    let each: Vec<f64> = eval["trajectories"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| t["j"].as_f64().unwrap())
+        .collect();
+    assert_eq!(each.len(), 3);
+    assert_eq!(
+        (each[0] + each[1] + each[2]) / 3.0,
+        run["best"]["j"].as_f64().unwrap()
+    );
+    assert_eq!(eval["trajectories"][2]["trajectory"], "composite-b");
+    // On the configured trajectory alone the J is the first of them.
+    let alone = json_of(&servogp(
+        &["eval", "--expr-file", "run/best.sexp", "--json"],
+        dir.path(),
+    ));
+    assert_eq!(alone["j"].as_f64().unwrap(), each[0]);
+    assert!(alone.get("trajectories").is_none());
+    // A run without extra trajectories records none.
+    servogp_ok(
+        &["evolve", "--pop", "20", "--gens", "1", "--out", "plain"],
+        dir.path(),
+    );
+    assert!(
+        run_json(&dir.path().join("plain"))["config"]["servo"]
+            .get("extra_trajectories")
+            .is_none()
+    );
+    // A bad extra trajectory is named.
+    let out = servogp(
+        &[
+            "evolve",
+            "--set",
+            "servo.extra_trajectories=[{kind=\"csv\"}]",
+            "--out",
+            "bad",
+        ],
+        dir.path(),
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("servo.extra_trajectories[0].csv"), "{err}");
+}
