@@ -16,6 +16,11 @@
 //! the scalar loop, and a lane group advances all [`LANES`] plants however
 //! few its trees, so with fewer trees than lanes the report says so.
 //!
+//! Then several training trajectories (the learning trajectory at slopes
+//! 0.05, 0.1 and 0.2): the fast path compiling each chunk once and
+//! simulating it on all three, against three separate runs of path 4, with
+//! the check that J is the mean of the three separate J bit for bit.
+//!
 //! Then the controllers alone ([`bench_controllers`]): interpreter against
 //! JIT on the same trees and input sequence, and the JIT's compile time.
 
@@ -30,7 +35,7 @@ use serde_json::json;
 use codegen::Tree;
 use gp::eval::evaluator::{
     MIN_LANE_TREES, fitness_tree, simulate_fastest, simulate_fastest_parallel, simulate_jit_scalar,
-    simulate_reference,
+    simulate_reference, simulate_training_parallel,
 };
 use gp::json_float::number_or_null;
 use gp::sim::closed_loop::LANES;
@@ -135,6 +140,7 @@ pub fn run(a: BenchArgs) -> anyhow::Result<ExitCode> {
             pool.install(|| simulate_fastest_parallel(&scenario, &canonical))
         }),
     ];
+    let training = training_costs(&pool, &canonical)?;
     let reference = &results[0].outcomes;
     let same = |x: &Outcome, y: &Outcome| x.bits() == y.bits();
     // Trees on which some path differs from the reference.
@@ -149,7 +155,7 @@ pub fn run(a: BenchArgs) -> anyhow::Result<ExitCode> {
         mismatches.is_empty() && results.iter().all(|r| r.outcomes.len() == reference.len());
     let plant = plant_costs(&scenario);
     let controllers = bench_controllers::measure(&canonical)?;
-    let agree = agree && controllers.mismatches == 0;
+    let agree = agree && controllers.mismatches == 0 && training.mismatches == 0;
     let kernel = Kernel::detect();
     let features = cpu_features();
     let evals = canonical.len() as f64;
@@ -184,6 +190,13 @@ pub fn run(a: BenchArgs) -> anyhow::Result<ExitCode> {
                 "ns_per_substep": number_or_null(ns_per_substep(r)),
                 "seconds": number_or_null(r.seconds),
             })).collect::<Vec<_>>(),
+            "training": json!({
+                "slopes": TRAINING_SLOPES,
+                "compiled_once_s": number_or_null(training.together_s),
+                "separate_runs_s": number_or_null(training.separate_s),
+                "ratio": number_or_null(training.separate_s / training.together_s),
+                "mismatched_trees": training.mismatches,
+            }),
             "all_paths_agree": agree,
             "mismatched_trees": mismatches,
         }));
@@ -224,6 +237,17 @@ pub fn run(a: BenchArgs) -> anyhow::Result<ExitCode> {
                 ns_per_substep(r)
             );
         }
+        println!(
+            "training        {} slopes {:?}, all threads: compiled once {:.3} s, three separate \
+             runs {:.3} s ({:.2}x); J the mean of the separate J on {} of {} trees",
+            TRAINING_SLOPES.len(),
+            TRAINING_SLOPES,
+            training.together_s,
+            training.separate_s,
+            training.separate_s / training.together_s,
+            canonical.len() - training.mismatches,
+            canonical.len()
+        );
         if canonical.len() < LANES {
             println!(
                 "note            {} trees fill less than one lane group of {LANES}: a group \
@@ -256,6 +280,50 @@ pub fn run(a: BenchArgs) -> anyhow::Result<ExitCode> {
         ExitCode::SUCCESS
     } else {
         ExitCode::FAILURE
+    })
+}
+
+/// The learning-trajectory slopes of the training measurement.
+const TRAINING_SLOPES: [f64; 3] = [0.05, 0.1, 0.2];
+
+/// Several training trajectories, simulated together and separately.
+struct TrainingCosts {
+    together_s: f64,
+    separate_s: f64,
+    /// Trees whose training outcome is not the mean of the separate ones.
+    mismatches: usize,
+}
+
+fn training_costs(pool: &rayon::ThreadPool, trees: &[Tree]) -> anyhow::Result<TrainingCosts> {
+    let mut servo = ServoParams::default();
+    servo.extra_trajectories = TRAINING_SLOPES[1..]
+        .iter()
+        .map(|&slope| gp::sim::params::TrajectoryParams {
+            slope,
+            ..Default::default()
+        })
+        .collect();
+    servo.trajectory.slope = TRAINING_SLOPES[0];
+    let scenarios = Scenario::training(&servo)?;
+    let start = Instant::now();
+    let together = pool.install(|| simulate_training_parallel(&scenarios, trees));
+    let together_s = start.elapsed().as_secs_f64();
+    let start = Instant::now();
+    let separate: Vec<Vec<Outcome>> = scenarios
+        .iter()
+        .map(|scn| pool.install(|| simulate_fastest_parallel(scn, trees)))
+        .collect();
+    let separate_s = start.elapsed().as_secs_f64();
+    let mismatches = (0..trees.len())
+        .filter(|&i| {
+            let each: Vec<Outcome> = separate.iter().map(|o| o[i]).collect();
+            Outcome::mean(&each).bits() != together[i].bits()
+        })
+        .count();
+    Ok(TrainingCosts {
+        together_s,
+        separate_s,
+        mismatches,
     })
 }
 

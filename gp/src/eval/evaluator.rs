@@ -327,6 +327,18 @@ pub fn simulate_fastest_parallel<T: Borrow<Tree> + Sync>(
     simulate_parallel_with(&[(scn, &OpenLoopStore::for_scenario(scn))], trees)
 }
 
+/// [`simulate_fastest_parallel`] on several training scenarios (see
+/// [`Scenario::training`]): each chunk compiled once and simulated on every
+/// scenario, one outcome per tree ([`Outcome::mean`]).
+pub fn simulate_training_parallel<T: Borrow<Tree> + Sync>(
+    scenarios: &[Scenario],
+    trees: &[T],
+) -> Vec<Outcome> {
+    let stores: Vec<OpenLoopStore> = scenarios.iter().map(OpenLoopStore::for_scenario).collect();
+    let sets: Vec<(&Scenario, &OpenLoopStore)> = scenarios.iter().zip(&stores).collect();
+    simulate_parallel_with(&sets, trees)
+}
+
 /// [`simulate_fastest_parallel`] on each scenario of `sets` with the
 /// open-loop columns kept in its store, as one outcome per tree
 /// ([`Outcome::mean`]).
