@@ -49,14 +49,23 @@ impl Case {
     }
 }
 
-/// Every file under `dir` with its bytes.
+/// Every file under `dir` with its bytes, except an experiment's lock files
+/// (empty, and meaningless when no process holds them: a process that
+/// refuses a run has taken its lock to look at it).
 fn snapshot(dir: &Path) -> BTreeMap<String, Vec<u8>> {
     let mut files = BTreeMap::new();
     let mut stack = vec![dir.to_path_buf()];
     while let Some(d) = stack.pop() {
         for e in std::fs::read_dir(&d).unwrap() {
             let p = e.unwrap().path();
-            if p.is_dir() {
+            if p.file_name() == Some(std::ffi::OsStr::new(gp::runs::lock::LOCKS_DIR)) {
+                assert!(
+                    std::fs::read_dir(&p)
+                        .unwrap()
+                        .all(|l| std::fs::metadata(l.unwrap().path()).unwrap().len() == 0),
+                    "lock files are empty"
+                );
+            } else if p.is_dir() {
                 stack.push(p);
             } else {
                 let name = p.strip_prefix(dir).unwrap().display().to_string();
