@@ -24,5 +24,6 @@ pub use lang::interp;
 pub use lang::controller::Controller;
 pub use lang::interp::Interpreter;
 pub use lang::sexpr::{ParseError, parse, print};
+pub use lang::symmetry::Symmetry;
 pub use lang::tree::{Node, Signal, Signals, Tree};
 pub use simplify::{Canonical, LinearTerm, simplify};

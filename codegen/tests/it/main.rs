@@ -18,3 +18,4 @@ mod read_rejections;
 mod read_roundtrip;
 mod simplify_cases;
 mod simplify_corpus;
+mod symmetry_odd;

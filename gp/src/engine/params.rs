@@ -7,7 +7,7 @@
 //! [`GpParams::validate`] turns every inconsistent setting into an error that
 //! names the field, before the engine draws a single random number.
 
-use codegen::Signal;
+use codegen::{Signal, Symmetry};
 use serde::{Deserialize, Serialize};
 
 /// Integers beyond ±2^53 are not all representable as `f64`, so constant
@@ -57,6 +57,13 @@ pub struct GpParams {
     /// Stop after a generation in which some individual reaches J = 0.
     /// Default true.
     pub stop_on_ideal: bool,
+    /// The symmetry the applied control is given by construction
+    /// (docs/model.md §12.2): `"none"` (the default, the paper's GP) or
+    /// `"odd"`, where the control applied is the odd part of the evolved tree.
+    /// Written only when not the default, so that earlier records stay as
+    /// they were.
+    #[serde(skip_serializing_if = "Symmetry::is_none")]
+    pub symmetry: Symmetry,
 }
 
 impl Default for GpParams {
@@ -78,6 +85,7 @@ impl Default for GpParams {
             const_min: 1,
             const_max: 100,
             stop_on_ideal: true,
+            symmetry: Symmetry::None,
         }
     }
 }
@@ -342,5 +350,18 @@ mod tests {
         let round: GpParams =
             toml::from_str(&toml::to_string(&GpParams::default()).unwrap()).unwrap();
         assert_eq!(round, GpParams::default());
+    }
+
+    #[test]
+    fn symmetry_is_written_only_when_set() {
+        let default = toml::to_string(&GpParams::default()).unwrap();
+        assert!(!default.contains("symmetry"), "{default}");
+        let odd: GpParams = toml::from_str("symmetry = \"odd\"").unwrap();
+        assert_eq!(odd.symmetry, Symmetry::Odd);
+        let text = toml::to_string(&odd).unwrap();
+        assert!(text.contains("symmetry = \"odd\""), "{text}");
+        assert_eq!(toml::from_str::<GpParams>(&text).unwrap(), odd);
+        let err = toml::from_str::<GpParams>("symmetry = \"even\"").unwrap_err();
+        assert!(err.to_string().contains("`none` or `odd`"), "{err}");
     }
 }

@@ -10,6 +10,10 @@
 //! runs that same tree, so all of them reproduce the same J bit for bit. The
 //! simplified form matches the raw tree up to floating-point rounding
 //! (docs/model.md §11); `servogp eval --raw` simulates the tree as written.
+//! Under a symmetry constraint (`gp.symmetry`, docs/model.md §12.2) the
+//! evaluator first turns each evolved tree into the tree of the control
+//! actually applied ([`Symmetry::applied`]), so that tree's canonical form
+//! is what the cache keys and every back end simulates.
 //!
 //! Two back ends ([`Backend`]):
 //! - [`Backend::Interp`], the reference: each canonical tree interpreted
@@ -32,7 +36,7 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use codegen::jit::{JitBatch, JitController, PairBatch, PairController};
-use codegen::{Controller, Interpreter, Signals, Tree};
+use codegen::{Controller, Interpreter, Signals, Symmetry, Tree};
 use rayon::prelude::*;
 
 use crate::engine::Evaluator;
@@ -76,6 +80,8 @@ impl CacheStats {
 pub struct SimEvaluator {
     scenario: Scenario,
     backend: Backend,
+    /// Turns an evolved tree into the tree of the applied control.
+    symmetry: Symmetry,
     cache: Mutex<FitnessCache>,
     /// Open-loop columns, kept across generations.
     open_loop: OpenLoopStore,
@@ -92,12 +98,31 @@ impl SimEvaluator {
             open_loop: OpenLoopStore::for_scenario(&scenario),
             scenario,
             backend,
+            symmetry: Symmetry::None,
             cache: Mutex::new(FitnessCache::new(DEFAULT_CACHE_BYTES)),
             lookups: AtomicU64::new(0),
             cache_hits: AtomicU64::new(0),
             duplicates: AtomicU64::new(0),
             simulated: AtomicU64::new(0),
         }
+    }
+
+    /// The evaluator for evolved trees whose applied control has `symmetry`
+    /// (the default is [`Symmetry::None`], the tree itself).
+    pub fn with_symmetry(mut self, symmetry: Symmetry) -> SimEvaluator {
+        self.symmetry = symmetry;
+        self
+    }
+
+    /// The tree of the control applied for the evolved `tree` (`tree` itself
+    /// without a symmetry constraint).
+    pub fn applied<'t>(&self, tree: &'t Tree) -> std::borrow::Cow<'t, Tree> {
+        self.symmetry.applied(tree)
+    }
+
+    /// The tree simulated for the evolved `tree`: the canonical form of its applied tree.
+    fn simulated_tree(&self, tree: &Tree) -> Tree {
+        fitness_tree(&self.applied(tree))
     }
 
     /// The scenario trees are simulated on.
@@ -120,9 +145,10 @@ impl SimEvaluator {
         }
     }
 
-    /// The full outcome (J, MSE, zero crossings) of one tree, simulated in its canonical form.
+    /// The full outcome (J, MSE, zero crossings) of one evolved tree: its
+    /// applied tree simulated in its canonical form.
     pub fn outcome(&self, tree: &Tree) -> Outcome {
-        simulate_with(&self.scenario, &fitness_tree(tree), self.backend)
+        simulate_with(&self.scenario, &self.simulated_tree(tree), self.backend)
     }
 
     /// The fast path: canonical forms, cache, duplicates simulated once, JIT + lanes in parallel.
@@ -130,7 +156,7 @@ impl SimEvaluator {
         let canonical: Vec<Tree> = trees
             .par_iter()
             .with_max_len(1)
-            .map(|t| fitness_tree(t))
+            .map(|t| self.simulated_tree(t))
             .collect();
         let keys: Vec<TreeKey> = canonical.par_iter().map(TreeKey::of).collect();
         // Each tree's J is known (cached) or will be the outcome of slot s of
@@ -502,5 +528,42 @@ mod tests {
         assert_eq!(stats.simulated, 5);
         assert_eq!(stats.duplicates, 2);
         assert_eq!(stats.cache_hits, 7);
+    }
+
+    #[test]
+    fn under_a_symmetry_every_back_end_simulates_the_applied_tree() {
+        let scn = Scenario::new(&ServoParams::default()).unwrap();
+        let evolved = trees();
+        let applied: Vec<Tree> = evolved
+            .iter()
+            .map(codegen::lang::symmetry::odd_part)
+            .collect();
+        let want = SimEvaluator::new(scn.clone(), Backend::Interp)
+            .evaluate(&applied.iter().collect::<Vec<_>>());
+        let refs: Vec<&Tree> = evolved.iter().collect();
+        for backend in [Backend::Interp, Backend::Jit] {
+            let odd = SimEvaluator::new(scn.clone(), backend).with_symmetry(Symmetry::Odd);
+            let got = odd.evaluate(&refs);
+            for i in 0..evolved.len() {
+                assert_eq!(got[i].to_bits(), want[i].to_bits(), "{backend:?}, tree {i}");
+                assert_eq!(odd.outcome(&evolved[i]).j.to_bits(), want[i].to_bits());
+            }
+            assert_eq!(*odd.applied(&evolved[1]), applied[1]);
+        }
+        // What is simulated changes: (* 1000 (- R P)) is odd, an offset of 1 is not.
+        let plain = SimEvaluator::new(scn.clone(), Backend::Interp);
+        let odd = SimEvaluator::new(scn, Backend::Interp).with_symmetry(Symmetry::Odd);
+        for (expr, same) in [
+            ("(* 1000 (- R P))", true),
+            ("(+ 1 (* 1000 (- R P)))", false),
+        ] {
+            let tree = codegen::parse(expr).unwrap();
+            let (j, j_odd) = (plain.outcome(&tree).j, odd.outcome(&tree).j);
+            assert_eq!(
+                j.to_bits() == j_odd.to_bits(),
+                same,
+                "{expr}: {j:e}, odd {j_odd:e}"
+            );
+        }
     }
 }

@@ -265,16 +265,31 @@ impl RunConfig {
                 "# csv = \"reference.csv\"  # rows of t,p; read when kind = \"csv\" (or give --trajectory FILE.csv)\n",
             );
         }
-        let header = "[servo.trajectory]\n";
-        let Some(at) = text.find(header) else {
-            return text + &notes;
-        };
-        let body = at + header.len();
-        let end = text[body..]
-            .find("\n[")
-            .map_or(text.len(), |i| body + i + 1);
-        format!("{}{notes}{}", &text[..end], &text[end..])
+        let text = append_to_table(text, "[servo.trajectory]\n", &notes);
+        if self.gp.symmetry.is_none() {
+            let note = "# symmetry = \"odd\"  # the applied control is the tree's odd part \
+                        (docs/model.md §12.2); unset: \"none\", the tree itself\n";
+            return append_to_table(text, "[gp]\n", note);
+        }
+        text
     }
+}
+
+/// `text` (TOML) with `notes` appended to the table that starts with
+/// `header`, after its last line (at the end of the text if there is no
+/// such table).
+fn append_to_table(text: String, header: &str, notes: &str) -> String {
+    let Some(at) = text.find(header) else {
+        return text + notes;
+    };
+    let body = at + header.len();
+    let mut end = text[body..]
+        .find("\n[")
+        .map_or(text.len(), |i| body + i + 1);
+    while text[..end].ends_with("\n\n") {
+        end -= 1;
+    }
+    format!("{}{notes}{}", &text[..end], &text[end..])
 }
 
 /// The `key=value` overrides that turn the preset named `config.name` into

@@ -4,6 +4,10 @@
 //! own directory: `run.json` (configuration, seed, best-of-run, per-generation
 //! statistics, counts, timing) and the champion as `best.sexp`. Both are
 //! written atomically, so a directory never holds a half-written result.
+//! The champion is the tree of the applied control: under `gp.symmetry =
+//! "odd"` the odd part of the evolved tree (docs/model.md §12.2), so every
+//! command that reads it simulates what the fitness simulated, while the
+//! checkpoints keep the evolved trees.
 //!
 //! While it runs, a run also writes a [`checkpoint`] every
 //! `checkpoint_every` generations; [`resume`] continues from it, and the
@@ -86,7 +90,8 @@ pub const DEFAULT_CHECKPOINT_EVERY: usize = 10;
 /// The best-of-run individual with its closed-loop figures.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BestRecord {
-    /// The champion as an s-expression.
+    /// The champion as an s-expression: the tree of the applied control (under
+    /// `gp.symmetry = "odd"` the odd part of the evolved tree).
     pub expr: String,
     /// Its fitness J (with the penalty, if it applied); `null` means +∞.
     #[serde(deserialize_with = "crate::json_float::null_as_infinity")]
@@ -215,11 +220,17 @@ pub fn execute(
     }
     std::fs::create_dir_all(&options.out_dir)
         .map_err(|e| naming_path(e, "create", &options.out_dir))?;
-    let scenario = Scenario::new(&config.servo)?;
-    let evaluator = SimEvaluator::new(scenario, options.backend);
+    let evaluator = evaluator_for(config, options.backend)?;
     let engine = Engine::new(config.gp.clone(), seed)
         .map_err(|e| crate::runs::config::ConfigError::Invalid(e.to_string()))?;
     drive(config, seed, engine, 0.0, &evaluator, options, observer)
+}
+
+/// The evaluator of a run: its servo scenario and its symmetry constraint
+/// (the engine evolves trees, the evaluator simulates their applied trees).
+fn evaluator_for(config: &RunConfig, backend: Backend) -> Result<SimEvaluator, RunError> {
+    let scenario = Scenario::new(&config.servo)?;
+    Ok(SimEvaluator::new(scenario, backend).with_symmetry(config.gp.symmetry))
 }
 
 /// The state of a run directory.
@@ -333,8 +344,7 @@ fn continue_from(
     options: &RunOptions,
     observer: &mut dyn Observer,
 ) -> Result<RunRecord, RunError> {
-    let scenario = Scenario::new(&ckpt.config.servo)?;
-    let evaluator = SimEvaluator::new(scenario, options.backend);
+    let evaluator = evaluator_for(&ckpt.config, options.backend)?;
     drive(
         &ckpt.config,
         ckpt.seed,
@@ -439,16 +449,20 @@ fn remove_if_present(path: &Path) -> Result<(), RunError> {
     }
 }
 
+/// The record of the best individual: its applied tree (the evolved tree
+/// itself without a symmetry constraint), which is what every command that
+/// reads `best.sexp` simulates, with that tree's J, size and depth.
 fn best_record(evaluator: &SimEvaluator, best: &Individual, generation: usize) -> BestRecord {
     let outcome = evaluator.outcome(&best.tree);
+    let applied = evaluator.applied(&best.tree);
     BestRecord {
-        expr: best.tree.to_string(),
+        expr: applied.to_string(),
         j: best.fitness,
         mse: outcome.mse,
         zero_crossings: outcome.zero_crossings,
         generation,
-        size: best.tree.len(),
-        depth: best.tree.depth(),
+        size: applied.len(),
+        depth: applied.depth(),
     }
 }
 

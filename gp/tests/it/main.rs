@@ -23,3 +23,4 @@ mod numerics;
 mod report;
 mod sim_loop;
 mod study;
+mod symmetry;
