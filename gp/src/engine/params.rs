@@ -7,7 +7,7 @@
 //! [`GpParams::validate`] turns every inconsistent setting into an error that
 //! names the field, before the engine draws a single random number.
 
-use codegen::Signal;
+use codegen::{Signal, Symmetry};
 use serde::{Deserialize, Serialize};
 
 /// Integers beyond ±2^53 are not all representable as `f64`, so constant
@@ -73,6 +73,13 @@ pub struct GpParams {
     /// the reverse. Default true.
     #[serde(skip_serializing_if = "is_true")]
     pub parsimony_length_first: bool,
+    /// The symmetry the applied control is given by construction
+    /// (docs/model.md §12.2): `"none"` (the default, the paper's GP) or
+    /// `"odd"`, where the control applied is the odd part of the evolved tree.
+    /// Written only when not the default, so that earlier records stay as
+    /// they were.
+    #[serde(skip_serializing_if = "Symmetry::is_none")]
+    pub symmetry: Symmetry,
 }
 
 /// How parent selection weighs tree size against fitness, after ECJ's
@@ -140,6 +147,7 @@ impl Default for GpParams {
             parsimony: Parsimony::None,
             parsimony_size_tournament: DEFAULT_SIZE_TOURNAMENT,
             parsimony_length_first: true,
+            symmetry: Symmetry::None,
         }
     }
 }
@@ -219,6 +227,11 @@ impl GpParams {
         if is_default_size_tournament(&self.parsimony_size_tournament) {
             lines.push_str(
                 "parsimony_size_tournament = 1.4  # double tournament: size-contest contenders; 1 < D < 2: two, the smaller wins with probability D/2\n",
+            );
+        }
+        if self.symmetry.is_none() {
+            lines.push_str(
+                "symmetry = \"none\"  # \"odd\": the applied control is the odd part of the evolved tree (docs/model.md §12.2)\n",
             );
         }
         if self.parsimony_length_first {
@@ -490,5 +503,18 @@ mod tests {
         let round: GpParams =
             toml::from_str(&toml::to_string(&GpParams::default()).unwrap()).unwrap();
         assert_eq!(round, GpParams::default());
+    }
+
+    #[test]
+    fn symmetry_is_written_only_when_set() {
+        let default = toml::to_string(&GpParams::default()).unwrap();
+        assert!(!default.contains("symmetry"), "{default}");
+        let odd: GpParams = toml::from_str("symmetry = \"odd\"").unwrap();
+        assert_eq!(odd.symmetry, Symmetry::Odd);
+        let text = toml::to_string(&odd).unwrap();
+        assert!(text.contains("symmetry = \"odd\""), "{text}");
+        assert_eq!(toml::from_str::<GpParams>(&text).unwrap(), odd);
+        let err = toml::from_str::<GpParams>("symmetry = \"even\"").unwrap_err();
+        assert!(err.to_string().contains("`none` or `odd`"), "{err}");
     }
 }
