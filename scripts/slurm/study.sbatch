@@ -26,7 +26,7 @@
 #SBATCH --job-name=servogp-study
 #SBATCH --array=0-99
 #SBATCH --cpus-per-task=2
-#SBATCH --mem=2G
+#SBATCH --mem=1G
 #SBATCH --time=12:00:00
 #SBATCH --requeue
 #SBATCH --signal=B:TERM@300
