@@ -122,7 +122,7 @@ fn render(b: &Behaviour) -> String {
         w.config, w.trajectory, w.sensor, w.cycles
     );
     out.push_str(&format!(
-        "     {:<13}  {:<13}  zero crossings\n",
+        "     {:<13}  {:<13}  zero crossings, direction changes\n",
         "J", "MSE"
     ));
     for (side, o) in [("A", &b.a), ("B", &b.b)] {
@@ -132,8 +132,8 @@ fn render(b: &Behaviour) -> String {
             (true, false) => "",
         };
         out.push_str(&format!(
-            "  {side}  {:<13.6e}  {:<13.6e}  {}{note}\n",
-            o.j, o.mse, o.zero_crossings
+            "  {side}  {:<13.6e}  {:<13.6e}  {}, {}{note}\n",
+            o.j, o.mse, o.zero_crossings, o.direction_changes
         ));
     }
     match &b.largest {

@@ -60,6 +60,7 @@ pub fn run(a: EvalArgs) -> anyhow::Result<ExitCode> {
             "j": number_or_null(outcome.j),
             "mse": number_or_null(outcome.mse),
             "zero_crossings": outcome.zero_crossings,
+            "direction_changes": outcome.direction_changes,
             "penalized": outcome.penalized,
             "valid": outcome.valid,
             "nodes": tree.len(),

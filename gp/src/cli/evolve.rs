@@ -224,6 +224,9 @@ fn report(a: &EvolveArgs, record: &RunRecord, pid: &SweepPoint, out_dir: &Path) 
         "paper's PID    {PAPER_J:e} (its J_minPID, under the paper's own model; a reference only)"
     );
     println!("zero crossings {}", record.best.zero_crossings);
+    if let Some(d) = record.best.direction_changes {
+        println!("dir. changes   {d}");
+    }
     println!(
         "best tree      {} nodes, depth {}",
         record.best.size, record.best.depth

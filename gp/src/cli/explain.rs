@@ -64,6 +64,7 @@ pub fn run(a: ExplainArgs) -> anyhow::Result<ExitCode> {
             "j": number_or_null(x.outcome.j),
             "mse": number_or_null(x.outcome.mse),
             "zero_crossings": x.outcome.zero_crossings,
+            "direction_changes": x.outcome.direction_changes,
             "penalized": x.outcome.penalized,
             "valid": x.outcome.valid,
             "windows": windows_json(&scenario),

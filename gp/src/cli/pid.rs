@@ -99,16 +99,16 @@ pub fn run(a: PidArgs) -> anyhow::Result<ExitCode> {
         if a.json {
             let rows: Vec<_> = points
                 .iter()
-                .map(|p| json!({"ts": p.ts, "j": number_or_null(p.outcome.j), "zero_crossings": p.outcome.zero_crossings, "penalized": p.outcome.penalized}))
+                .map(|p| json!({"ts": p.ts, "j": number_or_null(p.outcome.j), "zero_crossings": p.outcome.zero_crossings, "direction_changes": p.outcome.direction_changes, "penalized": p.outcome.penalized}))
                 .collect();
             print_json(&json!({
                 "points": rows,
-                "best": {"ts": best.ts, "j": number_or_null(best.outcome.j), "zero_crossings": best.outcome.zero_crossings, "penalized": best.outcome.penalized},
+                "best": {"ts": best.ts, "j": number_or_null(best.outcome.j), "zero_crossings": best.outcome.zero_crossings, "direction_changes": best.outcome.direction_changes, "penalized": best.outcome.penalized},
                 "paper_best": {"ts": PAPER_PID_TS, "j": PAPER_PID_J},
                 "plot": plotted,
             }));
         } else {
-            println!("{:>6}  {:>13}  {:>5}", "t_s", "J", "Z");
+            println!("{:>6}  {:>13}  {:>5}  {:>5}", "t_s", "J", "Z", "D");
             for p in &points {
                 let mark = if std::ptr::eq(p, best) {
                     "  <- minimum"
@@ -116,8 +116,8 @@ pub fn run(a: PidArgs) -> anyhow::Result<ExitCode> {
                     ""
                 };
                 println!(
-                    "{:>6.2}  {:>13.6e}  {:>5}{mark}",
-                    p.ts, p.outcome.j, p.outcome.zero_crossings
+                    "{:>6.2}  {:>13.6e}  {:>5}  {:>5}{mark}",
+                    p.ts, p.outcome.j, p.outcome.zero_crossings, p.outcome.direction_changes
                 );
             }
             println!(
@@ -153,6 +153,7 @@ pub fn run(a: PidArgs) -> anyhow::Result<ExitCode> {
                 "j": number_or_null(outcome.j),
                 "mse": number_or_null(outcome.mse),
                 "zero_crossings": outcome.zero_crossings,
+                "direction_changes": outcome.direction_changes,
                 "penalized": outcome.penalized,
                 "kp": gains.kp, "ki": gains.ki, "kd": gains.kd,
                 "windows": windows_json(&scenario),

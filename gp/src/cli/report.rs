@@ -12,12 +12,13 @@ pub(super) fn print_json(value: &serde_json::Value) {
 }
 
 /// One closed-loop outcome as JSON: `j`, `mse` (+∞ as `null`), `zero_crossings`,
-/// `penalized`, `valid`.
+/// `direction_changes`, `penalized`, `valid`.
 pub(super) fn outcome_json(o: &gp::sim::Outcome) -> serde_json::Value {
     serde_json::json!({
         "j": gp::json_float::number_or_null(o.j),
         "mse": gp::json_float::number_or_null(o.mse),
         "zero_crossings": o.zero_crossings,
+        "direction_changes": o.direction_changes,
         "penalized": o.penalized,
         "valid": o.valid,
     })
@@ -33,6 +34,7 @@ pub(super) fn print_outcome(outcome: &gp::sim::Outcome) {
     println!("J              {:.6e}{mark}", outcome.j);
     println!("MSE            {:.6e}", outcome.mse);
     println!("zero crossings {}", outcome.zero_crossings);
+    println!("dir. changes   {}", outcome.direction_changes);
     if !outcome.valid {
         println!("invalid        the controller produced a non-finite control; J = +inf");
     }

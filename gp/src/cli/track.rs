@@ -101,7 +101,7 @@ fn print_report(chosen: &Chosen, scenario: &Scenario, pid: &PidChoice, runs: &[T
             "--pid-ts"
         }
     );
-    println!("{:<8} {:>13} {:>6}", "", "J", "Z");
+    println!("{:<8} {:>13} {:>6} {:>6}", "", "J", "Z", "D");
     for r in runs {
         let mark = match (r.outcome.valid, r.outcome.penalized) {
             (false, _) => "  invalid: non-finite control",
@@ -109,10 +109,11 @@ fn print_report(chosen: &Chosen, scenario: &Scenario, pid: &PidChoice, runs: &[T
             _ => "",
         };
         println!(
-            "{:<8} {:>13.6e} {:>6}{mark}",
+            "{:<8} {:>13.6e} {:>6} {:>6}{mark}",
             r.driver.label(),
             r.outcome.j,
-            r.outcome.zero_crossings
+            r.outcome.zero_crossings,
+            r.outcome.direction_changes
         );
     }
 }

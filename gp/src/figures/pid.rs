@@ -47,7 +47,15 @@ pub fn sweep_chart(title: &str, points: &[SweepPoint], best: &SweepPoint) -> Cha
 
 /// The data of the sweep.
 pub fn sweep_table(points: &[SweepPoint]) -> Table {
-    let mut table = Table::new(&["ts", "j", "mse", "zero_crossings", "penalized", "valid"]);
+    let mut table = Table::new(&[
+        "ts",
+        "j",
+        "mse",
+        "zero_crossings",
+        "direction_changes",
+        "penalized",
+        "valid",
+    ]);
     for p in points {
         let o = &p.outcome;
         table.push(vec![
@@ -55,6 +63,7 @@ pub fn sweep_table(points: &[SweepPoint]) -> Table {
             o.j.into(),
             o.mse.into(),
             o.zero_crossings.into(),
+            o.direction_changes.into(),
             o.penalized.into(),
             o.valid.into(),
         ]);

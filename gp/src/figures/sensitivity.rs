@@ -75,7 +75,7 @@ pub fn chart(title: &str, whole: &[Point], zoom: &[Point], parameters: &[Paramet
 }
 
 /// One row per point: which grid, the parameter and factor, then J, zero
-/// crossings and penalty of the controller and of the PID, and why the
+/// crossings, direction changes and penalty of the controller and of the PID, and why the
 /// settings were refused if they were.
 pub fn table(whole: &[Point], zoom: &[Point]) -> Table {
     let mut table = Table::new(&[
@@ -84,9 +84,11 @@ pub fn table(whole: &[Point], zoom: &[Point]) -> Table {
         "factor",
         "controller_j",
         "controller_zero_crossings",
+        "controller_direction_changes",
         "controller_penalized",
         "pid_j",
         "pid_zero_crossings",
+        "pid_direction_changes",
         "pid_penalized",
         "setting_error",
     ]);
@@ -96,10 +98,13 @@ pub fn table(whole: &[Point], zoom: &[Point]) -> Table {
                 vec![grid.into(), p.parameter.symbol().into(), p.factor.into()];
             for s in [&p.controller, &p.pid] {
                 match s.outcome() {
-                    Some(o) => {
-                        row.extend([o.j.into(), o.zero_crossings.into(), o.penalized.into()])
-                    }
-                    None => row.extend([f64::NAN.into(), "".into(), "".into()]),
+                    Some(o) => row.extend([
+                        o.j.into(),
+                        o.zero_crossings.into(),
+                        o.direction_changes.into(),
+                        o.penalized.into(),
+                    ]),
+                    None => row.extend([f64::NAN.into(), "".into(), "".into(), "".into()]),
                 }
             }
             // The CSV has no quoting: the reason keeps its words, not its commas.

@@ -291,6 +291,24 @@ mod tests {
     }
 
     #[test]
+    fn round_trip_keeps_the_oscillation_options() {
+        let mut config = small_config();
+        let default_bytes =
+            encode(&config, 9, &Engine::new(config.gp.clone(), 9).unwrap(), 0.0).unwrap();
+        // A configuration without the options writes neither key.
+        assert!(!String::from_utf8_lossy(&default_bytes).contains("oscillation"));
+        config.servo.fitness.oscillation = crate::sim::params::Oscillation::DirectionChanges;
+        config.servo.fitness.direction_change_limit = 123;
+        let engine = Engine::new(config.gp.clone(), 9).unwrap();
+        let bytes = encode(&config, 9, &engine, 0.0).unwrap();
+        let restored = decode(&bytes, Path::new("x")).unwrap();
+        assert_eq!(restored.config, config);
+        let mut other = config.clone();
+        other.servo.fitness.oscillation = crate::sim::params::Oscillation::ZeroCrossings;
+        assert!(check_matches(&restored, &other, 9, Path::new("x")).is_err());
+    }
+
+    #[test]
     fn damage_is_detected() {
         let config = small_config();
         let mut engine = Engine::new(config.gp.clone(), 3).unwrap();

@@ -518,10 +518,24 @@ impl Experiment {
 }
 
 /// The PID at the paper's t_s under a configuration's servo, or `error`
-/// when the scenario cannot be built.
+/// when the scenario cannot be built. Its outcome holds `direction_changes`
+/// only when the penalty counts them
+/// ([`crate::sim::params::FitnessParams::recorded_direction_changes`]).
 fn pid_json(servo: &crate::sim::params::ServoParams) -> serde_json::Value {
     match crate::sim::Scenario::new(servo) {
-        Ok(scenario) => json!({ "at_paper_ts": crate::sim::pid::at_paper_ts(&scenario) }),
+        Ok(scenario) => {
+            let at = crate::sim::pid::at_paper_ts(&scenario);
+            let mut value = json!({ "at_paper_ts": at });
+            let recorded = servo
+                .fitness
+                .recorded_direction_changes(at.outcome.direction_changes);
+            if recorded.is_none()
+                && let Some(outcome) = value["at_paper_ts"]["outcome"].as_object_mut()
+            {
+                outcome.remove("direction_changes");
+            }
+            value
+        }
         Err(e) => json!({ "error": e.to_string() }),
     }
 }

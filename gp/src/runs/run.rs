@@ -96,6 +96,11 @@ pub struct BestRecord {
     pub mse: f64,
     /// Zero crossings of its control signal.
     pub zero_crossings: u32,
+    /// Direction changes of its control signal within the fitness windows,
+    /// recorded only when the penalty counts them
+    /// ([`crate::sim::params::FitnessParams::recorded_direction_changes`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub direction_changes: Option<u32>,
     /// The generation in which it was found.
     pub generation: usize,
     /// Nodes in its tree.
@@ -446,6 +451,11 @@ fn best_record(evaluator: &SimEvaluator, best: &Individual, generation: usize) -
         j: best.fitness,
         mse: outcome.mse,
         zero_crossings: outcome.zero_crossings,
+        direction_changes: evaluator
+            .scenario()
+            .params()
+            .fitness
+            .recorded_direction_changes(outcome.direction_changes),
         generation,
         size: best.tree.len(),
         depth: best.tree.depth(),

@@ -16,8 +16,9 @@
 //!
 //! Choices the paper leaves open (docs/model.md lists them all):
 //! - A non-finite raw control stops the run at once (`valid = false`,
-//!   `j = mse = +∞`, the zero crossings counted so far). In lockstep the
-//!   stopped lane's plant keeps running with zero force and is ignored.
+//!   `j = mse = +∞`, the zero crossings and direction changes counted so
+//!   far). In lockstep the stopped lane's plant keeps running with zero
+//!   force and is ignored.
 //! - The trace has K + 1 rows, k = 0..=K. The row of k = K shows p_K and its
 //!   sensor reading, with `control` the control still held by the ZOH
 //!   (u*_{K−1}). If the run stops at a non-finite raw control, the last row is
@@ -233,7 +234,7 @@ fn run<const L: usize, G: LaneControllers + ?Sized>(
                 continue;
             }
             let control = raw.clamp(control_min, control_max);
-            scores[lane].add_control(control);
+            scores[lane].add_control(control, windowed);
             observe(lane, row(control));
             force[lane] = gain * control;
             applied[lane] = control;
@@ -245,10 +246,10 @@ fn run<const L: usize, G: LaneControllers + ?Sized>(
     }
 
     let k = scn.cycles();
-    let mut outcomes = [Outcome::invalid(0); L];
+    let mut outcomes = [Outcome::invalid(0, 0); L];
     for lane in 0..lanes {
         if stopped[lane] {
-            outcomes[lane] = Outcome::invalid(scores[lane].zero_crossings());
+            outcomes[lane] = scores[lane].invalid();
             continue;
         }
         let PlantState { p, v, a } = plant.state.lane(lane);

@@ -1,5 +1,5 @@
-//! The fitness of one run (docs/model.md §6): the mean squared tracking error of the
-//! true position over the fitness windows, plus the zero-crossing penalty.
+//! The fitness of one run (docs/model.md §6, §12.3): the mean squared tracking
+//! error of the true position over the fitness windows, plus the oscillation penalty.
 //!
 //! `J = (1/|W|)·Σ_{k∈W} (R_k − p_k)²`, summed in increasing k, then divided
 //! once. A window (a, b] in seconds covers the cycles `a/Δ* < k ≤ b/Δ*`, with
@@ -8,8 +8,22 @@
 //! windows count each cycle once.
 //!
 //! Zero crossings: `Z = #{k ∈ 0..K−1 : u*_k·u*_{k+1} < 0}`, so a zero control
-//! between two signs is not a crossing. The run is penalized iff the penalty is
-//! enabled and `Z > zero_crossing_limit`; then `J = mse + penalty`.
+//! between two signs is not a crossing.
+//!
+//! Direction changes: with `Δu_k = u*_k − u*_{k−1}` (`u*_{−1} = C_0 = 0`),
+//! `D` counts the control cycles k < K of W at which Δu_k is strictly
+//! opposite in sign to the last non-zero Δu of the same window, a window
+//! being a maximal run of consecutive cycles of W (the merged windows). A
+//! zero Δu (a held control, ±0 alike) is skipped, so a plateau between a rise
+//! and a fall (saturated bang-bang chatter) does not hide the change; each
+//! window starts with no direction, so the transients between windows never
+//! count. Δu_k at a window's first cycle is taken from the control just
+//! before it. Signs are compared, not products, so tiny steps count.
+//!
+//! The run is penalized iff the penalty is enabled and the count the
+//! configuration chooses exceeds its limit (`Z > zero_crossing_limit`, or
+//! `D > direction_change_limit`); then `J = mse + penalty`. Both counts are
+//! always reported.
 //!
 //! Serialization: an invalid run (non-finite raw control) has `j = mse = +∞`.
 //! JSON cannot hold infinities, so non-finite `j` and `mse` are written as
@@ -21,7 +35,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::json_float::{finite_or_null, null_as_infinity};
 
-use crate::sim::params::FitnessParams;
+use crate::sim::params::{FitnessParams, Oscillation};
 
 /// The result of simulating one controller on one scenario.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -40,28 +54,38 @@ pub struct Outcome {
     pub mse: f64,
     /// Sign changes of the applied control (counted up to where an invalid run stopped).
     pub zero_crossings: u32,
-    /// Whether the zero-crossing penalty was added.
+    /// Sign changes of Δu within the fitness windows (up to where an invalid run stopped).
+    #[serde(default)]
+    pub direction_changes: u32,
+    /// Whether the oscillation penalty was added.
     pub penalized: bool,
     /// False when the controller produced a non-finite raw control and the run stopped.
     pub valid: bool,
 }
 
 impl Outcome {
-    /// The outcome of a run that stopped at a non-finite control.
-    pub fn invalid(zero_crossings: u32) -> Outcome {
+    /// The outcome of a run that stopped at a non-finite control, with the
+    /// zero crossings and direction changes counted until then.
+    pub fn invalid(zero_crossings: u32, direction_changes: u32) -> Outcome {
         Outcome {
             j: f64::INFINITY,
             mse: f64::INFINITY,
             zero_crossings,
+            direction_changes,
             penalized: false,
             valid: false,
         }
     }
 
-    /// J and the MSE as bit patterns, and the zero crossings: what two
-    /// simulation paths must agree on, bit for bit.
-    pub fn bits(&self) -> (u64, u64, u32) {
-        (self.j.to_bits(), self.mse.to_bits(), self.zero_crossings)
+    /// J and the MSE as bit patterns, and the two oscillation counts: what
+    /// two simulation paths must agree on, bit for bit.
+    pub fn bits(&self) -> (u64, u64, u32, u32) {
+        (
+            self.j.to_bits(),
+            self.mse.to_bits(),
+            self.zero_crossings,
+            self.direction_changes,
+        )
     }
 }
 
@@ -121,12 +145,16 @@ pub fn window_indices(
     Ok(merged.into_iter().map(|(f, l)| f..=l).collect())
 }
 
-/// Accumulates the squared errors and the zero crossings of one run.
+/// Accumulates the squared errors and the oscillation counts of one run.
 #[derive(Clone, Debug, Default)]
 pub struct Score {
     squared_error_sum: f64,
     zero_crossings: u32,
+    direction_changes: u32,
     previous_control: f64,
+    /// The sign of the last non-zero Δu in the current window: −1, +1, or 0
+    /// for none yet (outside the windows, and at each window's start).
+    direction: i8,
 }
 
 impl Score {
@@ -142,11 +170,23 @@ impl Score {
         self.squared_error_sum += e * e;
     }
 
-    /// Records the applied control of the next cycle, counting a sign change.
+    /// Records the applied (finite) control of the next cycle, counting a
+    /// sign change of u and, if the cycle is `windowed`, a sign change of Δu.
     #[inline]
-    pub fn add_control(&mut self, control: f64) {
+    pub fn add_control(&mut self, control: f64, windowed: bool) {
         if self.previous_control * control < 0.0 {
             self.zero_crossings += 1;
+        }
+        // Signs rather than a product of differences, which could underflow to 0.
+        let step = control - self.previous_control;
+        let sign = i8::from(step > 0.0) - i8::from(step < 0.0);
+        if !windowed {
+            self.direction = 0;
+        } else if sign != 0 {
+            if sign == -self.direction {
+                self.direction_changes += 1;
+            }
+            self.direction = sign;
         }
         self.previous_control = control;
     }
@@ -156,14 +196,29 @@ impl Score {
         self.zero_crossings
     }
 
+    /// Direction changes so far.
+    pub fn direction_changes(&self) -> u32 {
+        self.direction_changes
+    }
+
+    /// The outcome of a run that stopped at a non-finite control here.
+    pub fn invalid(&self) -> Outcome {
+        Outcome::invalid(self.zero_crossings, self.direction_changes)
+    }
+
     /// The outcome of a completed run whose windows hold `window_len` samples.
     pub fn finish(&self, window_len: usize, params: &FitnessParams) -> Outcome {
         let mse = self.squared_error_sum / window_len as f64;
-        let penalized = params.penalty_enabled && self.zero_crossings > params.zero_crossing_limit;
+        let over_limit = match params.oscillation {
+            Oscillation::ZeroCrossings => self.zero_crossings > params.zero_crossing_limit,
+            Oscillation::DirectionChanges => self.direction_changes > params.direction_change_limit,
+        };
+        let penalized = params.penalty_enabled && over_limit;
         Outcome {
             j: if penalized { mse + params.penalty } else { mse },
             mse,
             zero_crossings: self.zero_crossings,
+            direction_changes: self.direction_changes,
             penalized,
             valid: true,
         }
@@ -213,10 +268,81 @@ mod tests {
     fn zero_crossings_ignore_zero() {
         let mut s = Score::new();
         for u in [0.0, 1.0, 0.0, -1.0, -2.0, 3.0, -0.0, 4.0, -4.0] {
-            s.add_control(u);
+            s.add_control(u, false);
         }
         // 1→0→−1 is not a crossing; −2→3, 4→−4 are.
         assert_eq!(s.zero_crossings(), 2);
+    }
+
+    /// Feeds `(control, windowed)` per cycle from k = 0.
+    fn scored(cycles: &[(f64, bool)]) -> Score {
+        let mut s = Score::new();
+        for &(u, windowed) in cycles {
+            s.add_control(u, windowed);
+        }
+        s
+    }
+
+    #[test]
+    fn direction_changes_skip_holds_and_restart_at_each_window() {
+        // Windows cover k = 2..=7 and 9..=12; u never goes below 0, so Z = 0.
+        let s = scored(&[
+            (0.0, false),
+            (1.0, false), // rise outside: no direction yet
+            (2.0, true),  // rise into the window (Δu from the control before it)
+            (2.0, true),  // hold: skipped
+            (1.0, true),  // fall after the rise: 1
+            (1.0, true),  // holds
+            (1.0, true),
+            (3.0, true),  // rise after the fall, across the holds: 2
+            (9.0, false), // outside: the direction is forgotten
+            (5.0, true),  // fall: the window's first direction, no change
+            (4.0, true),
+            (-0.0, true), // fall, and −0 = 0 is a fall too
+            (0.0, true),  // 0 after −0: a hold
+            (6.0, true),  // rise after the fall: 3
+        ]);
+        assert_eq!((s.zero_crossings(), s.direction_changes()), (0, 3));
+        // Bang-bang between 0 and u_max: every switch after the first is a change.
+        let chatter: Vec<(f64, bool)> = (0..10).map(|k| (10.0 * (k % 2) as f64, true)).collect();
+        assert_eq!(scored(&chatter).direction_changes(), 8);
+        // Tiny opposite steps count (signs, not a product that could underflow).
+        let tiny = scored(&[(0.0, true), (1e-300, true), (0.0, true)]);
+        assert_eq!(tiny.direction_changes(), 1);
+        // Unipolar 0, 1, 0, 1: the first 0 holds C_0 = 0, then rise, fall (1), rise (2).
+        let s = scored(&[(0.0, true), (1.0, true), (0.0, true), (1.0, true)]);
+        assert_eq!((s.zero_crossings(), s.direction_changes()), (0, 2));
+        // A monotone ramp, holds included, never changes direction. A sign change while u
+        // keeps falling is a crossing, not a change: the one change is the fall after the
+        // rise from C_0 = 0.
+        let ramp: Vec<(f64, bool)> = (0..100).map(|k| ((k / 3) as f64, true)).collect();
+        assert_eq!(scored(&ramp).direction_changes(), 0);
+        let s = scored(&[(2.0, true), (1.0, true), (-1.0, true), (-3.0, true)]);
+        assert_eq!((s.zero_crossings(), s.direction_changes()), (1, 1));
+    }
+
+    #[test]
+    fn the_chosen_count_decides_the_penalty() {
+        let chatter: Vec<(f64, bool)> = (0..30).map(|k| (10.0 * (k % 2) as f64, true)).collect();
+        let mut s = scored(&chatter);
+        s.add_error(1.0, 0.5);
+        assert_eq!((s.zero_crossings(), s.direction_changes()), (0, 28));
+        let zero_crossings = FitnessParams::default();
+        let o = s.finish(2, &zero_crossings);
+        assert!(!o.penalized);
+        assert_eq!((o.j, o.direction_changes), (0.125, 28));
+        let mut direction_changes = FitnessParams {
+            oscillation: Oscillation::DirectionChanges,
+            direction_change_limit: 28,
+            ..FitnessParams::default()
+        };
+        assert!(!s.finish(2, &direction_changes).penalized);
+        direction_changes.direction_change_limit = 27;
+        let o = s.finish(2, &direction_changes);
+        assert!(o.penalized);
+        assert_eq!(o.j, 0.125 + 1e6);
+        direction_changes.penalty_enabled = false;
+        assert!(!s.finish(2, &direction_changes).penalized);
     }
 
     #[test]
@@ -226,14 +352,14 @@ mod tests {
         s.add_error(1.0, 0.5);
         let mut u = 1.0;
         for _ in 0..=20 {
-            s.add_control(u);
+            s.add_control(u, false);
             u = -u;
         }
         assert_eq!(s.zero_crossings(), 20);
         let o = s.finish(2, &params);
         assert!(!o.penalized);
         assert_eq!(o.j, 0.125);
-        s.add_control(u);
+        s.add_control(u, false);
         let o = s.finish(2, &params);
         assert!(o.penalized);
         assert_eq!(o.j, 0.125 + 1e6);
@@ -242,11 +368,11 @@ mod tests {
 
     #[test]
     fn outcome_json_writes_infinity_as_null() {
-        let o = Outcome::invalid(3);
+        let o = Outcome::invalid(3, 5);
         let text = serde_json::to_string(&o).unwrap();
         assert_eq!(
             text,
-            r#"{"j":null,"mse":null,"zero_crossings":3,"penalized":false,"valid":false}"#
+            r#"{"j":null,"mse":null,"zero_crossings":3,"direction_changes":5,"penalized":false,"valid":false}"#
         );
         let back: Outcome = serde_json::from_str(&text).unwrap();
         assert_eq!(back, o);
@@ -254,6 +380,7 @@ mod tests {
             j: 1.5e-5,
             mse: 1.5e-5,
             zero_crossings: 0,
+            direction_changes: 2,
             penalized: false,
             valid: true,
         };

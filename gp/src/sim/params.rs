@@ -31,7 +31,7 @@ pub struct ServoParams {
     pub plant: PlantParams,
     /// How the controller sees position, velocity and acceleration.
     pub sensor: SensorParams,
-    /// Fitness: the zero-crossing penalty.
+    /// Fitness: the oscillation penalty.
     pub fitness: FitnessParams,
     /// The reference trajectory and its fitness windows.
     pub trajectory: TrajectoryParams,
@@ -138,12 +138,55 @@ impl Default for SensorParams {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FitnessParams {
-    /// Whether the zero-crossing penalty applies (off reproduces the bang-bang results of §3.1). Default true.
+    /// Whether the oscillation penalty applies (off reproduces the bang-bang results of §3.1). Default true.
     pub penalty_enabled: bool,
     /// The largest number of sign changes of the applied control that is not penalized. Default 20.
     pub zero_crossing_limit: u32,
     /// Added to J when the limit is exceeded. Default 1e6.
     pub penalty: f64,
+    /// Which count of oscillation the penalty limits (docs/model.md §6, §12.3).
+    /// Default zero crossings, the paper's; written only when it is not.
+    #[serde(skip_serializing_if = "Oscillation::is_default")]
+    pub oscillation: Oscillation,
+    /// The largest number of direction changes of the applied control (sign
+    /// changes of Δu within the fitness windows) that is not penalized, when
+    /// `oscillation` is direction changes. Default 20; written only when it is not.
+    #[serde(skip_serializing_if = "is_default_direction_change_limit")]
+    pub direction_change_limit: u32,
+}
+
+/// The default of [`FitnessParams::direction_change_limit`].
+pub const DEFAULT_DIRECTION_CHANGE_LIMIT: u32 = 20;
+
+fn is_default_direction_change_limit(limit: &u32) -> bool {
+    *limit == DEFAULT_DIRECTION_CHANGE_LIMIT
+}
+
+/// What the oscillation penalty counts (docs/model.md §6, §12.3).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Oscillation {
+    /// Z, the sign changes of the applied control u* (the paper's).
+    #[default]
+    #[serde(rename = "zero-crossings")]
+    ZeroCrossings,
+    /// D, the sign changes of Δu* within the fitness windows: also catches
+    /// chatter that never changes the sign of u*.
+    #[serde(rename = "direction-changes")]
+    DirectionChanges,
+}
+
+impl Oscillation {
+    /// The name used in configuration files and by `--set`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Oscillation::ZeroCrossings => "zero-crossings",
+            Oscillation::DirectionChanges => "direction-changes",
+        }
+    }
+
+    fn is_default(&self) -> bool {
+        *self == Oscillation::default()
+    }
 }
 
 impl Default for FitnessParams {
@@ -152,7 +195,19 @@ impl Default for FitnessParams {
             penalty_enabled: true,
             zero_crossing_limit: 20,
             penalty: 1e6,
+            oscillation: Oscillation::ZeroCrossings,
+            direction_change_limit: DEFAULT_DIRECTION_CHANGE_LIMIT,
         }
+    }
+}
+
+impl FitnessParams {
+    /// The direction changes a persisted record (`run.json`, `summary.json`)
+    /// holds: `Some(d)` only when the penalty counts direction changes, so
+    /// that the records of configurations without the option keep their
+    /// bytes; interactive outputs always show them.
+    pub fn recorded_direction_changes(&self, direction_changes: u32) -> Option<u32> {
+        (self.oscillation == Oscillation::DirectionChanges).then_some(direction_changes)
     }
 }
 
@@ -378,6 +433,24 @@ impl ServoParams {
             ));
         }
         let f = &self.fitness;
+        if f.oscillation == Oscillation::ZeroCrossings
+            && f.direction_change_limit != DEFAULT_DIRECTION_CHANGE_LIMIT
+        {
+            out.push(format!(
+                "servo.fitness.direction_change_limit is set but servo.fitness.oscillation is {}, \
+                 so the penalty counts zero crossings",
+                f.oscillation.name()
+            ));
+        }
+        if f.oscillation == Oscillation::DirectionChanges
+            && f.zero_crossing_limit != defaults.fitness.zero_crossing_limit
+        {
+            out.push(format!(
+                "servo.fitness.zero_crossing_limit is set but servo.fitness.oscillation is {}, \
+                 so the penalty counts direction changes",
+                f.oscillation.name()
+            ));
+        }
         if f.penalty_enabled && f.penalty == 0.0 {
             out.push(
                 "servo.fitness.penalty = 0 with penalty_enabled: the zero-crossing penalty adds nothing"
@@ -521,6 +594,8 @@ mod tests {
         assert_eq!(p.plant.stick_band, 0.01);
         assert_eq!(p.sensor.counts_per_unit, 10_000.0);
         assert_eq!(p.fitness.zero_crossing_limit, 20);
+        assert_eq!(p.fitness.oscillation, Oscillation::ZeroCrossings);
+        assert_eq!(p.fitness.direction_change_limit, 20);
         assert_eq!(p.fitness.penalty, 1e6);
         assert_eq!(p.trajectory.slope, 0.1);
         p.validate().unwrap();
@@ -588,6 +663,46 @@ mod tests {
         assert!(text.contains("kind = \"csv\""), "{text}");
         let back = ServoParams::from_toml_str(&text).unwrap();
         assert_eq!(back, p);
+    }
+
+    #[test]
+    fn oscillation_options_are_written_only_when_set() {
+        let text = toml::to_string(&ServoParams::default()).unwrap();
+        assert!(
+            !text.contains("oscillation") && !text.contains("direction_change"),
+            "{text}"
+        );
+        let mut p = ServoParams::default();
+        p.fitness.oscillation = Oscillation::DirectionChanges;
+        let text = toml::to_string(&p).unwrap();
+        assert!(
+            text.contains("oscillation = \"direction-changes\""),
+            "{text}"
+        );
+        assert!(!text.contains("direction_change_limit"), "{text}");
+        assert_eq!(ServoParams::from_toml_str(&text).unwrap(), p);
+        p.fitness.direction_change_limit = 0;
+        let text = toml::to_string(&p).unwrap();
+        assert!(text.contains("direction_change_limit = 0"), "{text}");
+        assert_eq!(ServoParams::from_toml_str(&text).unwrap(), p);
+        assert_eq!(p.warnings(), Vec::<String>::new());
+        // A limit the chosen count does not use is pointless.
+        p.fitness.oscillation = Oscillation::ZeroCrossings;
+        let w = p.warnings().join("\n");
+        assert!(
+            w.contains("servo.fitness.direction_change_limit is set"),
+            "{w}"
+        );
+        let err = ServoParams::from_toml_str("[fitness]\noscillation = \"reversals\"\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("zero-crossings") && err.contains("direction-changes"),
+            "{err}"
+        );
+        for o in [Oscillation::ZeroCrossings, Oscillation::DirectionChanges] {
+            assert_eq!(toml::Value::try_from(o).unwrap().as_str(), Some(o.name()));
+        }
     }
 
     #[test]

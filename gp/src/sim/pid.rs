@@ -286,6 +286,7 @@ mod tests {
                 j,
                 mse: j,
                 zero_crossings: 0,
+                direction_changes: 0,
                 penalized: false,
                 valid: j.is_finite(),
             },

@@ -267,6 +267,34 @@ fn bad_input_fails_cleanly_with_exit_code_2() {
         (vec!["bench", "--limit", "0"], "--limit"),
         (vec!["bench", "--corpus", "bad.sexp"], "bad.sexp: line 2"),
         (vec!["bench", "--corpus", "nowhere.sexp"], "nowhere.sexp"),
+        (
+            vec![
+                "eval",
+                "--expr",
+                "R",
+                "--set",
+                "servo.fitness.oscillation=reversals",
+            ],
+            "servo.fitness.oscillation",
+        ),
+        (
+            vec![
+                "evolve",
+                "--set",
+                "servo.fitness.oscillation=zero_crossings",
+            ],
+            "expected `zero-crossings` or `direction-changes`",
+        ),
+        (
+            vec![
+                "eval",
+                "--expr",
+                "R",
+                "--set",
+                "servo.fitness.direction_change_limit=-1",
+            ],
+            "servo.fitness.direction_change_limit",
+        ),
     ] {
         let out = servogp(&args, dir.path());
         let err = String::from_utf8_lossy(&out.stderr);
@@ -446,6 +474,88 @@ fn pointless_settings_are_warned_about_by_name() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+}
+
+#[test]
+fn direction_changes_option_from_set_and_file_is_applied_and_recorded() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let chatter = "(I (- R (+ P (U V))) 10 0)";
+    let eval = |extra: &[&str]| {
+        let mut args = vec!["eval", "--expr", chatter, "--json"];
+        args.extend_from_slice(extra);
+        json_of(&servogp(&args, d))
+    };
+    let default = eval(&[]);
+    assert_eq!(default["zero_crossings"], 0);
+    assert_eq!(default["penalized"], false);
+    let dc = default["direction_changes"].as_u64().unwrap();
+    assert!(dc > 20, "{default}");
+    let set = eval(&["--set", "servo.fitness.oscillation=direction-changes"]);
+    assert_eq!(set["penalized"], true);
+    assert_eq!(set["direction_changes"], default["direction_changes"]);
+    assert_eq!(set["mse"], default["mse"]);
+    // The same from a file, with a limit that tolerates this D.
+    std::fs::write(
+        d.join("dc.toml"),
+        format!(
+            "[servo.fitness]\noscillation = \"direction-changes\"\ndirection_change_limit = {dc}\n"
+        ),
+    )
+    .unwrap();
+    assert_eq!(eval(&["--config-file", "dc.toml"])["penalized"], false);
+    // The text report shows both counts.
+    let text = String::from_utf8(servogp(&["eval", "--expr", chatter], d).stdout).unwrap();
+    assert!(text.contains("zero crossings 0\ndir. changes   "), "{text}");
+
+    // A run records the option in its configuration and D beside Z; its
+    // recorded definition reproduces it.
+    let evolve = |out: &str, extra: &[&str]| {
+        let mut args = vec![
+            "evolve", "--pop", "20", "--gens", "2", "--seed", "4", "--out", out, "--json",
+        ];
+        args.extend_from_slice(extra);
+        servogp_ok(&args, d);
+        run_json(&d.join(out))
+    };
+    let run = evolve(
+        "dc",
+        &["--set", "servo.fitness.oscillation=direction-changes"],
+    );
+    assert_eq!(
+        run["config"]["servo"]["fitness"]["oscillation"],
+        "direction-changes"
+    );
+    assert!(
+        run["config"]["servo"]["fitness"]
+            .get("direction_change_limit")
+            .is_none()
+    );
+    let best = &run["best"];
+    let e = json_of(&servogp(
+        &[
+            "eval",
+            "--expr",
+            best["expr"].as_str().unwrap(),
+            "--set",
+            "servo.fitness.oscillation=direction-changes",
+            "--json",
+        ],
+        d,
+    ));
+    assert_eq!(best["direction_changes"], e["direction_changes"], "{best}");
+    let record = gp::runs::run::read_run(&d.join("dc")).unwrap();
+    std::fs::write(d.join("recorded.toml"), record.config.to_toml()).unwrap();
+    evolve("again", &["--config-file", "recorded.toml"]);
+    assert_same_run(d, "dc", "again");
+    // Without the option the record has neither key.
+    let plain = evolve("plain", &[]);
+    assert!(
+        plain["config"]["servo"]["fitness"]
+            .get("oscillation")
+            .is_none()
+    );
+    assert!(plain["best"].get("direction_changes").is_none());
 }
 
 #[test]

@@ -1,5 +1,5 @@
-//! The lockstep lanes against the scalar reference loop: every outcome bit for bit,
-//! for PID controllers, random trees (interpreted and JIT-compiled), controllers
+//! The lockstep lanes against the scalar reference loop: every outcome bit for bit
+//! (J, MSE, zero crossings, direction changes, penalty, validity), for PID controllers, random trees (interpreted and JIT-compiled), controllers
 //! that go non-finite at chosen cycles, all three sensors and all trajectories.
 
 use codegen::jit::JitBatch;
@@ -7,7 +7,7 @@ use codegen::{Controller, Interpreter, Signal, Signals, Tree};
 use gp::engine::EngineRng;
 use gp::engine::build::{BuildMethod, Primitives};
 use gp::sim::closed_loop::{simulate_lanes, simulate_lanes_with};
-use gp::sim::params::{SensorKind, ServoParams, TrajectoryKind};
+use gp::sim::params::{Oscillation, SensorKind, ServoParams, TrajectoryKind};
 use gp::sim::pid::{Pid, PidGains};
 use gp::sim::plant::Kernel;
 use gp::sim::{Outcome, Scenario, simulate};
@@ -82,14 +82,8 @@ fn controllers(scn: &Scenario, trees: &[Tree]) -> Vec<Box<dyn Controller>> {
     out
 }
 
-fn bits(o: &Outcome) -> (u64, u64, u32, bool, bool) {
-    (
-        o.j.to_bits(),
-        o.mse.to_bits(),
-        o.zero_crossings,
-        o.penalized,
-        o.valid,
-    )
+fn bits(o: &Outcome) -> ((u64, u64, u32, u32), bool, bool) {
+    (o.bits(), o.penalized, o.valid)
 }
 
 #[test]
@@ -131,15 +125,37 @@ fn lanes_match_scalar_for_every_sensor_and_trajectory() {
 
 #[test]
 fn jit_lanes_match_interpreted_scalar() {
-    let trees = random_trees(70, 11);
-    let scn = Scenario::new(&ServoParams::default()).unwrap();
+    let mut trees = random_trees(70, 11);
+    // Random trees mostly saturate or go non-finite: add controllers that change direction.
+    for expr in [
+        "(I (- R (+ P (U V))) 10 0)",
+        "(- (* 600 (- R P)) (* 40 V))",
+        "(+ (* 27 (- R P)) (U (S V)))",
+    ] {
+        trees.push(codegen::parse(expr).unwrap());
+    }
     let refs: Vec<&Tree> = trees.iter().collect();
     let batch = JitBatch::compile(&refs).unwrap();
-    let mut jit: Vec<_> = batch.functions().map(|f| f.controller()).collect();
-    let lanes = simulate_lanes(&scn, &mut jit);
-    for (i, t) in trees.iter().enumerate() {
-        let reference = simulate(&scn, &mut Interpreter::new(t));
-        assert_eq!(bits(&lanes[i]), bits(&reference), "tree {i}: {t}");
+    for oscillation in [Oscillation::ZeroCrossings, Oscillation::DirectionChanges] {
+        let mut params = ServoParams::default();
+        params.fitness.oscillation = oscillation;
+        let scn = Scenario::new(&params).unwrap();
+        let mut jit: Vec<_> = batch.functions().map(|f| f.controller()).collect();
+        let lanes = simulate_lanes(&scn, &mut jit);
+        let (mut counted, mut penalized) = (0, 0);
+        for (i, t) in trees.iter().enumerate() {
+            let reference = simulate(&scn, &mut Interpreter::new(t));
+            assert_eq!(
+                bits(&lanes[i]),
+                bits(&reference),
+                "{oscillation:?} tree {i}: {t}"
+            );
+            counted += usize::from(reference.direction_changes > 0);
+            penalized += usize::from(reference.penalized);
+        }
+        // The comparison means something: trees change direction, and some are penalized.
+        assert!(counted >= 3, "{oscillation:?}: {counted} trees with D > 0");
+        assert!(penalized > 0, "{oscillation:?}");
     }
 }
 
@@ -147,20 +163,32 @@ fn jit_lanes_match_interpreted_scalar() {
 fn paired_jit_lanes_match_interpreted_scalar() {
     // 71 trees: two full chunks of 16 pairs and a last chunk with a tree paired with itself.
     let trees = random_trees(71, 23);
-    let scn = Scenario::new(&ServoParams::default()).unwrap();
-    let reference = gp::eval::evaluator::simulate_reference(&scn, &trees);
-    for (name, fast) in [
-        (
-            "one thread",
-            gp::eval::evaluator::simulate_fastest(&scn, &trees),
-        ),
-        (
-            "all threads",
-            gp::eval::evaluator::simulate_fastest_parallel(&scn, &trees),
-        ),
-    ] {
-        for (i, t) in trees.iter().enumerate() {
-            assert_eq!(bits(&fast[i]), bits(&reference[i]), "{name}, tree {i}: {t}");
+    for oscillation in [Oscillation::ZeroCrossings, Oscillation::DirectionChanges] {
+        let mut params = ServoParams::default();
+        params.fitness.oscillation = oscillation;
+        let scn = Scenario::new(&params).unwrap();
+        let reference = gp::eval::evaluator::simulate_reference(&scn, &trees);
+        for (name, fast) in [
+            (
+                "one thread",
+                gp::eval::evaluator::simulate_fastest(&scn, &trees),
+            ),
+            (
+                "all threads",
+                gp::eval::evaluator::simulate_fastest_parallel(&scn, &trees),
+            ),
+            (
+                "JIT, scalar loop",
+                gp::eval::evaluator::simulate_jit_scalar(&scn, &trees),
+            ),
+        ] {
+            for (i, t) in trees.iter().enumerate() {
+                assert_eq!(
+                    bits(&fast[i]),
+                    bits(&reference[i]),
+                    "{oscillation:?} {name}, tree {i}: {t}"
+                );
+            }
         }
     }
 }

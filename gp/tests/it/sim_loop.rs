@@ -1,10 +1,12 @@
-//! The closed loop end to end: windows, the zero-crossing penalty, invalid
-//! controls, the inputs the controller sees, traces and their largest
+//! The closed loop end to end: windows, the zero-crossing penalty, direction
+//! changes and their penalty, invalid controls, the inputs the controller sees, traces and their largest
 //! control difference, and a straight-line re-derivation of docs/model.md
 //! §2–4 and §7 to compare against bit for bit.
 
+use std::ops::RangeInclusive;
+
 use codegen::{Controller, Interpreter, Signals};
-use gp::sim::params::{SensorKind, ServoParams, TrajectoryKind};
+use gp::sim::params::{Oscillation, SensorKind, ServoParams, TrajectoryKind};
 use gp::sim::pid::{Pid, PidGains, best, settling_time_grid, sweep};
 use gp::sim::plant::{Plant, stribeck};
 use gp::sim::trajectory::Trajectory;
@@ -176,6 +178,154 @@ fn penalty_applies_above_20_crossings() {
         &mut Script::new(alternating(21)),
     );
     assert!(!o.penalized);
+}
+
+/// D recomputed from a trace by another route than the loop's running count
+/// (docs/model.md §12.3): per window, the signs of the non-zero Δu_k of its
+/// control cycles k < K in order, counting neighbours that differ.
+fn direction_changes_of(trace: &[gp::sim::TraceRow], windows: &[RangeInclusive<usize>]) -> u32 {
+    let cycles = trace.len() - 1;
+    let control = |k: usize| if k == 0 { 0.0 } else { trace[k - 1].control };
+    let mut d = 0;
+    for w in windows {
+        let signs: Vec<f64> = w
+            .clone()
+            .filter(|&k| k < cycles)
+            .map(|k| trace[k].control - control(k))
+            .filter(|&step| step != 0.0)
+            .map(f64::signum)
+            .collect();
+        d += signs.windows(2).filter(|pair| pair[0] != pair[1]).count() as u32;
+    }
+    d
+}
+
+#[test]
+fn direction_changes_count_within_each_window_from_no_direction() {
+    let scn = default_scenario();
+    // Windows 2001..=5000 and 7001..=10000; u never goes below 0, so Z = 0.
+    let u = |k: usize| match k {
+        1500 => 1.0,           // up and down outside: not counted
+        2000 => 1.0,           // a rise just before the first window
+        2001..=2100 => 0.5,    // a fall: the window's first direction, no change
+        2101..=6999 => 2.0,    // a rise after the plateau: 1
+        7000 => 1.0,           // outside
+        7001 => 2.0,           // a rise: the second window's first direction
+        7002..=7100 => 1.5,    // a fall: 2
+        7101 => 1.5 + 1e-12,   // a tiny rise: 3
+        7102.. => 1.5 + 2e-12, // still rising, then held: no change
+        _ => 0.0,
+    };
+    let outputs: Vec<f64> = (0..10_000).map(u).collect();
+    let (o, trace) = simulate_traced(&scn, &mut Script::new(outputs));
+    assert_eq!((o.zero_crossings, o.direction_changes), (0, 3));
+    assert_eq!(direction_changes_of(&trace, scn.window_ranges()), 3);
+    // The same run scored over the whole run (0, 10]: every change counts.
+    let mut params = ServoParams::default();
+    params.trajectory.windows = Some(vec![[0.0, 10.0]]);
+    let whole = Scenario::new(&params).unwrap();
+    let outputs: Vec<f64> = (0..10_000).map(u).collect();
+    let o = simulate(&whole, &mut Script::new(outputs));
+    // 1499→1500 rise, →1501 fall (1), 1999→2000 rise (2), →2001 fall (3),
+    // →2101 rise (4), →7000 fall (5), →7001 rise (6), →7002 fall (7), →7101 rise (8).
+    assert_eq!(o.direction_changes, 8);
+    // A monotone ramp never changes direction.
+    let ramp: Vec<f64> = (0..10_000).map(|k| (k / 7) as f64 * 1e-3).collect();
+    let o = simulate(&scn, &mut Script::new(ramp));
+    assert_eq!(o.direction_changes, 0);
+}
+
+#[test]
+fn unipolar_chatter_is_penalized_by_direction_changes_only() {
+    // Bang-bang between 0 and u_max with a velocity lead: u never changes sign.
+    let tree = codegen::parse("(I (- R (+ P (U V))) 10 0)").unwrap();
+    let mut params = ServoParams::default();
+    let by_zero_crossings = simulate(
+        &Scenario::new(&params).unwrap(),
+        &mut Interpreter::new(&tree),
+    );
+    assert_eq!(by_zero_crossings.zero_crossings, 0);
+    assert!(
+        by_zero_crossings.direction_changes > 100,
+        "{by_zero_crossings:?}"
+    );
+    assert!(!by_zero_crossings.penalized);
+    assert_eq!(by_zero_crossings.j, by_zero_crossings.mse);
+
+    params.fitness.oscillation = Oscillation::DirectionChanges;
+    let scn = Scenario::new(&params).unwrap();
+    let (o, trace) = simulate_traced(&scn, &mut Interpreter::new(&tree));
+    assert!(o.penalized);
+    assert_eq!(o.j, o.mse + 1e6);
+    assert_eq!(o.mse.to_bits(), by_zero_crossings.mse.to_bits());
+    assert_eq!(
+        (o.zero_crossings, o.direction_changes),
+        (
+            by_zero_crossings.zero_crossings,
+            by_zero_crossings.direction_changes
+        )
+    );
+    assert_eq!(
+        o,
+        simulate(&scn, &mut Interpreter::new(&tree)),
+        "traced = scalar"
+    );
+    assert_eq!(
+        direction_changes_of(&trace, scn.window_ranges()),
+        o.direction_changes
+    );
+
+    // The limit is the largest D not penalized; the switch turns every penalty off.
+    params.fitness.direction_change_limit = o.direction_changes;
+    let at_limit = simulate(
+        &Scenario::new(&params).unwrap(),
+        &mut Interpreter::new(&tree),
+    );
+    assert!(!at_limit.penalized);
+    params.fitness.direction_change_limit = o.direction_changes - 1;
+    assert!(
+        simulate(
+            &Scenario::new(&params).unwrap(),
+            &mut Interpreter::new(&tree)
+        )
+        .penalized
+    );
+    params.fitness.penalty_enabled = false;
+    assert!(
+        !simulate(
+            &Scenario::new(&params).unwrap(),
+            &mut Interpreter::new(&tree)
+        )
+        .penalized
+    );
+
+    // Under direction changes a chatter of signs is judged by D, not Z.
+    let mut params = ServoParams::default();
+    params.fitness.oscillation = Oscillation::DirectionChanges;
+    params.fitness.direction_change_limit = 1000;
+    let o = simulate(
+        &Scenario::new(&params).unwrap(),
+        &mut Script::new(alternating(21)),
+    );
+    assert_eq!(o.zero_crossings, 21);
+    assert!(!o.penalized, "{o:?}");
+}
+
+#[test]
+fn traced_direction_changes_match_a_recount_for_pids_on_every_sensor() {
+    for kind in [SensorKind::Ideal, SensorKind::RealA, SensorKind::RealB] {
+        let mut params = ServoParams::default();
+        params.sensor.kind = kind;
+        let scn = Scenario::new(&params).unwrap();
+        let mut pid = Pid::new(PidGains::from_settling_time(0.57, &params.plant), 1e-3);
+        let (o, trace) = simulate_traced(&scn, &mut pid);
+        assert!(o.direction_changes > 0, "{kind:?}");
+        assert_eq!(
+            direction_changes_of(&trace, scn.window_ranges()),
+            o.direction_changes,
+            "{kind:?}"
+        );
+    }
 }
 
 #[test]
