@@ -12,9 +12,10 @@
 //! or failed round trip is a finding. Target `differential` draws random
 //! trees and input sequences with the tests' generators (`testkit`) and
 //! requires the JIT (single trees, and pairs reading subtrees of R alone from
-//! traces) to match the interpreter bit for bit and the simplified form to
-//! match within rounding, as `testkit::classify` (the simplifier corpus
-//! test's classifier) classifies differences. Each target runs for
+//! traces) to match the interpreter bit for bit (and, one case in 16, the
+//! closed-loop outcome with its zero crossings and direction changes), and
+//! the simplified form to match within rounding, as `testkit::classify` (the
+//! simplifier corpus test's classifier) classifies differences. Each target runs for
 //! `--seconds` or `--execs`, whichever ends first; the sequence of inputs
 //! depends only on `--seed`.
 //! With `--exact` the time is only a guard: a target must complete its
@@ -370,6 +371,7 @@ fn differential(case_seed: u64) -> Result<(), String> {
     // their subtrees of R alone read from traces (both loops share R).
     if case_seed.is_multiple_of(16) {
         differential_pair(&mut rng, &tree, corners)?;
+        differential_closed_loop(&tree, &mut jit)?;
     }
     // The simplifier is held to rounding on the trees the GP builds: integer
     // constants 1 … 100 (extreme constants such as 5e-324 make its exact
@@ -382,6 +384,30 @@ fn differential(case_seed: u64) -> Result<(), String> {
             "simplified form differs beyond rounding: {tree} → {simple}"
         )),
         _ => Ok(()),
+    }
+}
+
+/// The JIT controller against the interpreter in the closed loop, penalizing
+/// direction changes: the whole outcome ([`gp::sim::Outcome::bits`]: J, MSE,
+/// zero crossings and direction changes) bit for bit.
+fn differential_closed_loop(
+    tree: &Tree,
+    jit: &mut codegen::jit::JitController<'_>,
+) -> Result<(), String> {
+    static SCENARIO: std::sync::OnceLock<gp::sim::Scenario> = std::sync::OnceLock::new();
+    let scenario = SCENARIO.get_or_init(|| {
+        let mut params = gp::sim::params::ServoParams::default();
+        params.fitness.oscillation = gp::sim::params::Oscillation::DirectionChanges;
+        gp::sim::Scenario::new(&params).expect("the default servo simulates")
+    });
+    let compiled = gp::sim::simulate(scenario, jit);
+    let interpreted = gp::sim::simulate(scenario, &mut codegen::Interpreter::new(tree));
+    if compiled.bits() == interpreted.bits() {
+        Ok(())
+    } else {
+        Err(format!(
+            "closed loop: JIT {compiled:?}, interpreter {interpreted:?} for {tree}"
+        ))
     }
 }
 
