@@ -208,26 +208,27 @@ fn direction_changes_count_within_each_window_from_no_direction() {
         1500 => 1.0,           // up and down outside: not counted
         2000 => 1.0,           // a rise just before the first window
         2001..=2100 => 0.5,    // a fall: the window's first direction, no change
-        2101..=6999 => 2.0,    // a rise after the plateau: 1
+        2101..=3999 => 2.0,    // a rise after the plateau: 1
+        4000..=6999 => 1.8,    // a fall: 2, the first window's last direction
         7000 => 1.0,           // outside
-        7001 => 2.0,           // a rise: the second window's first direction
-        7002..=7100 => 1.5,    // a fall: 2
-        7101 => 1.5 + 1e-12,   // a tiny rise: 3
+        7001 => 2.0,           // a rise: the second window's first direction, no change
+        7002..=7100 => 1.5,    // a fall: 3
+        7101 => 1.5 + 1e-12,   // a tiny rise: 4
         7102.. => 1.5 + 2e-12, // still rising, then held: no change
         _ => 0.0,
     };
     let outputs: Vec<f64> = (0..10_000).map(u).collect();
     let (o, trace) = simulate_traced(&scn, &mut Script::new(outputs));
-    assert_eq!((o.zero_crossings, o.direction_changes), (0, 3));
-    assert_eq!(direction_changes_of(&trace, scn.window_ranges()), 3);
+    assert_eq!((o.zero_crossings, o.direction_changes), (0, 4));
+    assert_eq!(direction_changes_of(&trace, scn.window_ranges()), 4);
     // The same run scored over the whole run (0, 10]: every change counts.
     let mut params = ServoParams::default();
     params.trajectory.windows = Some(vec![[0.0, 10.0]]);
     let whole = Scenario::new(&params).unwrap();
     let outputs: Vec<f64> = (0..10_000).map(u).collect();
     let o = simulate(&whole, &mut Script::new(outputs));
-    // 1499→1500 rise, →1501 fall (1), 1999→2000 rise (2), →2001 fall (3),
-    // →2101 rise (4), →7000 fall (5), →7001 rise (6), →7002 fall (7), →7101 rise (8).
+    // 1499→1500 rise, →1501 fall (1), →2000 rise (2), →2001 fall (3), →2101 rise (4),
+    // →4000 fall (5), →7000 fall, →7001 rise (6), →7002 fall (7), →7101 rise (8).
     assert_eq!(o.direction_changes, 8);
     // A monotone ramp never changes direction.
     let ramp: Vec<f64> = (0..10_000).map(|k| (k / 7) as f64 * 1e-3).collect();
