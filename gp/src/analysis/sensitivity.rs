@@ -11,8 +11,9 @@
 //! grid order, so the result does not depend on the number of threads.
 //!
 //! The rounding check scales each parameter by 1 ± 1e-12: a controller
-//! whose J or zero crossings move under a last-bit change sits on the
-//! zero-crossing cliff, and another libm or CPU could score it differently.
+//! whose J or zero crossings (or direction changes, when the penalty counts
+//! them) move under a last-bit change sits on the penalty's cliff, and
+//! another libm or CPU could score it differently.
 
 use rayon::prelude::*;
 
@@ -22,7 +23,7 @@ use crate::eval::Backend;
 use crate::eval::evaluator::simulate_with;
 use crate::sim::closed_loop::simulate;
 use crate::sim::fitness::Outcome;
-use crate::sim::params::{ServoParams, TrajectoryKind};
+use crate::sim::params::{Oscillation, ServoParams, TrajectoryKind};
 use crate::sim::pid::{Pid, PidGains};
 use crate::sim::scenario::Scenario;
 
@@ -307,6 +308,11 @@ pub struct RoundingCheck {
     pub j: [f64; 3],
     /// Zero crossings at the same three factors.
     pub zero_crossings: [u32; 3],
+    /// Direction changes at the same three factors.
+    pub direction_changes: [u32; 3],
+    /// The count the penalty limits (the nominal configuration's).
+    #[serde(skip)]
+    pub oscillation: Oscillation,
     /// Largest |J(1 ± 1e-12) − J(1)| / |J(1)| (∞ when J(1) = 0 and J moved).
     pub relative_change: f64,
     /// Whether the zero-crossing penalty applies at one factor and not another.
@@ -315,19 +321,25 @@ pub struct RoundingCheck {
 
 impl RoundingCheck {
     /// Whether this parameter's last bit moves J beyond the tolerance, the
-    /// zero crossings, or the penalty.
+    /// zero crossings, the direction changes when the penalty counts them,
+    /// or the penalty.
     pub fn fragile(&self) -> bool {
+        let moves = |counts: &[u32; 3]| counts.iter().any(|&n| n != counts[1]);
         self.relative_change > ROUNDING_TOLERANCE
             || self.penalty_flips
-            || self
-                .zero_crossings
-                .iter()
-                .any(|&z| z != self.zero_crossings[1])
+            || moves(&self.zero_crossings)
+            || (self.oscillation == Oscillation::DirectionChanges && moves(&self.direction_changes))
     }
 
-    fn of(parameter: Parameter, outcomes: [&Simulated; 3]) -> RoundingCheck {
+    fn of(
+        parameter: Parameter,
+        outcomes: [&Simulated; 3],
+        oscillation: Oscillation,
+    ) -> RoundingCheck {
         let j = outcomes.map(Simulated::j);
-        let zero_crossings = outcomes.map(|s| s.outcome().map_or(u32::MAX, |o| o.zero_crossings));
+        let count = |of: fn(&Outcome) -> u32| outcomes.map(|s| s.outcome().map_or(u32::MAX, of));
+        let zero_crossings = count(|o| o.zero_crossings);
+        let direction_changes = count(|o| o.direction_changes);
         let penalized = outcomes.map(|s| s.outcome().is_some_and(|o| o.penalized));
         let nominal = j[1];
         let relative_change = [j[0], j[2]]
@@ -346,6 +358,8 @@ impl RoundingCheck {
             parameter,
             j,
             zero_crossings,
+            direction_changes,
+            oscillation,
             relative_change,
             penalty_flips: penalized.iter().any(|&p| p != penalized[1]),
         }
@@ -370,6 +384,7 @@ impl Rounding {
         let points = subjects.sweep(parameters, &factors, done);
         let mut controller = Vec::new();
         let mut pid = Vec::new();
+        let oscillation = subjects.nominal.fitness.oscillation;
         for (parameter, three) in parameters.iter().zip(points.chunks(3)) {
             controller.push(RoundingCheck::of(
                 *parameter,
@@ -378,10 +393,12 @@ impl Rounding {
                     &three[1].controller,
                     &three[2].controller,
                 ],
+                oscillation,
             ));
             pid.push(RoundingCheck::of(
                 *parameter,
                 [&three[0].pid, &three[1].pid, &three[2].pid],
+                oscillation,
             ));
         }
         Rounding { controller, pid }
@@ -400,6 +417,24 @@ impl Rounding {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn direction_changes_make_a_check_fragile_only_when_the_penalty_counts_them() {
+        let mut check = RoundingCheck {
+            parameter: Parameter::ALL[0],
+            j: [1.0; 3],
+            zero_crossings: [3; 3],
+            direction_changes: [40, 41, 41],
+            oscillation: Oscillation::ZeroCrossings,
+            relative_change: 0.0,
+            penalty_flips: false,
+        };
+        assert!(!check.fragile());
+        check.oscillation = Oscillation::DirectionChanges;
+        assert!(check.fragile());
+        check.direction_changes = [41; 3];
+        assert!(!check.fragile());
+    }
 
     #[test]
     fn the_grid_holds_exactly_one_and_its_ends() {

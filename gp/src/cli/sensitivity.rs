@@ -154,7 +154,7 @@ pub fn run(a: SensitivityArgs) -> anyhow::Result<ExitCode> {
     } else {
         let names: Vec<&str> = fragile.iter().map(|p| p.symbol()).collect();
         println!(
-            "rounding       WARNING: J depends on the last bit of {}: scaled by 1 ± 1e-12 it moves beyond 1e-6 or changes its zero crossings. \
+            "rounding       WARNING: J depends on the last bit of {}: scaled by 1 ± 1e-12 it moves beyond 1e-6 or changes its zero crossings (or the direction changes the penalty counts). \
              Another CPU or libm may score this controller differently; it is not one an engineer can rely on.",
             names.join(", ")
         );

@@ -99,6 +99,8 @@ fn explain_j_is_evals_j() {
         let e: Value = serde_json::from_slice(&servogp_ok(&eval_args, dir.path()).stdout).unwrap();
         assert_eq!(x["j"], e["j"], "{expr}");
         assert_eq!(x["zero_crossings"], e["zero_crossings"], "{expr}");
+        assert!(x["direction_changes"].is_u64(), "{x}");
+        assert_eq!(x["direction_changes"], e["direction_changes"], "{expr}");
         assert_eq!(x["windows"], e["windows"]);
     }
 }
