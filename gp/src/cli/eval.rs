@@ -86,6 +86,7 @@ pub fn run(a: EvalArgs) -> anyhow::Result<ExitCode> {
                     "j": number_or_null(o.j),
                     "mse": number_or_null(o.mse),
                     "zero_crossings": o.zero_crossings,
+                    "direction_changes": o.direction_changes,
                     "penalized": o.penalized,
                     "valid": o.valid,
                 })
@@ -97,6 +98,7 @@ pub fn run(a: EvalArgs) -> anyhow::Result<ExitCode> {
             "j": number_or_null(outcome.j),
             "mse": number_or_null(outcome.mse),
             "zero_crossings": outcome.zero_crossings,
+            "direction_changes": outcome.direction_changes,
             "penalized": outcome.penalized,
             "valid": outcome.valid,
             "nodes": tree.len(),

@@ -75,7 +75,7 @@ pub fn chart(title: &str, whole: &[Point], zoom: &[Point], parameters: &[Paramet
 }
 
 /// One row per point: which grid, the parameter and factor, then J, zero
-/// crossings and penalty of the controller and of the PID, and why the
+/// crossings, direction changes and penalty of the controller and of the PID, and why the
 /// settings were refused if they were.
 pub fn table(whole: &[Point], zoom: &[Point]) -> Table {
     let mut table = Table::new(&[
@@ -84,9 +84,11 @@ pub fn table(whole: &[Point], zoom: &[Point]) -> Table {
         "factor",
         "controller_j",
         "controller_zero_crossings",
+        "controller_direction_changes",
         "controller_penalized",
         "pid_j",
         "pid_zero_crossings",
+        "pid_direction_changes",
         "pid_penalized",
         "setting_error",
     ]);
@@ -96,10 +98,13 @@ pub fn table(whole: &[Point], zoom: &[Point]) -> Table {
                 vec![grid.into(), p.parameter.symbol().into(), p.factor.into()];
             for s in [&p.controller, &p.pid] {
                 match s.outcome() {
-                    Some(o) => {
-                        row.extend([o.j.into(), o.zero_crossings.into(), o.penalized.into()])
-                    }
-                    None => row.extend([f64::NAN.into(), "".into(), "".into()]),
+                    Some(o) => row.extend([
+                        o.j.into(),
+                        o.zero_crossings.into(),
+                        o.direction_changes.into(),
+                        o.penalized.into(),
+                    ]),
+                    None => row.extend([f64::NAN.into(), "".into(), "".into(), "".into()]),
                 }
             }
             // The CSV has no quoting: the reason keeps its words, not its commas.
@@ -122,6 +127,9 @@ pub fn rounding_table(rounding: &Rounding) -> Table {
         "zero_crossings_minus",
         "zero_crossings",
         "zero_crossings_plus",
+        "direction_changes_minus",
+        "direction_changes",
+        "direction_changes_plus",
         "relative_change",
         "penalty_flips",
         "fragile",
@@ -139,6 +147,9 @@ pub fn rounding_table(rounding: &Rounding) -> Table {
                 c.zero_crossings[0].into(),
                 c.zero_crossings[1].into(),
                 c.zero_crossings[2].into(),
+                c.direction_changes[0].into(),
+                c.direction_changes[1].into(),
+                c.direction_changes[2].into(),
                 c.relative_change.into(),
                 c.penalty_flips.into(),
                 c.fragile().into(),
