@@ -182,7 +182,7 @@ fn run<const L: usize, G: LaneControllers + ?Sized>(
     let mut sensors: Vec<Sensor> = (0..lanes)
         .map(|_| Sensor::new(&params.sensor, control_period))
         .collect();
-    let mut scores = vec![Score::new(); lanes];
+    let mut scores = vec![Score::new(params.fitness.direction_change_band); lanes];
     let mut applied = vec![0.0; lanes]; // C_0 = 0
     // A stopped lane's scores are frozen at its stop, which fixes its outcome.
     let mut stopped = vec![false; lanes];

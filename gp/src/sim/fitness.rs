@@ -178,15 +178,26 @@ pub struct Score {
     zero_crossings: u32,
     direction_changes: u32,
     previous_control: f64,
-    /// The sign of the last non-zero Δu in the current window: −1, +1, or 0
+    /// The direction of the control in the current window: −1, +1, or 0
     /// for none yet (outside the windows, and at each window's start).
     direction: i8,
+    /// With a direction, the control's extreme in it since the last change
+    /// (its maximum rising, its minimum falling); without, the lowest
+    /// control since the window started (`high` the highest).
+    extreme: f64,
+    high: f64,
+    /// The hysteresis band of the direction changes (`direction_change_band`).
+    band: f64,
 }
 
 impl Score {
-    /// A fresh score (the control before k = 0 counts as 0, which never crosses).
-    pub fn new() -> Score {
-        Score::default()
+    /// A fresh score (the control before k = 0 counts as 0, which never
+    /// crosses) whose direction changes have the hysteresis `band` ≥ 0.
+    pub fn new(band: f64) -> Score {
+        Score {
+            band,
+            ..Score::default()
+        }
     }
 
     /// Adds one windowed sample's squared tracking error `(reference − position)²`.
@@ -197,22 +208,49 @@ impl Score {
     }
 
     /// Records the applied (finite) control of the next cycle, counting a
-    /// sign change of u and, if the cycle is `windowed`, a sign change of Δu.
+    /// sign change of u and, if the cycle is `windowed`, a change of its
+    /// direction by more than the band (docs/model.md §12.3). With band 0
+    /// this is a sign change of Δu, zero steps skipped.
     #[inline]
     pub fn add_control(&mut self, control: f64, windowed: bool) {
         if self.previous_control * control < 0.0 {
             self.zero_crossings += 1;
         }
-        // Signs rather than a product of differences, which could underflow to 0.
-        let step = control - self.previous_control;
-        let sign = i8::from(step > 0.0) - i8::from(step < 0.0);
         if !windowed {
             self.direction = 0;
-        } else if sign != 0 {
-            if sign == -self.direction {
-                self.direction_changes += 1;
+            // The window to come starts from the control just before it.
+            self.extreme = control;
+            self.high = control;
+        } else {
+            let band = self.band;
+            match self.direction {
+                0 => {
+                    // `extreme` and `high` are the window's lowest and highest so far.
+                    if control - self.extreme > band {
+                        self.direction = 1;
+                        self.extreme = control;
+                    } else if self.high - control > band {
+                        self.direction = -1;
+                        self.extreme = control;
+                    } else {
+                        self.extreme = self.extreme.min(control);
+                        self.high = self.high.max(control);
+                    }
+                }
+                1 if control > self.extreme => self.extreme = control,
+                1 if self.extreme - control > band => {
+                    self.direction_changes += 1;
+                    self.direction = -1;
+                    self.extreme = control;
+                }
+                -1 if control < self.extreme => self.extreme = control,
+                -1 if control - self.extreme > band => {
+                    self.direction_changes += 1;
+                    self.direction = 1;
+                    self.extreme = control;
+                }
+                _ => {}
             }
-            self.direction = sign;
         }
         self.previous_control = control;
     }
@@ -324,8 +362,28 @@ mod tests {
     }
 
     #[test]
+    fn the_band_ignores_wiggles_smaller_than_itself() {
+        // A rise with small ripples, a big fall, a rise: two real changes.
+        let u = [0.0, 1.0, 0.9, 1.5, 1.45, 2.0, 0.5, 0.55, 0.4, -1.0, 0.8];
+        let cycles: Vec<(f64, bool)> = u.iter().map(|&u| (u, true)).collect();
+        assert_eq!(scored_with_band(&cycles, 0.0).direction_changes(), 8);
+        assert_eq!(scored_with_band(&cycles, 0.2).direction_changes(), 2);
+        // A change must exceed the band, measured from the extreme: 2 → 0.5
+        // is not more than 1.5, 2 → 0.4 is; −1 → 0.8 is 1.8.
+        assert_eq!(scored_with_band(&cycles, 1.5).direction_changes(), 2);
+        assert_eq!(scored_with_band(&cycles, 1.85).direction_changes(), 1);
+        assert_eq!(scored_with_band(&cycles, 3.0).direction_changes(), 0);
+        // Unipolar bang-bang chatter counts whatever band is below its swing.
+        let chatter: Vec<(f64, bool)> = (0..20).map(|k| ((k % 2) as f64 * 10.0, true)).collect();
+        assert_eq!(scored_with_band(&chatter, 5.0).direction_changes(), 18);
+        // No direction yet: wiggles inside the band around the start decide none.
+        let start = [(1.0, false), (1.3, true), (0.8, true), (2.0, true), (0.5, true)];
+        assert_eq!(scored_with_band(&start, 0.6).direction_changes(), 1);
+    }
+
+    #[test]
     fn zero_crossings_ignore_zero() {
-        let mut s = Score::new();
+        let mut s = Score::new(0.0);
         for u in [0.0, 1.0, 0.0, -1.0, -2.0, 3.0, -0.0, 4.0, -4.0] {
             s.add_control(u, false);
         }
@@ -335,7 +393,11 @@ mod tests {
 
     /// Feeds `(control, windowed)` per cycle from k = 0.
     fn scored(cycles: &[(f64, bool)]) -> Score {
-        let mut s = Score::new();
+        scored_with_band(cycles, 0.0)
+    }
+
+    fn scored_with_band(cycles: &[(f64, bool)], band: f64) -> Score {
+        let mut s = Score::new(band);
         for &(u, windowed) in cycles {
             s.add_control(u, windowed);
         }
@@ -407,7 +469,7 @@ mod tests {
     #[test]
     fn penalty_threshold() {
         let params = FitnessParams::default();
-        let mut s = Score::new();
+        let mut s = Score::new(0.0);
         s.add_error(1.0, 0.5);
         let mut u = 1.0;
         for _ in 0..=20 {

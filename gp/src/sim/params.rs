@@ -159,6 +159,23 @@ pub struct FitnessParams {
     /// `oscillation` is direction changes. Default 20; written only when it is not.
     #[serde(skip_serializing_if = "is_default_direction_change_limit")]
     pub direction_change_limit: u32,
+    /// The hysteresis of the direction-change count: the control must move
+    /// back by more than this from its last extreme for a change to count,
+    /// so wiggles smaller than the band are not chatter (0: every sign
+    /// change of Δu counts). Default 0.1, 0.5 % of the default control
+    /// range; written only when it is not.
+    #[serde(skip_serializing_if = "is_default_direction_change_band")]
+    pub direction_change_band: f64,
+}
+
+/// The default of [`FitnessParams::direction_change_band`]: the PID and a
+/// linear PD controller on the learning trajectory count no direction
+/// change with it, while unipolar bang-bang chatter still counts hundreds
+/// (docs/model.md §12.3).
+pub const DEFAULT_DIRECTION_CHANGE_BAND: f64 = 0.1;
+
+fn is_default_direction_change_band(band: &f64) -> bool {
+    band.to_bits() == DEFAULT_DIRECTION_CHANGE_BAND.to_bits()
 }
 
 /// The default of [`FitnessParams::direction_change_limit`].
@@ -203,6 +220,7 @@ impl Default for FitnessParams {
             penalty: 1e6,
             oscillation: Oscillation::ZeroCrossings,
             direction_change_limit: DEFAULT_DIRECTION_CHANGE_LIMIT,
+            direction_change_band: DEFAULT_DIRECTION_CHANGE_BAND,
         }
     }
 }
@@ -571,6 +589,10 @@ impl ServoParams {
         require_positive_finite("servo.sensor.filter_time_constant", s.filter_time_constant)?;
 
         require_non_negative_finite("servo.fitness.penalty", self.fitness.penalty)?;
+        require_non_negative_finite(
+            "servo.fitness.direction_change_band",
+            self.fitness.direction_change_band,
+        )?;
 
         if let Some(windows) = &self.trajectory.windows {
             validate_window_shapes(windows)?;

@@ -200,9 +200,17 @@ fn direction_changes_of(trace: &[gp::sim::TraceRow], windows: &[RangeInclusive<u
     d
 }
 
+/// Servo parameters whose direction changes count every sign change of Δu
+/// (band 0, the definition [`direction_changes_of`] recounts).
+fn without_band() -> ServoParams {
+    let mut params = ServoParams::default();
+    params.fitness.direction_change_band = 0.0;
+    params
+}
+
 #[test]
 fn direction_changes_count_within_each_window_from_no_direction() {
-    let scn = default_scenario();
+    let scn = Scenario::new(&without_band()).unwrap();
     // Windows 2001..=5000 and 7001..=10000; u never goes below 0, so Z = 0.
     let u = |k: usize| match k {
         1500 => 1.0,           // up and down outside: not counted
@@ -222,7 +230,7 @@ fn direction_changes_count_within_each_window_from_no_direction() {
     assert_eq!((o.zero_crossings, o.direction_changes), (0, 4));
     assert_eq!(direction_changes_of(&trace, scn.window_ranges()), 4);
     // The same run scored over the whole run (0, 10]: every change counts.
-    let mut params = ServoParams::default();
+    let mut params = without_band();
     params.trajectory.windows = Some(vec![[0.0, 10.0]]);
     let whole = Scenario::new(&params).unwrap();
     let outputs: Vec<f64> = (0..10_000).map(u).collect();
@@ -315,12 +323,18 @@ fn unipolar_chatter_is_penalized_by_direction_changes_only() {
 #[test]
 fn traced_direction_changes_match_a_recount_for_pids_on_every_sensor() {
     for kind in [SensorKind::Ideal, SensorKind::RealA, SensorKind::RealB] {
-        let mut params = ServoParams::default();
+        let mut params = without_band();
         params.sensor.kind = kind;
         let scn = Scenario::new(&params).unwrap();
         let mut pid = Pid::new(PidGains::from_settling_time(0.57, &params.plant), 1e-3);
         let (o, trace) = simulate_traced(&scn, &mut pid);
         assert!(o.direction_changes > 0, "{kind:?}");
+        // With the default band its smooth ideal-sensor control counts none.
+        if kind == SensorKind::Ideal {
+            let banded = Scenario::new(&ServoParams::default()).unwrap();
+            let mut pid = Pid::new(PidGains::from_settling_time(0.57, &params.plant), 1e-3);
+            assert_eq!(simulate(&banded, &mut pid).direction_changes, 0);
+        }
         assert_eq!(
             direction_changes_of(&trace, scn.window_ranges()),
             o.direction_changes,
