@@ -260,8 +260,8 @@ pub fn run(a: BenchArgs) -> anyhow::Result<ExitCode> {
         println!(
             "agreement       {}",
             if agree {
-                "every path gave the same J, MSE and zero crossings for every tree, and the \
-                 JIT the interpreter's controller outputs (bitwise)"
+                "every path gave the same J, MSE, zero crossings and direction changes for \
+                 every tree, and the JIT the interpreter's controller outputs (bitwise)"
             } else {
                 "MISMATCH: the paths disagree"
             }
@@ -295,14 +295,16 @@ struct TrainingCosts {
 }
 
 fn training_costs(pool: &rayon::ThreadPool, trees: &[Tree]) -> anyhow::Result<TrainingCosts> {
-    let mut servo = ServoParams::default();
-    servo.extra_trajectories = TRAINING_SLOPES[1..]
-        .iter()
-        .map(|&slope| gp::sim::params::TrajectoryParams {
-            slope,
-            ..Default::default()
-        })
-        .collect();
+    let mut servo = ServoParams {
+        extra_trajectories: TRAINING_SLOPES[1..]
+            .iter()
+            .map(|&slope| gp::sim::params::TrajectoryParams {
+                slope,
+                ..Default::default()
+            })
+            .collect(),
+        ..ServoParams::default()
+    };
     servo.trajectory.slope = TRAINING_SLOPES[0];
     let scenarios = Scenario::training(&servo)?;
     let start = Instant::now();

@@ -250,9 +250,8 @@ impl GpParams {
         at_least("tournament_size", 1, self.tournament_size)?;
         let size_tournament = self.parsimony_size_tournament;
         // `contains` is false for NaN, so NaN is rejected too.
-        if !(1.0..2.0).contains(&size_tournament)
-            && !(size_tournament >= 2.0 && size_tournament.fract() == 0.0)
-        {
+        let integer = size_tournament >= 2.0 && size_tournament.fract() == 0.0;
+        if !((1.0..2.0).contains(&size_tournament) || integer) {
             return Err(GpParamError::BadSizeTournament {
                 got: size_tournament,
             });

@@ -606,17 +606,19 @@ mod tests {
 
     #[test]
     fn several_training_trajectories_give_the_mean_of_their_outcomes() {
-        let mut servo = ServoParams::default();
-        servo.extra_trajectories = vec![
-            crate::sim::params::TrajectoryParams {
-                slope: 0.05,
-                ..Default::default()
-            },
-            crate::sim::params::TrajectoryParams {
-                kind: crate::sim::params::TrajectoryKind::CompositeA,
-                ..Default::default()
-            },
-        ];
+        let servo = ServoParams {
+            extra_trajectories: vec![
+                crate::sim::params::TrajectoryParams {
+                    slope: 0.05,
+                    ..Default::default()
+                },
+                crate::sim::params::TrajectoryParams {
+                    kind: crate::sim::params::TrajectoryKind::CompositeA,
+                    ..Default::default()
+                },
+            ],
+            ..ServoParams::default()
+        };
         let training = Scenario::training(&servo).unwrap();
         assert_eq!(training.len(), 3);
         assert_eq!(training[2].cycles(), 16_000, "composite (a) lasts 16 s");

@@ -377,7 +377,13 @@ mod tests {
         let chatter: Vec<(f64, bool)> = (0..20).map(|k| ((k % 2) as f64 * 10.0, true)).collect();
         assert_eq!(scored_with_band(&chatter, 5.0).direction_changes(), 18);
         // No direction yet: wiggles inside the band around the start decide none.
-        let start = [(1.0, false), (1.3, true), (0.8, true), (2.0, true), (0.5, true)];
+        let start = [
+            (1.0, false),
+            (1.3, true),
+            (0.8, true),
+            (2.0, true),
+            (0.5, true),
+        ];
         assert_eq!(scored_with_band(&start, 0.6).direction_changes(), 1);
     }
 

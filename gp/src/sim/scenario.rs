@@ -215,18 +215,20 @@ mod tests {
     fn training_is_the_trajectory_then_the_extra_ones() {
         let plain = Scenario::training(&ServoParams::default()).unwrap();
         assert_eq!(plain.len(), 1);
-        let mut servo = ServoParams::default();
-        servo.extra_trajectories = vec![
-            TrajectoryParams {
-                kind: TrajectoryKind::CompositeB,
-                ..Default::default()
-            },
-            TrajectoryParams {
-                slope: 0.2,
-                windows: Some(vec![[1.0, 4.0]]),
-                ..Default::default()
-            },
-        ];
+        let mut servo = ServoParams {
+            extra_trajectories: vec![
+                TrajectoryParams {
+                    kind: TrajectoryKind::CompositeB,
+                    ..Default::default()
+                },
+                TrajectoryParams {
+                    slope: 0.2,
+                    windows: Some(vec![[1.0, 4.0]]),
+                    ..Default::default()
+                },
+            ],
+            ..ServoParams::default()
+        };
         let training = Scenario::training(&servo).unwrap();
         assert_eq!(training.len(), 3);
         assert_eq!(training[0].reference(), plain[0].reference());
