@@ -12,7 +12,7 @@
 //! or failed round trip is a finding. Target `differential` draws random
 //! trees and input sequences with the tests' generators (`testkit`) and
 //! requires the JIT (single trees, and pairs reading subtrees of R alone from
-//! traces) to match the interpreter bit for bit (and, one case in 16, the
+//! traces) to match the interpreter bit for bit (and, one case in 128, the
 //! closed-loop outcome with its zero crossings and direction changes), and
 //! the simplified form to match within rounding, as `testkit::classify` (the
 //! simplifier corpus test's classifier) classifies differences. Each target runs for
@@ -371,6 +371,10 @@ fn differential(case_seed: u64) -> Result<(), String> {
     // their subtrees of R alone read from traces (both loops share R).
     if case_seed.is_multiple_of(16) {
         differential_pair(&mut rng, &tree, corners)?;
+    }
+    // A whole closed loop (10 000 cycles, interpreted too) for one case in
+    // 128, which keeps the target's fixed count near its ten seconds.
+    if case_seed.is_multiple_of(128) {
         differential_closed_loop(&tree, &mut jit)?;
     }
     // The simplifier is held to rounding on the trees the GP builds: integer
