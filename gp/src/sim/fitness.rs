@@ -20,9 +20,10 @@
 //! count. Δu_k at a window's first cycle is taken from the control just
 //! before it. Signs are compared, not products, so tiny steps count.
 //!
-//! The run is penalized iff the penalty is enabled and the count the
+//! The run is penalized iff the penalty is enabled and a count the
 //! configuration chooses exceeds its limit (`Z > zero_crossing_limit`, or
-//! `D > direction_change_limit`); then `J = mse + penalty`. Both counts are
+//! with direction changes also `D > direction_change_limit`); then
+//! `J = mse + penalty`. Both counts are
 //! always reported.
 //!
 //! Serialization: an invalid run (non-finite raw control) has `j = mse = +∞`.
@@ -275,7 +276,12 @@ impl Score {
         let mse = self.squared_error_sum / window_len as f64;
         let over_limit = match params.oscillation {
             Oscillation::ZeroCrossings => self.zero_crossings > params.zero_crossing_limit,
-            Oscillation::DirectionChanges => self.direction_changes > params.direction_change_limit,
+            // Stricter, not other: a control that chatters about zero within
+            // the band still crosses zero.
+            Oscillation::DirectionChanges => {
+                self.zero_crossings > params.zero_crossing_limit
+                    || self.direction_changes > params.direction_change_limit
+            }
         };
         let penalized = params.penalty_enabled && over_limit;
         Outcome {

@@ -511,15 +511,6 @@ impl ServoParams {
                 f.oscillation.name()
             ));
         }
-        if f.oscillation == Oscillation::DirectionChanges
-            && f.zero_crossing_limit != defaults.fitness.zero_crossing_limit
-        {
-            out.push(format!(
-                "servo.fitness.zero_crossing_limit is set but servo.fitness.oscillation is {}, \
-                 so the penalty counts direction changes",
-                f.oscillation.name()
-            ));
-        }
         if f.penalty_enabled && f.penalty == 0.0 {
             out.push(
                 "servo.fitness.penalty = 0 with penalty_enabled: the zero-crossing penalty adds nothing"

@@ -308,7 +308,8 @@ fn unipolar_chatter_is_penalized_by_direction_changes_only() {
         .penalized
     );
 
-    // Under direction changes a chatter of signs is judged by D, not Z.
+    // Direction changes are stricter, not other: a chatter of signs too
+    // small for the band (D = 0) is still penalized by its zero crossings.
     let mut params = ServoParams::default();
     params.fitness.oscillation = Oscillation::DirectionChanges;
     params.fitness.direction_change_limit = 1000;
@@ -316,7 +317,13 @@ fn unipolar_chatter_is_penalized_by_direction_changes_only() {
         &Scenario::new(&params).unwrap(),
         &mut Script::new(alternating(21)),
     );
-    assert_eq!(o.zero_crossings, 21);
+    assert_eq!((o.zero_crossings, o.direction_changes), (21, 0));
+    assert!(o.penalized, "{o:?}");
+    params.fitness.zero_crossing_limit = 21;
+    let o = simulate(
+        &Scenario::new(&params).unwrap(),
+        &mut Script::new(alternating(21)),
+    );
     assert!(!o.penalized, "{o:?}");
 }
 
