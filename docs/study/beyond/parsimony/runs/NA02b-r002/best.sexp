@@ -1,0 +1,1 @@
+(I (I (I (U (I R V V)) 97 R) (- (S P) (S 88)) (+ 78 (I V (S P) (* (I R V V) (U (I C V V)))))) R (+ (I V V (I (U (S 88)) (+ (- 88 R) (I R V V)) 94)) (- (I P (+ (- (* (U (I R V V)) (U (I R V V))) C) (- 22 C)) (U (/ P (S 8)))) (S (S (S (S (S (S (S (S (S (S (U (/ (S P) (S 8))))))))))))))))
