@@ -32,14 +32,19 @@ pub fn run(a: ShardsArgs) -> anyhow::Result<ExitCode> {
     anyhow::ensure!(a.count >= 1, "--count must be at least 1, got 0");
     let experiment = Experiment::read(&a.dir)?;
     let status = experiment.shard_status(a.count);
-    let unfinished: Vec<String> = status
+    let unfinished: Vec<usize> = status
         .iter()
         .filter(|s| s.finished < s.runs.len())
-        .map(|s| s.shard.to_string())
+        .map(|s| s.shard)
         .collect();
+    let list = unfinished
+        .iter()
+        .map(ToString::to_string)
+        .collect::<Vec<_>>()
+        .join(",");
     if a.unfinished {
         if !unfinished.is_empty() {
-            println!("{}", unfinished.join(","));
+            println!("{list}");
         }
         return Ok(ExitCode::SUCCESS);
     }
@@ -47,7 +52,7 @@ pub fn run(a: ShardsArgs) -> anyhow::Result<ExitCode> {
         print_json(&json!({
             "experiment": a.dir,
             "count": a.count,
-            "unfinished": status.iter().filter(|s| s.finished < s.runs.len()).map(|s| s.shard).collect::<Vec<_>>(),
+            "unfinished": unfinished,
             "shards": status,
         }));
         return Ok(ExitCode::SUCCESS);
@@ -70,7 +75,7 @@ pub fn run(a: ShardsArgs) -> anyhow::Result<ExitCode> {
     if unfinished.is_empty() {
         println!("unfinished     none");
     } else {
-        println!("unfinished     shards {}", unfinished.join(","));
+        println!("unfinished     shards {list}");
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -218,28 +218,28 @@ impl GpParams {
     /// as they were), as TOML lines with a comment each: what `servogp
     /// config --show` adds so that it shows every setting.
     pub fn unwritten_defaults_toml(&self) -> String {
-        let mut lines = String::new();
-        if self.parsimony == Parsimony::None {
-            lines.push_str(
-                "parsimony = \"none\"  # bloat control: \"none\" (the paper's), \"lexicographic\" or \"double-tournament\"\n",
-            );
-        }
-        if is_default_size_tournament(&self.parsimony_size_tournament) {
-            lines.push_str(
-                "parsimony_size_tournament = 1.4  # double tournament: size-contest contenders; 1 < D < 2: two, the smaller wins with probability D/2\n",
-            );
-        }
-        if self.symmetry.is_none() {
-            lines.push_str(
-                "symmetry = \"none\"  # \"odd\": the applied control is the odd part of the evolved tree (docs/model.md §12.2)\n",
-            );
-        }
-        if self.parsimony_length_first {
-            lines.push_str(
-                "parsimony_length_first = true  # double tournament: qualify by size, then pick by fitness (false: the reverse)\n",
-            );
-        }
-        lines
+        [
+            (
+                self.parsimony == Parsimony::None,
+                "parsimony = \"none\"  # bloat control: \"none\" (the paper's), \"lexicographic\" or \"double-tournament\"",
+            ),
+            (
+                is_default_size_tournament(&self.parsimony_size_tournament),
+                "parsimony_size_tournament = 1.4  # double tournament: size-contest contenders; 1 < D < 2: two, the smaller wins with probability D/2",
+            ),
+            (
+                self.parsimony_length_first,
+                "parsimony_length_first = true  # double tournament: qualify by size, then pick by fitness (false: the reverse)",
+            ),
+            (
+                self.symmetry.is_none(),
+                "symmetry = \"none\"  # \"odd\": the applied control is the odd part of the evolved tree (docs/model.md §12.2)",
+            ),
+        ]
+        .iter()
+        .filter(|(unwritten, _)| *unwritten)
+        .map(|(_, line)| format!("{line}\n"))
+        .collect()
     }
 
     /// Checks every field and their consistency; the first problem found is

@@ -265,7 +265,17 @@ impl RunConfig {
                 "# csv = \"reference.csv\"  # rows of t,p; read when kind = \"csv\" (or give --trajectory FILE.csv)\n",
             );
         }
+        if self.servo.extra_trajectories.is_empty() {
+            notes.push_str(
+                "# [[servo.extra_trajectories]]  # further training trajectories (tables like this one); J is then the mean (docs/model.md §12.4)\n",
+            );
+        }
         let text = append_to_table(text, "[servo.trajectory]\n", &notes);
+        let text = append_to_table(
+            text,
+            "[servo.fitness]\n",
+            &self.servo.fitness.unwritten_defaults_toml(),
+        );
         append_to_table(text, "[gp]\n", &self.gp.unwritten_defaults_toml())
     }
 }

@@ -328,20 +328,23 @@ impl Experiment {
     /// population × generations × simulated steps), so equal-cost runs go
     /// round-robin and one configuration's repetitions spread across shards.
     pub fn shard_plan(&self, n: usize) -> Vec<usize> {
+        plan(&self.run_costs(), n.max(1))
+    }
+
+    /// The expected cost of every run, in index order.
+    fn run_costs(&self) -> Vec<u64> {
         let per_config: Vec<u64> = self.definition.configs.iter().map(expected_cost).collect();
-        let costs: Vec<u64> = self
-            .slots()
+        self.slots()
             .iter()
             .map(|s| per_config[s.config_index])
-            .collect();
-        plan(&costs, n.max(1))
+            .collect()
     }
 
     /// Each of `n` shards with the state of its runs on disk now.
     pub fn shard_status(&self, n: usize) -> Vec<ShardStatus> {
         let n = n.max(1);
-        let shard_of = self.shard_plan(n);
-        let per_config: Vec<u64> = self.definition.configs.iter().map(expected_cost).collect();
+        let costs = self.run_costs();
+        let shard_of = plan(&costs, n);
         let mut status: Vec<ShardStatus> = (0..n)
             .map(|shard| ShardStatus {
                 shard,
@@ -361,7 +364,7 @@ impl Experiment {
                 DirState::InFlight => s.in_flight += 1,
                 DirState::Empty => s.pending += 1,
             }
-            let cost = per_config[slot.config_index] as f64;
+            let cost = costs[slot.index] as f64;
             s.cost_share += cost;
             total_cost += cost;
         }

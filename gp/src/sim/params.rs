@@ -226,6 +226,30 @@ impl Default for FitnessParams {
 }
 
 impl FitnessParams {
+    /// The settings beyond the paper that are at their default, which the
+    /// serialization leaves out, as TOML lines with a comment each (what
+    /// `servogp config --show` adds so that it shows every setting).
+    pub fn unwritten_defaults_toml(&self) -> String {
+        [
+            (
+                self.oscillation.is_default(),
+                "oscillation = \"zero-crossings\"  # \"direction-changes\": the penalty also counts reversals of u (docs/model.md §12.3)",
+            ),
+            (
+                is_default_direction_change_limit(&self.direction_change_limit),
+                "direction_change_limit = 20  # with direction changes: the largest D not penalized",
+            ),
+            (
+                is_default_direction_change_band(&self.direction_change_band),
+                "direction_change_band = 0.1  # with direction changes: how far u must move back from an extreme to count",
+            ),
+        ]
+        .iter()
+        .filter(|(unwritten, _)| *unwritten)
+        .map(|(_, line)| format!("{line}\n"))
+        .collect()
+    }
+
     /// The direction changes a persisted record (`run.json`, `summary.json`)
     /// holds: `Some(d)` only when the penalty counts direction changes, so
     /// that the records of configurations without the option keep their

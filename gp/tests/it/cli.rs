@@ -339,6 +339,9 @@ fn config_shows_every_setting_in_one_spelling_and_as_json() {
         "slope = 0.1",
         "parsimony = \"none\"",
         "parsimony_size_tournament = 1.4",
+        "oscillation = \"zero-crossings\"",
+        "direction_change_band = 0.1",
+        "# [[servo.extra_trajectories]]",
     ] {
         assert!(shown.contains(key), "{key}: {shown}");
     }
