@@ -6,6 +6,7 @@
 
 mod bench;
 mod bench_controllers;
+mod compare;
 mod config;
 mod controller_args;
 mod diff;
@@ -76,6 +77,8 @@ enum Command {
     Config(config::ConfigArgs),
     /// Tables 4 and 5, Figures 7, 8 and 15, the champions and one HTML page of an experiment.
     Report(report_cmd::ReportArgs),
+    /// Experiments side by side (a study's variants): figures, tables and one HTML page.
+    Compare(compare::CompareArgs),
 }
 
 /// Runs the parsed command line.
@@ -97,5 +100,6 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Config(a) => config::run(a),
         Command::Shards(a) => shards::run(a),
         Command::Report(a) => report_cmd::run(a),
+        Command::Compare(a) => compare::run(a),
     }
 }

@@ -42,7 +42,7 @@ pub struct SensitivityArgs {
 }
 
 /// Parses `FROM:TO` for `flag`.
-fn parse_range(flag: &str, text: &str) -> anyhow::Result<(f64, f64)> {
+pub(super) fn parse_range(flag: &str, text: &str) -> anyhow::Result<(f64, f64)> {
     let parsed = text
         .split_once(':')
         .and_then(|(a, b)| Some((a.trim().parse().ok()?, b.trim().parse().ok()?)));

@@ -202,6 +202,16 @@ pub struct Provenance {
 impl Provenance {
     /// Probes the machine and the checkout around `root`; what cannot be found stays `None`.
     pub fn probe(root: &Path, experiment: &Loaded) -> Provenance {
+        let tools = experiment
+            .configs
+            .iter()
+            .flat_map(|c| c.finished.iter().map(|r| r.record.tool.clone()))
+            .collect();
+        Provenance::probe_with_tools(root, tools)
+    }
+
+    /// [`Provenance::probe`] with the tool versions given (sorted and deduplicated here).
+    pub fn probe_with_tools(root: &Path, mut tools: Vec<String>) -> Provenance {
         let commit = std::process::Command::new("git")
             .args(["rev-parse", "HEAD"])
             .current_dir(root)
@@ -218,11 +228,6 @@ impl Provenance {
                 .map(|(_, v)| v.trim().to_string())
         });
         let threads = std::thread::available_parallelism().ok().map(usize::from);
-        let mut tools: Vec<String> = experiment
-            .configs
-            .iter()
-            .flat_map(|c| c.finished.iter().map(|r| r.record.tool.clone()))
-            .collect();
         tools.sort();
         tools.dedup();
         Provenance {

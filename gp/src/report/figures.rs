@@ -24,7 +24,7 @@ pub struct Written {
 
 /// The x of repetition `k` of `n` in column `i` (from 0): spread over ±0.3
 /// so that equal J stay apart.
-fn jittered(i: usize, k: usize, n: usize) -> f64 {
+pub(crate) fn jittered(i: usize, k: usize, n: usize) -> f64 {
     let spread = if n > 1 {
         k as f64 / (n - 1) as f64 - 0.5
     } else {
@@ -34,13 +34,13 @@ fn jittered(i: usize, k: usize, n: usize) -> f64 {
 }
 
 /// A bar at `y` across column `i` (from 0), then a break (NaN) before the next.
-fn column_bar(i: usize, y: f64) -> [(f64, f64); 3] {
+pub(crate) fn column_bar(i: usize, y: f64) -> [(f64, f64); 3] {
     let x = i as f64 + 1.0;
     [(x - 0.4, y), (x + 0.4, y), (f64::NAN, f64::NAN)]
 }
 
 /// Wide enough that every configuration's name fits under its column.
-fn categorical_width(columns: usize) -> u32 {
+pub(crate) fn categorical_width(columns: usize) -> u32 {
     (300 + 80 * columns as u32).max(1000)
 }
 
@@ -336,7 +336,7 @@ pub fn timing(configs: &[ConfigRuns], dir: &Path) -> Result<Written, FigureError
     })
 }
 
-fn write_csv(table: &CsvTable, path: &Path) -> Result<(), FigureError> {
+pub(crate) fn write_csv(table: &CsvTable, path: &Path) -> Result<(), FigureError> {
     table.write(path).map_err(|source| FigureError::Write {
         path: path.to_path_buf(),
         source,

@@ -39,7 +39,7 @@ fn inline_svg(path: &Path) -> std::io::Result<String> {
     })
 }
 
-const STYLE: &str = "body{font-family:sans-serif;max-width:1500px;margin:1em auto;padding:0 1em;color:#222;line-height:1.4}\
+pub(crate) const STYLE: &str = "body{font-family:sans-serif;max-width:1500px;margin:1em auto;padding:0 1em;color:#222;line-height:1.4}\
 table{border-collapse:collapse;margin:0.5em 0;font-size:0.9em}\
 td,th{border:1px solid #bbb;padding:2px 6px;text-align:right}\
 th:first-child,td:first-child{text-align:left}\
@@ -195,7 +195,7 @@ fn table_html(h: &mut String, table: &Table, caption: &str) {
     h.push_str("</ul>\n</section>\n");
 }
 
-fn figure_html(h: &mut String, f: &PageFigure) -> std::io::Result<()> {
+pub(crate) fn figure_html(h: &mut String, f: &PageFigure) -> std::io::Result<()> {
     let svg = f.svg.as_path();
     let png = svg.with_extension("png");
     let name = |p: &Path| {

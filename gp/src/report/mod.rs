@@ -8,9 +8,11 @@
 //! [`champions`] the figures of the best run per sensor scenario,
 //! [`captions`] say what the paper reported beside what we got, and
 //! [`html`] puts the page together. [`write`] runs them in that order.
+//! [`compare`] sets several experiments side by side (`servogp compare`).
 
 pub mod captions;
 pub mod champions;
+pub mod compare;
 pub mod data;
 pub mod figures;
 pub mod html;

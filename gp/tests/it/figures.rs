@@ -6,7 +6,7 @@ use std::path::Path;
 
 use serde_json::Value;
 
-use crate::common::{servogp, servogp_ok};
+use crate::common::{csv_rows, servogp, servogp_ok};
 
 /// A small controller that tracks the ramp (and crosses zero rarely).
 const EXPR: &str = "(+ (* 600 (- R P)) (* 40 (- (U P) P)))";
@@ -43,22 +43,6 @@ fn assert_png(path: &Path) {
         "{} has a picture in it",
         path.display()
     );
-}
-
-/// The rows of a CSV file as maps from its header.
-fn csv_rows(path: &Path) -> Vec<std::collections::HashMap<String, String>> {
-    let text = std::fs::read_to_string(path).expect("the CSV exists");
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().expect("a header").split(',').collect();
-    lines
-        .map(|l| {
-            header
-                .iter()
-                .zip(l.split(','))
-                .map(|(h, v)| (h.to_string(), v.to_string()))
-                .collect()
-        })
-        .collect()
 }
 
 #[test]

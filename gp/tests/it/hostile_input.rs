@@ -614,6 +614,59 @@ fn cases() -> Vec<Case> {
             &["checkpoint.ckpt", "written for seed 4"],
         )
         .setup(|d| experiment_with_checkpoint(d, &checkpoint(&small("NA02"), 4))),
+        // Comparisons.
+        case(
+            "compare a directory that holds no experiment",
+            &["compare", "nothere", "--out", "cmp"],
+            &["nothere"],
+        ),
+        case(
+            "compare experiments without a finished run",
+            &["compare", "ex", "--out", "cmp"],
+            &["none of the experiments has a finished run"],
+        )
+        .setup(|d| {
+            experiment(d);
+        }),
+        case(
+            "compare with a variant name unfit for files",
+            &["compare", "ex", "--names", "a b", "--out", "cmp"],
+            &["variant name \"a b\"", "--names"],
+        )
+        .setup(|d| {
+            experiment(d);
+        }),
+        case(
+            "compare with one name for two directories",
+            &["compare", "ex", "ex", "--names", "a", "--out", "cmp"],
+            &["--names: 1 names for 2 directories"],
+        ),
+        case(
+            "compare one directory twice under one name",
+            &["compare", "ex", "ex", "--out", "cmp"],
+            &["two variants are named \"ex\"", "--names"],
+        )
+        .setup(|d| {
+            experiment(d);
+        }),
+        case(
+            "compare on a reversed slope range",
+            &["compare", "ex", "--slopes", "10:1", "--out", "cmp"],
+            &["--slopes", "0 < FROM < TO"],
+        )
+        .setup(|d| {
+            experiment(d);
+        }),
+        case(
+            "compare a truncated run record",
+            &["compare", "ex", "--out", "cmp"],
+            &["NA02-r000"],
+        )
+        .setup(|d| {
+            let slot = experiment(d).slots().remove(0);
+            std::fs::create_dir_all(&slot.dir).unwrap();
+            std::fs::write(slot.dir.join("run.json"), b"{\"tool\": \"servogp").unwrap();
+        }),
         // Experiments.
         case(
             "experiment directory of another experiment",

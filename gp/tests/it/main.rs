@@ -8,6 +8,7 @@
 
 mod cli;
 mod common;
+mod compare;
 mod crash_safety;
 mod diff;
 mod engine_run;

@@ -1,0 +1,295 @@
+//! The figures of a comparison, each as SVG, PNG and the CSV of what it
+//! draws: the J of every champion per variant (learning trajectory and the
+//! two composite ones), J and the share of unpenalized runs across the
+//! slope grid, and the cost (direction changes, tree sizes, wall time).
+//! One column per configuration, one colour per variant.
+
+use std::path::Path;
+
+use plotters::style::RGBColor;
+
+use crate::figures::chart::{Axis, Chart, Panel, ReferenceLine, Series, Span};
+use crate::figures::csv::{Cell, Table as CsvTable};
+use crate::figures::{FigureError, PALETTE, save};
+use crate::median::median;
+
+use super::super::figures::{Written, categorical_width, column_bar, jittered, write_csv};
+use super::comparison::Comparison;
+use super::metric::Metric;
+
+/// The colour of the median bars.
+const MEDIAN_COLOR: RGBColor = RGBColor(0x22, 0x22, 0x22);
+/// The colour of the PID's curve on the slope grid.
+const PID_COLOR: RGBColor = RGBColor(0x80, 0x80, 0x80);
+
+/// The colour of variant `v`.
+fn color(v: usize) -> RGBColor {
+    PALETTE[v % PALETTE.len()]
+}
+
+/// The SVG class of variant `v` (names are checked to be class-safe).
+fn class(c: &Comparison, v: usize) -> String {
+    format!("variant-{}", c.variants[v].name)
+}
+
+/// A strip panel of `metric` for `config`: every run as a dot in its
+/// variant's column, the median as a bar, the PID as a line where it has a value.
+fn strip_panel(c: &Comparison, config: &str, metric: Metric) -> Panel {
+    let names: Vec<String> = c.variants.iter().map(|v| v.name.clone()).collect();
+    let y = if metric.log_scale() {
+        Axis::log(metric.label())
+    } else {
+        Axis::linear(metric.label())
+    };
+    let mut medians = Vec::new();
+    let mut series = Vec::new();
+    let mut not_drawn = 0;
+    for v in 0..c.variants.len() {
+        let values = c.values(config, v, metric);
+        let n = values.len();
+        let points: Vec<(f64, f64)> = values
+            .iter()
+            .enumerate()
+            .map(|(k, &y)| (jittered(v, k, n), y))
+            .collect();
+        not_drawn += values
+            .iter()
+            .filter(|y| !y.is_finite() || (metric.log_scale() && **y <= 0.0))
+            .count();
+        if let Some(s) = c.summary(config, v, metric).and_then(|s| s.spread) {
+            medians.extend(column_bar(v, s.median));
+        }
+        series.push(Series::new(&class(c, v), &c.variants[v].name, color(v), points).markers());
+    }
+    let hidden = if not_drawn > 0 {
+        format!(", {not_drawn} not drawn (0 or not finite)")
+    } else {
+        String::new()
+    };
+    let mut panel = Panel::new(
+        &format!("{config}: {}{hidden}", metric.label()),
+        Axis::categories("variant", &names),
+        y,
+    );
+    panel.series = series;
+    panel
+        .series
+        .push(Series::new("median", "median", MEDIAN_COLOR, medians));
+    if let Some(j) = c.pid_of(config).and_then(|p| metric.of_cases(&p.cases)) {
+        panel.references.push(ReferenceLine {
+            label: format!("PID, t_s = 0.57 s: {}", metric.format(j)),
+            y: j,
+        });
+    }
+    panel
+}
+
+/// A chart of strip panels, a row per metric and a column per configuration.
+fn strips(c: &Comparison, title: &str, metrics: &[Metric]) -> Chart {
+    let panels = metrics
+        .iter()
+        .flat_map(|&m| {
+            c.configs
+                .iter()
+                .map(move |config| strip_panel(c, config, m))
+        })
+        .collect();
+    let mut chart = Chart::new(title, panels);
+    chart.columns = c.configs.len().max(1);
+    chart.panel_size = (categorical_width(c.variants.len()).min(760), 380);
+    chart
+}
+
+/// The J of each champion, with the PID beside it.
+pub fn fitness(c: &Comparison, dir: &Path) -> Result<Written, FigureError> {
+    let chart = strips(
+        c,
+        "J of each variant's champions under the paper's fitness (a dot per run, a bar at the median)",
+        &[Metric::JLearning, Metric::JCompositeA, Metric::JCompositeB],
+    );
+    beside_runs(&chart, dir, "fitness")
+}
+
+/// What the champions cost to find and to read.
+pub fn cost(c: &Comparison, dir: &Path) -> Result<Written, FigureError> {
+    let chart = strips(
+        c,
+        "Direction changes, size and run time of each variant's champions",
+        &[
+            Metric::DirectionChanges,
+            Metric::Nodes,
+            Metric::SimplifiedNodes,
+            Metric::WallS,
+        ],
+    );
+    beside_runs(&chart, dir, "cost")
+}
+
+/// J across the slope grid: the median of each variant's runs and the PID,
+/// and the share of each variant's runs without the penalty.
+pub fn slopes(c: &Comparison, dir: &Path) -> Result<Written, FigureError> {
+    let mut j_panels = Vec::new();
+    let mut share_panels = Vec::new();
+    let mut csv = CsvTable::new(&[
+        "variant",
+        "config",
+        "rep",
+        "factor",
+        "slope",
+        "j",
+        "penalized",
+    ]);
+    for config in &c.configs {
+        let nominal = c
+            .pid_of(config)
+            .map_or(f64::NAN, |p| p.servo.trajectory.slope);
+        let slope = |f: f64| f * nominal;
+        let mut j_panel = Panel::new(
+            &format!("{config}: median J of the champions across the slope"),
+            Axis::log("slope of the learning trajectory (unit/s)"),
+            Axis::log("median J"),
+        );
+        let mut share_panel = Panel::new(
+            &format!("{config}: share of the champions not penalized"),
+            Axis::log("slope of the learning trajectory (unit/s)"),
+            Axis::linear("share of runs").over(-0.02, 1.02),
+        );
+        for v in 0..c.variants.len() {
+            let runs: Vec<_> = c.runs_of(config, v).collect();
+            if runs.is_empty() {
+                continue;
+            }
+            let mut medians = Vec::new();
+            let mut shares = Vec::new();
+            for (i, &f) in c.slope_factors.iter().enumerate() {
+                let mut js: Vec<f64> = runs
+                    .iter()
+                    .filter_map(|r| r.cases.slopes.get(i).map(|s| s.j()))
+                    .filter(|j| !j.is_nan())
+                    .collect();
+                js.sort_by(f64::total_cmp);
+                if let Some(m) = median(&js) {
+                    medians.push((slope(f), m));
+                }
+                let good = runs
+                    .iter()
+                    .filter(|r| {
+                        r.cases
+                            .slopes
+                            .get(i)
+                            .and_then(|s| s.outcome())
+                            .is_some_and(|o| o.valid && !o.penalized)
+                    })
+                    .count();
+                shares.push((slope(f), good as f64 / runs.len() as f64));
+            }
+            for r in &runs {
+                for (s, &f) in r.cases.slopes.iter().zip(&c.slope_factors) {
+                    csv.push(vec![
+                        c.variants[v].name.as_str().into(),
+                        config.as_str().into(),
+                        r.rep.into(),
+                        Cell::Number(f),
+                        Cell::Number(slope(f)),
+                        Cell::Number(s.j()),
+                        s.outcome().is_some_and(|o| o.penalized).into(),
+                    ]);
+                }
+            }
+            let name = &c.variants[v].name;
+            j_panel
+                .series
+                .push(Series::new(&class(c, v), name, color(v), medians));
+            share_panel
+                .series
+                .push(Series::new(&class(c, v), name, color(v), shares));
+        }
+        if let Some(pid) = c.pid_of(config) {
+            let points: Vec<(f64, f64)> = pid
+                .cases
+                .slopes
+                .iter()
+                .zip(&c.slope_factors)
+                .map(|(s, &f)| (slope(f), s.j()))
+                .collect();
+            for (s, &f) in pid.cases.slopes.iter().zip(&c.slope_factors) {
+                csv.push(vec![
+                    "pid_ts057".into(),
+                    config.as_str().into(),
+                    Cell::Text(String::new()),
+                    Cell::Number(f),
+                    Cell::Number(slope(f)),
+                    Cell::Number(s.j()),
+                    s.outcome().is_some_and(|o| o.penalized).into(),
+                ]);
+            }
+            j_panel
+                .series
+                .push(Series::new("pid", "PID, t_s = 0.57 s", PID_COLOR, points).dashed());
+        }
+        // A thin band at the configured (training) slope.
+        for panel in [&mut j_panel, &mut share_panel] {
+            panel.spans.push(Span {
+                from: nominal / 1.04,
+                to: nominal * 1.04,
+            });
+            panel.span_label = format!("configured slope {nominal}");
+        }
+        j_panels.push(j_panel);
+        share_panels.push(share_panel);
+    }
+    let mut panels = j_panels;
+    panels.extend(share_panels);
+    let mut chart = Chart::new(
+        "J across the slope of the learning trajectory (the champions trained at the configured slope)",
+        panels,
+    );
+    chart.columns = c.configs.len().max(1);
+    chart.panel_size = (720, 380);
+    written(&chart, dir, "slopes", &csv)
+}
+
+/// Every scored run with every metric: the data of the strip figures.
+pub fn runs_table(c: &Comparison) -> CsvTable {
+    let mut header: Vec<&str> = vec!["variant", "config", "rep", "seed", "generations", "threads"];
+    header.extend(Metric::ALL.iter().map(|m| m.key()));
+    let mut csv = CsvTable::new(&header);
+    for r in &c.runs {
+        let mut row: Vec<Cell> = vec![
+            c.variants[r.variant].name.as_str().into(),
+            r.config.as_str().into(),
+            r.rep.into(),
+            Cell::Count(r.seed),
+            r.generations.into(),
+            r.threads.into(),
+        ];
+        row.extend(Metric::ALL.iter().map(|m| Cell::Number(m.of(r))));
+        csv.push(row);
+    }
+    csv
+}
+
+/// The file of [`runs_table`], the data of the strip figures.
+pub const RUNS_CSV: &str = "runs.csv";
+
+/// Saves `chart` as `DIR/STEM.svg|png`, its data being `DIR/runs.csv`
+/// (written once, by the caller, from [`runs_table`]).
+fn beside_runs(chart: &Chart, dir: &Path, stem: &str) -> Result<Written, FigureError> {
+    Ok(Written {
+        stem: stem.into(),
+        files: save(chart, dir, stem)?,
+        csv: dir.join(RUNS_CSV),
+    })
+}
+
+/// Saves `chart` as `DIR/STEM.svg|png` and its data as `DIR/STEM.csv`.
+fn written(chart: &Chart, dir: &Path, stem: &str, csv: &CsvTable) -> Result<Written, FigureError> {
+    let files = save(chart, dir, stem)?;
+    let csv_path = dir.join(format!("{stem}.csv"));
+    write_csv(csv, &csv_path)?;
+    Ok(Written {
+        stem: stem.into(),
+        files,
+        csv: csv_path,
+    })
+}

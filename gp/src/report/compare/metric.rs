@@ -1,0 +1,141 @@
+//! What a comparison measures of each run, one definition per metric: its
+//! key (CSV column), its label (tables and axes), whether it is read on a
+//! log scale and which direction is better.
+
+use super::super::tables::format_j;
+use super::score::{CaseOutcomes, ScoredRun};
+
+/// One measured quantity of a scored run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Metric {
+    /// J on the learning trajectory, the paper's fitness.
+    JLearning,
+    /// The share of the slope grid without the penalty.
+    SlopeUnpenalized,
+    /// J on composite trajectory (a).
+    JCompositeA,
+    /// J on composite trajectory (b).
+    JCompositeB,
+    /// Direction changes D of u on the learning trajectory (default band).
+    DirectionChanges,
+    /// Zero crossings Z of u on the learning trajectory.
+    ZeroCrossings,
+    /// Nodes of the champion as applied.
+    Nodes,
+    /// Nodes of its simplified form.
+    SimplifiedNodes,
+    /// The run's wall time.
+    WallS,
+}
+
+impl Metric {
+    /// Every metric, in the order of tables and CSV columns.
+    pub const ALL: [Metric; 9] = [
+        Metric::JLearning,
+        Metric::SlopeUnpenalized,
+        Metric::JCompositeA,
+        Metric::JCompositeB,
+        Metric::DirectionChanges,
+        Metric::ZeroCrossings,
+        Metric::Nodes,
+        Metric::SimplifiedNodes,
+        Metric::WallS,
+    ];
+
+    /// The CSV column and JSON key.
+    pub fn key(self) -> &'static str {
+        match self {
+            Metric::JLearning => "j_learning",
+            Metric::SlopeUnpenalized => "slope_unpenalized",
+            Metric::JCompositeA => "j_composite_a",
+            Metric::JCompositeB => "j_composite_b",
+            Metric::DirectionChanges => "direction_changes",
+            Metric::ZeroCrossings => "zero_crossings",
+            Metric::Nodes => "nodes",
+            Metric::SimplifiedNodes => "simplified_nodes",
+            Metric::WallS => "wall_s",
+        }
+    }
+
+    /// A short label for table headers and axes.
+    pub fn label(self) -> &'static str {
+        match self {
+            Metric::JLearning => "J, learning",
+            Metric::SlopeUnpenalized => "slopes unpenalized",
+            Metric::JCompositeA => "J, composite (a)",
+            Metric::JCompositeB => "J, composite (b)",
+            Metric::DirectionChanges => "D, learning",
+            Metric::ZeroCrossings => "Z, learning",
+            Metric::Nodes => "nodes",
+            Metric::SimplifiedNodes => "simplified nodes",
+            Metric::WallS => "wall time (s)",
+        }
+    }
+
+    /// Whether values spread over decades (J).
+    pub fn log_scale(self) -> bool {
+        matches!(
+            self,
+            Metric::JLearning | Metric::JCompositeA | Metric::JCompositeB
+        )
+    }
+
+    /// Whether a larger value is better (otherwise a smaller one is).
+    pub fn higher_is_better(self) -> bool {
+        self == Metric::SlopeUnpenalized
+    }
+
+    /// Whether the value is a count (printed without decimals).
+    pub fn is_count(self) -> bool {
+        matches!(
+            self,
+            Metric::DirectionChanges
+                | Metric::ZeroCrossings
+                | Metric::Nodes
+                | Metric::SimplifiedNodes
+        )
+    }
+
+    /// A value as the tables print it: J as the report does, shares in per
+    /// cent, counts whole when they are, the rest to one decimal.
+    pub fn format(self, v: f64) -> String {
+        if v.is_nan() {
+            "–".into()
+        } else if self.log_scale() {
+            format_j(v)
+        } else if self == Metric::SlopeUnpenalized {
+            format!("{:.0} %", 100.0 * v)
+        } else if self.is_count() && v.fract() == 0.0 {
+            format!("{v:.0}")
+        } else {
+            format!("{v:.1}")
+        }
+    }
+
+    /// Its value from a controller's outcomes on the cases alone (NaN when
+    /// the case could not be simulated); `None` for what only a run has
+    /// (sizes, wall time).
+    pub fn of_cases(self, c: &CaseOutcomes) -> Option<f64> {
+        let learning = c.learning.outcome();
+        Some(match self {
+            Metric::JLearning => c.learning.j(),
+            Metric::SlopeUnpenalized => c.slope_unpenalized(),
+            Metric::JCompositeA => c.composite_a.j(),
+            Metric::JCompositeB => c.composite_b.j(),
+            Metric::DirectionChanges => learning.map_or(f64::NAN, |o| o.direction_changes.into()),
+            Metric::ZeroCrossings => learning.map_or(f64::NAN, |o| o.zero_crossings.into()),
+            Metric::Nodes | Metric::SimplifiedNodes | Metric::WallS => return None,
+        })
+    }
+
+    /// Its value for `run` (NaN when the case could not be simulated).
+    pub fn of(self, run: &ScoredRun) -> f64 {
+        match self {
+            Metric::Nodes => run.nodes as f64,
+            Metric::SimplifiedNodes => run.simplified_nodes as f64,
+            Metric::WallS => run.wall_s,
+            case => case.of_cases(&run.cases).unwrap_or(f64::NAN),
+        }
+    }
+}

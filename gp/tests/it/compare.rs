@@ -1,0 +1,232 @@
+//! `servogp compare` on small real experiments: every champion is scored
+//! as `servogp eval` scores it under the paper's fitness (whatever fitness
+//! options its variant trained with), the settings each variant changes
+//! are named, missing runs are noted, the result does not depend on the
+//! number of threads, and every figure, table and the page are written.
+
+use std::path::Path;
+
+use serde_json::Value;
+
+use crate::common::{csv_rows, servogp_ok};
+
+/// A tiny experiment of NA02 × 3 in `dir/NAME` with `extra` settings (about a second).
+fn tiny(dir: &Path, name: &str, extra: &[&str]) {
+    let mut args = vec![
+        "experiment",
+        "--configs",
+        "NA02",
+        "--reps",
+        "3",
+        "--pop",
+        "30",
+        "--gens",
+        "3",
+        "--threads",
+        "1",
+        "--out",
+        name,
+    ];
+    args.extend_from_slice(extra);
+    servogp_ok(&args, dir);
+}
+
+/// J of `servogp eval` on a run's champion, with `extra` arguments.
+fn eval_j(dir: &Path, run: &str, extra: &[&str]) -> f64 {
+    let sexp = format!("{run}/best.sexp");
+    let mut args = vec!["eval", "--config", "NA02", "--expr-file", &sexp, "--json"];
+    args.extend_from_slice(extra);
+    let out: Value = serde_json::from_slice(&servogp_ok(&args, dir).stdout).unwrap();
+    out["j"].as_f64().unwrap_or(f64::INFINITY)
+}
+
+#[test]
+fn compare_scores_every_champion_as_eval_does_under_the_paper_fitness() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    tiny(d, "base", &[]);
+    tiny(d, "dt", &["--set", "gp.parsimony=double-tournament"]);
+    // Trained on two slopes with the direction-change penalty: scored on one, with Z alone.
+    tiny(
+        d,
+        "strict",
+        &[
+            "--set",
+            "servo.fitness.oscillation=direction-changes",
+            "--set",
+            "servo.fitness.direction_change_limit=2",
+            "--set",
+            "servo.extra_trajectories=[{kind=\"learning\",slope=0.2}]",
+        ],
+    );
+    // One run of `dt` has not finished.
+    std::fs::remove_file(d.join("dt/runs/NA02-r002/run.json")).unwrap();
+
+    let out = servogp_ok(
+        &[
+            "compare",
+            "base",
+            "dt",
+            "strict",
+            "--out",
+            "c1",
+            "--slope-points",
+            "5",
+            "--threads",
+            "1",
+            "--json",
+        ],
+        d,
+    );
+    let report: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let variants = report["variants"].as_array().unwrap();
+    assert_eq!(variants.len(), 3);
+    assert_eq!(variants[0]["changes"], serde_json::json!([]));
+    assert_eq!(
+        variants[1]["changes"],
+        serde_json::json!(["gp.parsimony = \"double-tournament\""])
+    );
+    let strict: Vec<&str> = variants[2]["changes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c.as_str().unwrap())
+        .collect();
+    assert!(
+        strict.contains(&"servo.fitness.oscillation = \"direction-changes\""),
+        "{strict:?}"
+    );
+    assert!(
+        strict.contains(&"servo.fitness.direction_change_limit = 2"),
+        "{strict:?}"
+    );
+    assert_eq!(
+        report["notes"],
+        serde_json::json!(["dt: 2 of 3 runs have finished; the others are left out."])
+    );
+
+    let c1 = d.join("c1");
+    for file in [
+        "compare.html",
+        "compare.md",
+        "compare.json",
+        "summary.csv",
+        "runs.csv",
+        "slopes.csv",
+        "fitness.svg",
+        "fitness.png",
+        "slopes.svg",
+        "slopes.png",
+        "cost.svg",
+        "cost.png",
+    ] {
+        assert!(c1.join(file).is_file(), "{file} written");
+    }
+    let rows = csv_rows(&c1.join("runs.csv"));
+    assert_eq!(rows.len(), 3 + 2 + 3);
+    for row in &rows {
+        let run = format!("{}/runs/NA02-r{:0>3}", row["variant"], row["rep"]);
+        let j: f64 = row["j_learning"].parse().unwrap();
+        assert_eq!(
+            j.to_bits(),
+            eval_j(d, &run, &[]).to_bits(),
+            "{run}: J on learning"
+        );
+        let a: f64 = row["j_composite_a"].parse().unwrap();
+        let a_eval = eval_j(d, &run, &["--trajectory", "composite-a"]);
+        assert_eq!(a.to_bits(), a_eval.to_bits(), "{run}: J on composite (a)");
+        let nodes: usize = row["nodes"].parse().unwrap();
+        let sexp = std::fs::read_to_string(d.join(&run).join("best.sexp")).unwrap();
+        assert_eq!(
+            nodes,
+            codegen::parse(sexp.trim()).unwrap().len(),
+            "{run}: nodes"
+        );
+    }
+    // The slope grid's middle point (factor 1 of 0.1 … 10) is the learning trajectory itself.
+    let slopes = csv_rows(&c1.join("slopes.csv"));
+    for row in rows.iter().filter(|r| r["variant"] == "strict") {
+        let at_one: Vec<_> = slopes
+            .iter()
+            .filter(|s| s["variant"] == "strict" && s["rep"] == row["rep"] && s["factor"] == "1")
+            .collect();
+        assert_eq!(at_one.len(), 1);
+        assert_eq!(at_one[0]["j"], row["j_learning"]);
+    }
+    let at_slope_10x: f64 = slopes
+        .iter()
+        .find(|s| s["variant"] == "base" && s["rep"] == "0" && s["factor"] == "10")
+        .unwrap()["j"]
+        .parse()
+        .unwrap();
+    let direct = eval_j(
+        d,
+        "base/runs/NA02-r000",
+        &["--set", "servo.trajectory.slope=1"],
+    );
+    assert_eq!(
+        at_slope_10x.to_bits(),
+        direct.to_bits(),
+        "J at slope 0.1 × 10"
+    );
+
+    // The baseline has no p; the others have one per metric.
+    let summary = csv_rows(&c1.join("summary.csv"));
+    assert_eq!(summary.len(), 3 * 9);
+    for s in &summary {
+        assert_eq!(
+            s["p_vs_baseline"].is_empty(),
+            s["variant"] == "base",
+            "{s:?}"
+        );
+    }
+
+    // Another thread count, the same bytes.
+    servogp_ok(
+        &[
+            "compare",
+            "base",
+            "dt",
+            "strict",
+            "--out",
+            "c2",
+            "--slope-points",
+            "5",
+            "--threads",
+            "2",
+        ],
+        d,
+    );
+    for file in [
+        "summary.csv",
+        "runs.csv",
+        "slopes.csv",
+        "compare.json",
+        "compare.md",
+    ] {
+        assert_eq!(
+            std::fs::read(c1.join(file)).unwrap(),
+            std::fs::read(d.join("c2").join(file)).unwrap(),
+            "{file} differs between 1 and 2 threads"
+        );
+    }
+
+    let html = std::fs::read_to_string(c1.join("compare.html")).unwrap();
+    assert_eq!(html.matches("<svg").count(), 3, "three figures inline");
+    for id in [
+        "variants-table",
+        "medians-NA02",
+        "ranges-NA02",
+        "fitness",
+        "slopes",
+        "cost",
+    ] {
+        assert!(
+            html.contains(&format!("id=\"{id}\"")),
+            "the page lacks #{id}"
+        );
+    }
+    let md = std::fs::read_to_string(c1.join("compare.md")).unwrap();
+    assert!(md.contains("## NA02: medians"), "{md}");
+    assert!(md.contains("| PID, t_s = 0.57 s |"), "{md}");
+}
