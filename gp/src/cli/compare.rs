@@ -8,6 +8,7 @@ use clap::Args;
 use serde_json::json;
 
 use gp::report::compare::comparison::default_name;
+use gp::report::compare::page::format_p;
 use gp::report::compare::{HEADLINE, Options, write};
 
 use super::controller_args::OutputArgs;
@@ -90,7 +91,7 @@ pub fn run(a: CompareArgs) -> anyhow::Result<ExitCode> {
                 let cell = c.summary(config, v, m).map_or(String::new(), |s| {
                     let median = s.spread.map_or("–".into(), |sp| m.format(sp.median));
                     match s.p_vs_baseline {
-                        Some(p) => format!("{median} (p {p:.2})"),
+                        Some(p) => format!("{median} (p {})", format_p(p)),
                         None => median,
                     }
                 });

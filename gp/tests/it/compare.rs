@@ -135,6 +135,9 @@ fn compare_scores_every_champion_as_eval_does_under_the_paper_fitness() {
         let a: f64 = row["j_composite_a"].parse().unwrap();
         let a_eval = eval_j(d, &run, &["--trajectory", "composite-a"]);
         assert_eq!(a.to_bits(), a_eval.to_bits(), "{run}: J on composite (a)");
+        // Of the five slopes 0.1 … 10×, only factor 1 lies within ½ … 2×.
+        let zoom: f64 = row["slope_zoom_unpenalized"].parse().unwrap();
+        assert_eq!(zoom, if j < 1e6 { 1.0 } else { 0.0 }, "{run}: zoom share");
         let nodes: usize = row["nodes"].parse().unwrap();
         let sexp = std::fs::read_to_string(d.join(&run).join("best.sexp")).unwrap();
         assert_eq!(
@@ -172,7 +175,7 @@ fn compare_scores_every_champion_as_eval_does_under_the_paper_fitness() {
 
     // The baseline has no p; the others have one per metric.
     let summary = csv_rows(&c1.join("summary.csv"));
-    assert_eq!(summary.len(), 3 * 9);
+    assert_eq!(summary.len(), 3 * 10);
     for s in &summary {
         assert_eq!(
             s["p_vs_baseline"].is_empty(),

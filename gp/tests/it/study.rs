@@ -1,6 +1,8 @@
-//! The committed study (`docs/study/`) reproduces: two of its runs, re-run
-//! from the definition their `run.json` records, give the same `run.json`
-//! apart from the machine-dependent `timing`.
+//! The committed studies (`docs/study/`) reproduce: runs re-run from the
+//! definition their `run.json` records give the same `run.json` apart from
+//! the machine-dependent `timing` (two of the paper's study; of one run per
+//! option beyond the paper, the first generations), and the comparison of
+//! `docs/study/beyond/` is the one committed, byte for byte.
 
 use std::path::{Path, PathBuf};
 
@@ -41,6 +43,82 @@ fn committed_runs_reproduce_from_their_recorded_definition() {
             deterministic_part(&out),
             deterministic_part(&committed),
             "{run} reproduces"
+        );
+    }
+}
+
+/// The cheapest committed run of each option of `docs/study/beyond/`.
+const OPTION_RUNS: [&str; 4] = [
+    "beyond/parsimony/runs/NA02-r001",
+    "beyond/symmetry/runs/NA02b-r001",
+    "beyond/direction-changes/runs/NA02b-r002",
+    "beyond/slopes/runs/NA02b-r002",
+];
+
+/// Generations of each option run re-run: a fifth of the 100, since the
+/// first generations do not depend on how many follow.
+const OPTION_GENERATIONS: usize = 20;
+
+#[test]
+fn committed_option_runs_reproduce_their_first_generations() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    for (i, run) in OPTION_RUNS.iter().enumerate() {
+        let committed = study().join(run);
+        let record = gp::runs::run::read_run(&committed)
+            .unwrap_or_else(|e| panic!("{}: {e}", committed.display()));
+        let mut config = record.config.clone();
+        config.gp.generations = OPTION_GENERATIONS;
+        let config_file = d.join(format!("config-{i}.toml"));
+        std::fs::write(&config_file, config.to_toml()).unwrap();
+        let out = d.join(format!("run-{i}"));
+        servogp_ok(
+            &[
+                "evolve",
+                "--config-file",
+                config_file.to_str().unwrap(),
+                "--seed",
+                &record.seed.to_string(),
+                "--out",
+                out.to_str().unwrap(),
+                "--json",
+            ],
+            d,
+        );
+        let fresh = deterministic_part(&out);
+        let old = deterministic_part(&committed);
+        assert_eq!(
+            fresh["per_generation"].as_array().unwrap()[..],
+            old["per_generation"].as_array().unwrap()[..OPTION_GENERATIONS],
+            "{run}: the first {OPTION_GENERATIONS} generations reproduce"
+        );
+    }
+}
+
+/// The variants of the comparison beyond the paper, the baseline first.
+const BEYOND: [&str; 5] = [
+    "default",
+    "parsimony",
+    "symmetry",
+    "direction-changes",
+    "slopes",
+];
+
+#[test]
+fn committed_comparison_reproduces_from_the_committed_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let beyond = study().join("beyond");
+    let out = dir.path().join("compare");
+    let mut args: Vec<&str> = vec!["compare"];
+    args.extend(BEYOND);
+    args.extend(["--out", out.to_str().unwrap(), "--json"]);
+    servogp_ok(&args, &beyond);
+    for file in ["summary.csv", "runs.csv", "slopes.csv"] {
+        let committed = beyond.join("compare").join(file);
+        assert!(
+            std::fs::read(&committed).unwrap() == std::fs::read(out.join(file)).unwrap(),
+            "{} differs from a fresh `servogp compare` of the committed runs",
+            committed.display()
         );
     }
 }

@@ -285,7 +285,7 @@ impl Comparison {
     /// The values of `metric` over one cell's runs.
     pub fn values(&self, config: &str, variant: usize, metric: Metric) -> Vec<f64> {
         self.runs_of(config, variant)
-            .map(|r| metric.of(r))
+            .map(|r| metric.of(r, &self.slope_factors))
             .collect()
     }
 

@@ -75,7 +75,10 @@ fn strip_panel(c: &Comparison, config: &str, metric: Metric) -> Panel {
     panel
         .series
         .push(Series::new("median", "median", MEDIAN_COLOR, medians));
-    if let Some(j) = c.pid_of(config).and_then(|p| metric.of_cases(&p.cases)) {
+    if let Some(j) = c
+        .pid_of(config)
+        .and_then(|p| metric.of_cases(&p.cases, &c.slope_factors))
+    {
         panel.references.push(ReferenceLine {
             label: format!("PID, t_s = 0.57 s: {}", metric.format(j)),
             y: j,
@@ -263,7 +266,11 @@ pub fn runs_table(c: &Comparison) -> CsvTable {
             r.generations.into(),
             r.threads.into(),
         ];
-        row.extend(Metric::ALL.iter().map(|m| Cell::Number(m.of(r))));
+        row.extend(
+            Metric::ALL
+                .iter()
+                .map(|m| Cell::Number(m.of(r, &c.slope_factors))),
+        );
         csv.push(row);
     }
     csv

@@ -2,6 +2,8 @@
 //! key (CSV column), its label (tables and axes), whether it is read on a
 //! log scale and which direction is better.
 
+use crate::analysis::sensitivity::DEFAULT_ZOOM;
+
 use super::super::tables::format_j;
 use super::score::{CaseOutcomes, ScoredRun};
 
@@ -13,6 +15,10 @@ pub enum Metric {
     JLearning,
     /// The share of the slope grid without the penalty.
     SlopeUnpenalized,
+    /// The same share within ½ … 2 times the configured slope (the zoom of
+    /// `servogp sensitivity`, which holds the slopes 0.05 and 0.2 the
+    /// several-trajectories option trains on).
+    SlopeZoomUnpenalized,
     /// J on composite trajectory (a).
     JCompositeA,
     /// J on composite trajectory (b).
@@ -31,9 +37,10 @@ pub enum Metric {
 
 impl Metric {
     /// Every metric, in the order of tables and CSV columns.
-    pub const ALL: [Metric; 9] = [
+    pub const ALL: [Metric; 10] = [
         Metric::JLearning,
         Metric::SlopeUnpenalized,
+        Metric::SlopeZoomUnpenalized,
         Metric::JCompositeA,
         Metric::JCompositeB,
         Metric::DirectionChanges,
@@ -48,6 +55,7 @@ impl Metric {
         match self {
             Metric::JLearning => "j_learning",
             Metric::SlopeUnpenalized => "slope_unpenalized",
+            Metric::SlopeZoomUnpenalized => "slope_zoom_unpenalized",
             Metric::JCompositeA => "j_composite_a",
             Metric::JCompositeB => "j_composite_b",
             Metric::DirectionChanges => "direction_changes",
@@ -63,6 +71,7 @@ impl Metric {
         match self {
             Metric::JLearning => "J, learning",
             Metric::SlopeUnpenalized => "slopes unpenalized",
+            Metric::SlopeZoomUnpenalized => "slopes ½–2× unpenalized",
             Metric::JCompositeA => "J, composite (a)",
             Metric::JCompositeB => "J, composite (b)",
             Metric::DirectionChanges => "D, learning",
@@ -83,7 +92,10 @@ impl Metric {
 
     /// Whether a larger value is better (otherwise a smaller one is).
     pub fn higher_is_better(self) -> bool {
-        self == Metric::SlopeUnpenalized
+        matches!(
+            self,
+            Metric::SlopeUnpenalized | Metric::SlopeZoomUnpenalized
+        )
     }
 
     /// Whether the value is a count (printed without decimals).
@@ -104,7 +116,7 @@ impl Metric {
             "–".into()
         } else if self.log_scale() {
             format_j(v)
-        } else if self == Metric::SlopeUnpenalized {
+        } else if self.higher_is_better() {
             format!("{:.0} %", 100.0 * v)
         } else if self.is_count() && v.fract() == 0.0 {
             format!("{v:.0}")
@@ -116,11 +128,14 @@ impl Metric {
     /// Its value from a controller's outcomes on the cases alone (NaN when
     /// the case could not be simulated); `None` for what only a run has
     /// (sizes, wall time).
-    pub fn of_cases(self, c: &CaseOutcomes) -> Option<f64> {
+    pub fn of_cases(self, c: &CaseOutcomes, slope_factors: &[f64]) -> Option<f64> {
         let learning = c.learning.outcome();
         Some(match self {
             Metric::JLearning => c.learning.j(),
-            Metric::SlopeUnpenalized => c.slope_unpenalized(),
+            Metric::SlopeUnpenalized => {
+                c.slope_unpenalized(slope_factors, (f64::NEG_INFINITY, f64::INFINITY))
+            }
+            Metric::SlopeZoomUnpenalized => c.slope_unpenalized(slope_factors, DEFAULT_ZOOM),
             Metric::JCompositeA => c.composite_a.j(),
             Metric::JCompositeB => c.composite_b.j(),
             Metric::DirectionChanges => learning.map_or(f64::NAN, |o| o.direction_changes.into()),
@@ -129,13 +144,14 @@ impl Metric {
         })
     }
 
-    /// Its value for `run` (NaN when the case could not be simulated).
-    pub fn of(self, run: &ScoredRun) -> f64 {
+    /// Its value for `run` (NaN when the case could not be simulated);
+    /// `slope_factors` is the slope grid.
+    pub fn of(self, run: &ScoredRun, slope_factors: &[f64]) -> f64 {
         match self {
             Metric::Nodes => run.nodes as f64,
             Metric::SimplifiedNodes => run.simplified_nodes as f64,
             Metric::WallS => run.wall_s,
-            case => case.of_cases(&run.cases).unwrap_or(f64::NAN),
+            case => case.of_cases(&run.cases, slope_factors).unwrap_or(f64::NAN),
         }
     }
 }

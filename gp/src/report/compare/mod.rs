@@ -177,7 +177,7 @@ pub fn write(
 /// The metrics a summary line of the command prints per variant.
 pub const HEADLINE: [Metric; 4] = [
     Metric::JLearning,
-    Metric::SlopeUnpenalized,
+    Metric::SlopeZoomUnpenalized,
     Metric::Nodes,
     Metric::WallS,
 ];

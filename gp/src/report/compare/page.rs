@@ -84,6 +84,16 @@ impl TextTable {
     }
 }
 
+/// A p-value as the tables print it: three decimals below 0.1, where the
+/// threshold lies, two above.
+pub fn format_p(p: f64) -> String {
+    if p < 0.1 {
+        format!("{p:.3}")
+    } else {
+        format!("{p:.2}")
+    }
+}
+
 /// `better` or `worse` than the baseline's median, by the metric's direction.
 fn direction(metric: Metric, median: f64, baseline: f64) -> &'static str {
     let lower = median < baseline;
@@ -104,12 +114,13 @@ fn median_cell(s: &Summary, baseline: Option<&Summary>) -> Cell {
     match (s.p_vs_baseline, baseline.and_then(|b| b.spread)) {
         (Some(p), Some(b)) if p < SIGNIFICANT && spread.median != b.median => Cell {
             text: format!(
-                "{text} (p {p:.2}, {})",
+                "{text} (p {}, {})",
+                format_p(p),
                 direction(s.metric, spread.median, b.median)
             ),
             strong: true,
         },
-        (Some(p), _) => Cell::plain(format!("{text} (p {p:.2})")),
+        (Some(p), _) => Cell::plain(format!("{text} (p {})", format_p(p))),
         (None, _) => Cell::plain(text),
     }
 }
@@ -148,7 +159,9 @@ fn config_tables(c: &Comparison, config: &str) -> [TextTable; 2] {
     if let Some(pid) = c.pid_of(config) {
         let mut row = vec![Cell::plain("PID, t_s = 0.57 s"), Cell::plain("")];
         for metric in Metric::ALL {
-            let v = metric.of_cases(&pid.cases).unwrap_or(f64::NAN);
+            let v = metric
+                .of_cases(&pid.cases, &c.slope_factors)
+                .unwrap_or(f64::NAN);
             row.push(Cell::plain(metric.format(v)));
         }
         medians.rows.push(row);
@@ -168,7 +181,7 @@ fn method(c: &Comparison) -> Vec<String> {
             c.variants[0].name
         ),
         format!(
-            "\"slopes unpenalized\" is the share of {} slopes from {lo} to {hi} times the configured one (log-spaced, the range of `servogp sensitivity`) at which the champion is not penalized. The composite trajectories are scored over their whole run.",
+            "\"slopes unpenalized\" is the share of {} slopes from {lo} to {hi} times the configured one (log-spaced, the range of `servogp sensitivity`) at which the champion is not penalized, \"slopes ½–2× unpenalized\" the same share among the slopes from half to twice the configured one. The composite trajectories are scored over their whole run.",
             c.slope_factors.len()
         ),
         "D (direction changes of u, hysteresis band 0.1) and Z (zero crossings) are counted on the learning trajectory. \"nodes\" is the champion's size as applied (an odd-symmetric champion holds its evolved tree twice), \"simplified nodes\" the size of its simplified form, which is what is simulated. The wall time is the run's own, on the machine and threads that ran it.".into(),
@@ -315,6 +328,14 @@ mod tests {
         assert_eq!(Metric::Nodes.format(228.5), "228.5");
         assert_eq!(Metric::WallS.format(54.71), "54.7");
         assert_eq!(Metric::WallS.format(f64::NAN), "–");
+    }
+
+    #[test]
+    fn p_values_keep_the_digits_that_decide() {
+        assert_eq!(format_p(0.0476), "0.048");
+        assert_eq!(format_p(0.0079), "0.008");
+        assert_eq!(format_p(0.69), "0.69");
+        assert_eq!(format_p(1.0), "1.00");
     }
 
     #[test]

@@ -53,18 +53,25 @@ pub struct CaseOutcomes {
 }
 
 impl CaseOutcomes {
-    /// The share of the slope grid where the controller is simulated and
-    /// not penalized (NaN without a grid).
-    pub fn slope_unpenalized(&self) -> f64 {
-        if self.slopes.is_empty() {
+    /// The share of the slope grid's points with a factor in `within`
+    /// (inclusive) where the controller is simulated and not penalized
+    /// (NaN when there are none); `factors` is the grid.
+    pub fn slope_unpenalized(&self, factors: &[f64], within: (f64, f64)) -> f64 {
+        let inside: Vec<&Simulated> = self
+            .slopes
+            .iter()
+            .zip(factors)
+            .filter(|&(_, &f)| within.0 <= f && f <= within.1)
+            .map(|(s, _)| s)
+            .collect();
+        if inside.is_empty() {
             return f64::NAN;
         }
-        let good = self
-            .slopes
+        let good = inside
             .iter()
             .filter(|s| s.outcome().is_some_and(|o| o.valid && !o.penalized))
             .count();
-        good as f64 / self.slopes.len() as f64
+        good as f64 / inside.len() as f64
     }
 }
 
@@ -306,6 +313,15 @@ mod tests {
         let pid_direct = at_paper_ts(&Scenario::new(&nominal).unwrap()).outcome;
         assert_eq!(pid.learning, Simulated::Ran(pid_direct));
         assert_eq!(o.slopes.len(), 2);
+        let everywhere = (f64::NEG_INFINITY, f64::INFINITY);
+        let share = |o: &CaseOutcomes, within| o.slope_unpenalized(&[0.5, 1.0], within);
+        let at = |s: &Simulated| f64::from(u8::from(!s.outcome().unwrap().penalized));
+        assert_eq!(
+            share(o, everywhere),
+            (at(&o.slopes[0]) + at(&o.slopes[1])) / 2.0
+        );
+        assert_eq!(share(o, (0.9, 1.1)), at(&o.slopes[1]));
+        assert!(share(o, (3.0, 4.0)).is_nan(), "no point in the range");
         assert!(o.composite_a.outcome().is_some() && o.composite_b.outcome().is_some());
     }
 }

@@ -1,0 +1,1 @@
+(I (I (S C) (I V (I (I 38 C (S C)) (* (S C) R) (I (S C) (* 9 R) (* (U V) (* (I (I 38 C R) (I (S C) (I P 76 V) (U V)) (+ (+ V P) (/ 69 P))) P)))) (+ (I P C V) P)) (/ (- (+ (- R (S (* (S C) (I P C V)))) P) V) (* (* (S C) (I 3 C V)) (/ R (I (S (S (/ R V))) (I (I P 76 V) (I P 76 V) C) (- V (- (U R) (/ (/ R (I P 76 V)) C)))))))) (/ R (U P)) 61)

@@ -1,0 +1,1 @@
+(I (U C) (I V (I C (U (* (S (I C (U (I (U (U (U (U C)))) V (I 92 (* 34 R) (I (I P (S (* C P)) (* (+ (/ 48 (+ V 34)) C) (+ (- R C) V))) (U C) 9)))) 52)) (/ C (U (I C (I (I C (U (S (U (* (U C) P)))) (I (S V) C (/ P (* (I P C P) P)))) (I (U C) (U (* 34 P)) (* 34 P)) (* 34 P)) R))))) 52) C) 58)
