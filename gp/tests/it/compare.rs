@@ -9,6 +9,7 @@ use std::path::Path;
 use serde_json::Value;
 
 use crate::common::{csv_rows, servogp_ok};
+use crate::report::render_in_chromium;
 
 /// A tiny experiment of NA02 × 3 in `dir/NAME` with `extra` settings (about a second).
 fn tiny(dir: &Path, name: &str, extra: &[&str]) {
@@ -214,21 +215,40 @@ fn compare_scores_every_champion_as_eval_does_under_the_paper_fitness() {
         );
     }
 
+    // The page is well-formed XML with each figure inline in its <figure>,
+    // no script and no network resource, and renders in Chromium.
     let html = std::fs::read_to_string(c1.join("compare.html")).unwrap();
     assert_eq!(html.matches("<svg").count(), 3, "three figures inline");
-    for id in [
-        "variants-table",
-        "medians-NA02",
-        "ranges-NA02",
-        "fitness",
-        "slopes",
-        "cost",
-    ] {
+    let options = roxmltree::ParsingOptions {
+        allow_dtd: true,
+        ..Default::default()
+    };
+    let doc = roxmltree::Document::parse_with_options(&html, options)
+        .expect("compare.html parses as XML");
+    let element = |id: &str| {
+        doc.descendants()
+            .find(|n| n.attribute("id") == Some(id))
+            .unwrap_or_else(|| panic!("the page lacks #{id}"))
+    };
+    let figures = ["fitness", "slopes", "cost"];
+    for id in figures {
+        let figure = element(id);
+        assert_eq!(figure.tag_name().name(), "figure");
         assert!(
-            html.contains(&format!("id=\"{id}\"")),
-            "the page lacks #{id}"
+            figure.descendants().any(|n| n.tag_name().name() == "svg"),
+            "{id} inline"
         );
     }
+    for id in ["variants-table", "medians-NA02", "ranges-NA02"] {
+        assert_eq!(element(id).tag_name().name(), "table");
+    }
+    assert!(!html.contains("<script") && !html.contains("https://"));
+    render_in_chromium(
+        &c1.join("compare.html"),
+        &figures.map(String::from),
+        d,
+        "compare-screenshot.png",
+    );
     let md = std::fs::read_to_string(c1.join("compare.md")).unwrap();
     assert!(md.contains("## NA02: medians"), "{md}");
     assert!(md.contains("| PID, t_s = 0.57 s |"), "{md}");

@@ -274,7 +274,7 @@ fn report_html_with_champions_holds_every_figure_and_renders_in_chromium() {
         );
     }
 
-    render_in_chromium(&html_path, &ids, tmp.path());
+    render_in_chromium(&html_path, &ids, tmp.path(), "report-screenshot.png");
 }
 
 /// The Chromium binary: `$CHROMIUM`, else `chromium` or `chromium-browser` on PATH.
@@ -346,8 +346,9 @@ fn console_errors(stderr: &str) -> Vec<&str> {
 }
 
 /// Screenshot and DOM dump of `page`: no console error, every figure in
-/// the DOM, no `<img>` of a missing file; the screenshot is kept.
-fn render_in_chromium(page: &Path, figure_ids: &[String], tmp: &Path) {
+/// the DOM, no `<img>` of a missing file; the screenshot is kept in the
+/// target directory as `shot_name`.
+pub(crate) fn render_in_chromium(page: &Path, figure_ids: &[String], tmp: &Path, shot_name: &str) {
     let Some(browser) = chromium() else {
         println!("browser test SKIPPED: no chromium on PATH (install Debian's chromium)");
         return;
@@ -372,9 +373,9 @@ fn render_in_chromium(page: &Path, figure_ids: &[String], tmp: &Path) {
     let target = Path::new(env!("CARGO_TARGET_TMPDIR"))
         .parent()
         .expect("the target directory")
-        .join("report-screenshot.png");
+        .join(shot_name);
     std::fs::copy(&screenshot, &target).unwrap();
-    println!("report screenshot: {}", target.display());
+    println!("screenshot: {}", target.display());
 
     let (dom, stderr) = run_chromium(
         &browser,

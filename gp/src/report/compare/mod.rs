@@ -139,7 +139,7 @@ pub fn write(
         (
             slopes,
             "J across the slope of the learning trajectory",
-            "Top: the median J of each variant's champions at each slope, and the PID. Bottom: the share of each variant's champions that are not penalized there. The training slope is where the curves dip.",
+            "Top: the median J of each variant's champions at each slope, and the PID. Bottom: the share of each variant's champions that are not penalized there. The shaded band marks the configured (training) slope.",
         ),
         (
             cost,
