@@ -6,6 +6,8 @@
 
 use std::path::{Path, PathBuf};
 
+use serde_json::Value;
+
 use crate::common::{deterministic_part, servogp_ok};
 
 /// Two committed runs, one per sensor kind, among the cheapest of the study.
@@ -15,35 +17,44 @@ fn study() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/study")
 }
 
+/// Re-runs the committed run `run` (a path under `docs/study/`) in a
+/// folder of `dir` from the configuration and seed its `run.json` records,
+/// for `generations` instead when given; returns the deterministic part of
+/// the fresh run.json and of the committed one.
+fn rerun(run: &str, generations: Option<usize>, dir: &Path) -> (Value, Value) {
+    let committed = study().join(run);
+    let record = gp::runs::run::read_run(&committed)
+        .unwrap_or_else(|e| panic!("{}: {e}", committed.display()));
+    let mut config = record.config.clone();
+    if let Some(g) = generations {
+        config.gp.generations = g;
+    }
+    let name = run.replace('/', "_");
+    let config_file = dir.join(format!("{name}.toml"));
+    std::fs::write(&config_file, config.to_toml()).unwrap();
+    let out = dir.join(&name);
+    servogp_ok(
+        &[
+            "evolve",
+            "--config-file",
+            config_file.to_str().unwrap(),
+            "--seed",
+            &record.seed.to_string(),
+            "--out",
+            out.to_str().unwrap(),
+            "--json",
+        ],
+        dir,
+    );
+    (deterministic_part(&out), deterministic_part(&committed))
+}
+
 #[test]
 fn committed_runs_reproduce_from_their_recorded_definition() {
     let dir = tempfile::tempdir().unwrap();
-    let d = dir.path();
-    for (i, run) in REPRODUCED.iter().enumerate() {
-        let committed = study().join(run);
-        let record = gp::runs::run::read_run(&committed)
-            .unwrap_or_else(|e| panic!("{}: {e}", committed.display()));
-        let config = d.join(format!("config-{i}.toml"));
-        std::fs::write(&config, record.config.to_toml()).unwrap();
-        let out = d.join(format!("run-{i}"));
-        servogp_ok(
-            &[
-                "evolve",
-                "--config-file",
-                config.to_str().unwrap(),
-                "--seed",
-                &record.seed.to_string(),
-                "--out",
-                out.to_str().unwrap(),
-                "--json",
-            ],
-            d,
-        );
-        assert_eq!(
-            deterministic_part(&out),
-            deterministic_part(&committed),
-            "{run} reproduces"
-        );
+    for run in REPRODUCED {
+        let (fresh, committed) = rerun(run, None, dir.path());
+        assert_eq!(fresh, committed, "{run} reproduces");
     }
 }
 
@@ -62,34 +73,11 @@ const OPTION_GENERATIONS: usize = 20;
 #[test]
 fn committed_option_runs_reproduce_their_first_generations() {
     let dir = tempfile::tempdir().unwrap();
-    let d = dir.path();
-    for (i, run) in OPTION_RUNS.iter().enumerate() {
-        let committed = study().join(run);
-        let record = gp::runs::run::read_run(&committed)
-            .unwrap_or_else(|e| panic!("{}: {e}", committed.display()));
-        let mut config = record.config.clone();
-        config.gp.generations = OPTION_GENERATIONS;
-        let config_file = d.join(format!("config-{i}.toml"));
-        std::fs::write(&config_file, config.to_toml()).unwrap();
-        let out = d.join(format!("run-{i}"));
-        servogp_ok(
-            &[
-                "evolve",
-                "--config-file",
-                config_file.to_str().unwrap(),
-                "--seed",
-                &record.seed.to_string(),
-                "--out",
-                out.to_str().unwrap(),
-                "--json",
-            ],
-            d,
-        );
-        let fresh = deterministic_part(&out);
-        let old = deterministic_part(&committed);
+    for run in OPTION_RUNS {
+        let (fresh, committed) = rerun(run, Some(OPTION_GENERATIONS), dir.path());
         assert_eq!(
             fresh["per_generation"].as_array().unwrap()[..],
-            old["per_generation"].as_array().unwrap()[..OPTION_GENERATIONS],
+            committed["per_generation"].as_array().unwrap()[..OPTION_GENERATIONS],
             "{run}: the first {OPTION_GENERATIONS} generations reproduce"
         );
     }
