@@ -119,6 +119,9 @@ fn compare_scores_every_champion_as_eval_does_under_the_paper_fitness() {
         "slopes.svg",
         "slopes.png",
         "cost.svg",
+        "learning.svg",
+        "learning.png",
+        "learning.csv",
         "cost.png",
     ] {
         assert!(c1.join(file).is_file(), "{file} written");
@@ -174,6 +177,56 @@ fn compare_scores_every_champion_as_eval_does_under_the_paper_fitness() {
         "J at slope 0.1 × 10"
     );
 
+    // The learning curves are the medians of the runs' best J so far.
+    let curves = csv_rows(&c1.join("learning.csv"));
+    let best_per_generation: Vec<Vec<f64>> = (0..3)
+        .map(|rep| {
+            let run = d.join(format!("base/runs/NA02-r{rep:03}/run.json"));
+            let record: Value =
+                serde_json::from_str(&std::fs::read_to_string(run).unwrap()).unwrap();
+            record["per_generation"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|g| g["best_j"].as_f64().unwrap())
+                .collect()
+        })
+        .collect();
+    for generation in 0..3 {
+        let mut so_far: Vec<f64> = best_per_generation
+            .iter()
+            .map(|js| {
+                js[..=generation]
+                    .iter()
+                    .copied()
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .collect();
+        so_far.sort_by(f64::total_cmp);
+        let row = curves
+            .iter()
+            .find(|r| r["variant"] == "base" && r["generation"] == generation.to_string())
+            .unwrap();
+        assert_eq!(
+            row["median_best_so_far_j"].parse::<f64>().unwrap(),
+            so_far[1]
+        );
+        assert_eq!(row["runs"], "3");
+    }
+    // At the last generation, the best so far is the best of the run.
+    let last: Vec<f64> = ["0", "1", "2"]
+        .iter()
+        .map(|rep| {
+            let run = d.join(format!("base/runs/NA02-r00{rep}/run.json"));
+            let record: Value =
+                serde_json::from_str(&std::fs::read_to_string(run).unwrap()).unwrap();
+            record["best"]["j"].as_f64().unwrap()
+        })
+        .collect();
+    for (js, best) in best_per_generation.iter().zip(&last) {
+        assert_eq!(js.iter().copied().fold(f64::INFINITY, f64::min), *best);
+    }
+
     // The baseline has no p; the others have one per metric.
     let summary = csv_rows(&c1.join("summary.csv"));
     assert_eq!(summary.len(), 3 * 10);
@@ -218,7 +271,7 @@ fn compare_scores_every_champion_as_eval_does_under_the_paper_fitness() {
     // The page is well-formed XML with each figure inline in its <figure>,
     // no script and no network resource, and renders in Chromium.
     let html = std::fs::read_to_string(c1.join("compare.html")).unwrap();
-    assert_eq!(html.matches("<svg").count(), 3, "three figures inline");
+    assert_eq!(html.matches("<svg").count(), 4, "four figures inline");
     let options = roxmltree::ParsingOptions {
         allow_dtd: true,
         ..Default::default()
@@ -230,7 +283,7 @@ fn compare_scores_every_champion_as_eval_does_under_the_paper_fitness() {
             .find(|n| n.attribute("id") == Some(id))
             .unwrap_or_else(|| panic!("the page lacks #{id}"))
     };
-    let figures = ["fitness", "slopes", "cost"];
+    let figures = ["fitness", "slopes", "cost", "learning"];
     for id in figures {
         let figure = element(id);
         assert_eq!(figure.tag_name().name(), "figure");

@@ -1,8 +1,9 @@
 //! The figures of a comparison, each as SVG, PNG and the CSV of what it
 //! draws: the J of every champion per variant (learning trajectory and the
 //! two composite ones), J and the share of unpenalized runs across the
-//! slope grid, and the cost (direction changes, tree sizes, wall time).
-//! One column per configuration, one colour per variant.
+//! slope grid, the cost (direction changes, tree sizes, wall time), and
+//! the search itself (best J and mean tree size per generation). One
+//! column per configuration, one colour per variant.
 
 use std::path::Path;
 
@@ -16,6 +17,7 @@ use crate::median::median;
 use super::super::figures::{Written, categorical_width, column_bar, jittered, write_csv};
 use super::comparison::Comparison;
 use super::metric::Metric;
+use super::score::ScoredRun;
 
 /// The colour of the median bars.
 const MEDIAN_COLOR: RGBColor = RGBColor(0x22, 0x22, 0x22);
@@ -250,6 +252,87 @@ pub fn slopes(c: &Comparison, dir: &Path) -> Result<Written, FigureError> {
     chart.columns = c.configs.len().max(1);
     chart.panel_size = (720, 380);
     written(&chart, dir, "slopes", &csv)
+}
+
+/// The median over `runs` of `per_run(run)[g]` for each generation g that
+/// every one of them reached.
+fn median_per_generation<'a>(
+    runs: &[&'a ScoredRun],
+    per_run: impl Fn(&'a ScoredRun) -> &'a [f64],
+) -> Vec<(f64, f64)> {
+    let reached = runs.iter().map(|r| per_run(r).len()).min().unwrap_or(0);
+    (0..reached)
+        .filter_map(|g| {
+            let mut values: Vec<f64> = runs.iter().map(|r| per_run(r)[g]).collect();
+            values.sort_by(f64::total_cmp);
+            median(&values).map(|m| (g as f64, m))
+        })
+        .collect()
+}
+
+/// The search itself: the median over each variant's runs of the best J
+/// found up to each generation (under the variant's own fitness: what a
+/// run stopped there would give) and of the mean tree size per generation
+/// (bloat).
+pub fn learning(c: &Comparison, dir: &Path) -> Result<Written, FigureError> {
+    let mut j_panels = Vec::new();
+    let mut size_panels = Vec::new();
+    let mut csv = CsvTable::new(&[
+        "variant",
+        "config",
+        "generation",
+        "runs",
+        "median_best_so_far_j",
+        "median_mean_size",
+    ]);
+    for config in &c.configs {
+        let mut j_panel = Panel::new(
+            &format!("{config}: median best J so far (each variant's own fitness)"),
+            Axis::linear("generation"),
+            Axis::log("median of the best J so far"),
+        );
+        let mut size_panel = Panel::new(
+            &format!("{config}: median of the mean tree size per generation"),
+            Axis::linear("generation"),
+            Axis::linear("mean tree size (nodes)"),
+        );
+        for v in 0..c.variants.len() {
+            let runs: Vec<&ScoredRun> = c.runs_of(config, v).collect();
+            if runs.is_empty() {
+                continue;
+            }
+            let best = median_per_generation(&runs, |r| &r.best_so_far_per_generation);
+            let size = median_per_generation(&runs, |r| &r.mean_size_per_generation);
+            for (&(g, j), &(_, n)) in best.iter().zip(&size) {
+                csv.push(vec![
+                    c.variants[v].name.as_str().into(),
+                    config.as_str().into(),
+                    Cell::Number(g),
+                    runs.len().into(),
+                    Cell::Number(j),
+                    Cell::Number(n),
+                ]);
+            }
+            let name = &c.variants[v].name;
+            j_panel
+                .series
+                .push(Series::new(&class(c, v), name, color(v), best));
+            size_panel
+                .series
+                .push(Series::new(&class(c, v), name, color(v), size));
+        }
+        j_panels.push(j_panel);
+        size_panels.push(size_panel);
+    }
+    let mut panels = j_panels;
+    panels.extend(size_panels);
+    let mut chart = Chart::new(
+        "The search: best J so far and bloat per generation, median over each variant's runs",
+        panels,
+    );
+    chart.columns = c.configs.len().max(1);
+    chart.panel_size = (720, 380);
+    written(&chart, dir, "learning", &csv)
 }
 
 /// Every scored run with every metric: the data of the strip figures.

@@ -130,6 +130,7 @@ pub fn write(
     let fitness = figures::fitness(&comparison, out)?;
     let slopes = figures::slopes(&comparison, out)?;
     let cost = figures::cost(&comparison, out)?;
+    let learning = figures::learning(&comparison, out)?;
     let page_figures: Vec<PageFigure> = [
         (
             fitness,
@@ -145,6 +146,11 @@ pub fn write(
             cost,
             "Direction changes, size and wall time",
             "D on the learning trajectory, the champion's nodes as applied and simplified, and the run's wall time (machine-dependent: see each run's threads in runs.csv).",
+        ),
+        (
+            learning,
+            "The search, generation by generation",
+            "Top: the median over each variant's runs of the best J found up to each generation (what a run stopped there would give), under the variant's own fitness (a mean over several trajectories, or with the direction-change penalty, where the variant trains so), so these curves compare how each search converges rather than the champions themselves. Bottom: the median of the population's mean tree size, the bloat.",
         ),
     ]
     .into_iter()

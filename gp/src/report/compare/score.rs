@@ -92,6 +92,11 @@ pub struct ScoredRun {
     pub wall_s: f64,
     pub threads: usize,
     pub generations: usize,
+    /// Per generation: the best J found so far (under the variant's own
+    /// fitness; at the last generation the best-of-run J) and the mean tree
+    /// size of the population.
+    pub best_so_far_per_generation: Vec<f64>,
+    pub mean_size_per_generation: Vec<f64>,
 }
 
 /// Why a champion could not be scored.
@@ -251,6 +256,19 @@ pub fn score(
                 wall_s: record.timing.wall_s,
                 threads: record.timing.threads,
                 generations: record.generations,
+                best_so_far_per_generation: record
+                    .per_generation
+                    .iter()
+                    .scan(f64::INFINITY, |best, g| {
+                        *best = best.min(g.best_j);
+                        Some(*best)
+                    })
+                    .collect(),
+                mean_size_per_generation: record
+                    .per_generation
+                    .iter()
+                    .map(|g| g.mean_size)
+                    .collect(),
             }
         })
         .collect();
