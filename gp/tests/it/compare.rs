@@ -142,6 +142,7 @@ fn compare_scores_every_champion_as_eval_does_under_the_paper_fitness() {
         // Of the five slopes 0.1 … 10×, only factor 1 lies within ½ … 2×.
         let zoom: f64 = row["slope_zoom_unpenalized"].parse().unwrap();
         assert_eq!(zoom, if j < 1e6 { 1.0 } else { 0.0 }, "{run}: zoom share");
+        assert_eq!(row["j_zoom_worst"], row["j_learning"], "{run}: zoom worst J");
         let nodes: usize = row["nodes"].parse().unwrap();
         let sexp = std::fs::read_to_string(d.join(&run).join("best.sexp")).unwrap();
         assert_eq!(
@@ -229,7 +230,7 @@ fn compare_scores_every_champion_as_eval_does_under_the_paper_fitness() {
 
     // The baseline has no p; the others have one per metric.
     let summary = csv_rows(&c1.join("summary.csv"));
-    assert_eq!(summary.len(), 3 * 10);
+    assert_eq!(summary.len(), 3 * 11);
     for s in &summary {
         assert_eq!(
             s["p_vs_baseline"].is_empty(),

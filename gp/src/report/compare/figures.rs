@@ -110,7 +110,12 @@ pub fn fitness(c: &Comparison, dir: &Path) -> Result<Written, FigureError> {
     let chart = strips(
         c,
         "J of each variant's champions under the paper's fitness (a dot per run, a bar at the median)",
-        &[Metric::JLearning, Metric::JCompositeA, Metric::JCompositeB],
+        &[
+            Metric::JLearning,
+            Metric::JZoomWorst,
+            Metric::JCompositeA,
+            Metric::JCompositeB,
+        ],
     );
     beside_runs(&chart, dir, "fitness")
 }

@@ -19,6 +19,9 @@ pub enum Metric {
     /// `servogp sensitivity`, which holds the slopes 0.05 and 0.2 the
     /// several-trajectories option trains on).
     SlopeZoomUnpenalized,
+    /// The largest J within ½ … 2 times the configured slope: small only
+    /// for a controller that tracks well at every slope of that range.
+    JZoomWorst,
     /// J on composite trajectory (a).
     JCompositeA,
     /// J on composite trajectory (b).
@@ -37,10 +40,11 @@ pub enum Metric {
 
 impl Metric {
     /// Every metric, in the order of tables and CSV columns.
-    pub const ALL: [Metric; 10] = [
+    pub const ALL: [Metric; 11] = [
         Metric::JLearning,
         Metric::SlopeUnpenalized,
         Metric::SlopeZoomUnpenalized,
+        Metric::JZoomWorst,
         Metric::JCompositeA,
         Metric::JCompositeB,
         Metric::DirectionChanges,
@@ -56,6 +60,7 @@ impl Metric {
             Metric::JLearning => "j_learning",
             Metric::SlopeUnpenalized => "slope_unpenalized",
             Metric::SlopeZoomUnpenalized => "slope_zoom_unpenalized",
+            Metric::JZoomWorst => "j_zoom_worst",
             Metric::JCompositeA => "j_composite_a",
             Metric::JCompositeB => "j_composite_b",
             Metric::DirectionChanges => "direction_changes",
@@ -72,6 +77,7 @@ impl Metric {
             Metric::JLearning => "J, learning",
             Metric::SlopeUnpenalized => "slopes unpenalized",
             Metric::SlopeZoomUnpenalized => "slopes ½–2× unpenalized",
+            Metric::JZoomWorst => "worst J, slopes ½–2×",
             Metric::JCompositeA => "J, composite (a)",
             Metric::JCompositeB => "J, composite (b)",
             Metric::DirectionChanges => "D, learning",
@@ -86,7 +92,7 @@ impl Metric {
     pub fn log_scale(self) -> bool {
         matches!(
             self,
-            Metric::JLearning | Metric::JCompositeA | Metric::JCompositeB
+            Metric::JLearning | Metric::JZoomWorst | Metric::JCompositeA | Metric::JCompositeB
         )
     }
 
@@ -136,6 +142,7 @@ impl Metric {
                 c.slope_unpenalized(slope_factors, (f64::NEG_INFINITY, f64::INFINITY))
             }
             Metric::SlopeZoomUnpenalized => c.slope_unpenalized(slope_factors, DEFAULT_ZOOM),
+            Metric::JZoomWorst => c.slope_worst_j(slope_factors, DEFAULT_ZOOM),
             Metric::JCompositeA => c.composite_a.j(),
             Metric::JCompositeB => c.composite_b.j(),
             Metric::DirectionChanges => learning.map_or(f64::NAN, |o| o.direction_changes.into()),

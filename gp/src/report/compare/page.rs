@@ -181,7 +181,7 @@ fn method(c: &Comparison) -> Vec<String> {
             c.variants[0].name
         ),
         format!(
-            "\"slopes unpenalized\" is the share of {} slopes from {lo} to {hi} times the configured one (log-spaced, the range of `servogp sensitivity`) at which the champion is not penalized, \"slopes ½–2× unpenalized\" the same share among the slopes from half to twice the configured one. The composite trajectories are scored over their whole run.",
+            "\"slopes unpenalized\" is the share of {} slopes from {lo} to {hi} times the configured one (log-spaced, the range of `servogp sensitivity`) at which the champion is not penalized, \"slopes ½–2× unpenalized\" the same share among the slopes from half to twice the configured one, and \"worst J, slopes ½–2×\" the largest J among those: small only for a champion that tracks well at every one of them, whereas a controller that barely moves the servo and never changes the sign of u is unpenalized everywhere. The composite trajectories are scored over their whole run.",
             c.slope_factors.len()
         ),
         "D (direction changes of u, hysteresis band 0.1) and Z (zero crossings) are counted on the learning trajectory. \"nodes\" is the champion's size as applied (an odd-symmetric champion holds its evolved tree twice), \"simplified nodes\" the size of its simplified form, which is what is simulated. The wall time is the run's own, on the machine and threads that ran it.".into(),

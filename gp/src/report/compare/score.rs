@@ -53,17 +53,39 @@ pub struct CaseOutcomes {
 }
 
 impl CaseOutcomes {
-    /// The share of the slope grid's points with a factor in `within`
-    /// (inclusive) where the controller is simulated and not penalized
-    /// (NaN when there are none); `factors` is the grid.
-    pub fn slope_unpenalized(&self, factors: &[f64], within: (f64, f64)) -> f64 {
-        let inside: Vec<&Simulated> = self
-            .slopes
+    /// The outcomes at the slope grid's points with a factor in `within`
+    /// (inclusive); `factors` is the grid.
+    fn slopes_within(&self, factors: &[f64], within: (f64, f64)) -> Vec<&Simulated> {
+        self.slopes
             .iter()
             .zip(factors)
             .filter(|&(_, &f)| within.0 <= f && f <= within.1)
             .map(|(s, _)| s)
-            .collect();
+            .collect()
+    }
+
+    /// The largest J at the slope grid's points with a factor in `within`
+    /// (NaN when there are none, or when one was not simulated): how badly
+    /// the controller does anywhere in that range.
+    pub fn slope_worst_j(&self, factors: &[f64], within: (f64, f64)) -> f64 {
+        self.slopes_within(factors, within)
+            .iter()
+            .map(|s| s.j())
+            .reduce(|a, b| {
+                if a.is_nan() || b.is_nan() {
+                    f64::NAN
+                } else {
+                    a.max(b)
+                }
+            })
+            .unwrap_or(f64::NAN)
+    }
+
+    /// The share of the slope grid's points with a factor in `within`
+    /// (inclusive) where the controller is simulated and not penalized
+    /// (NaN when there are none); `factors` is the grid.
+    pub fn slope_unpenalized(&self, factors: &[f64], within: (f64, f64)) -> f64 {
+        let inside = self.slopes_within(factors, within);
         if inside.is_empty() {
             return f64::NAN;
         }
@@ -340,6 +362,10 @@ mod tests {
         );
         assert_eq!(share(o, (0.9, 1.1)), at(&o.slopes[1]));
         assert!(share(o, (3.0, 4.0)).is_nan(), "no point in the range");
+        let worst = |within| o.slope_worst_j(&[0.5, 1.0], within);
+        assert_eq!(worst(everywhere), o.slopes[0].j().max(o.slopes[1].j()));
+        assert_eq!(worst((0.9, 1.1)), o.slopes[1].j());
+        assert!(worst((3.0, 4.0)).is_nan());
         assert!(o.composite_a.outcome().is_some() && o.composite_b.outcome().is_some());
     }
 }
