@@ -135,7 +135,7 @@ pub fn write(
         (
             fitness,
             "J of the champions",
-            "Each dot is one run's champion, a bar marks the median; the dashed line is the PID (t_s = 0.57 s) on the same trajectory. A J of 10⁶ or more is penalized.",
+            "Rows: J on the learning trajectory, the worst J over the slopes from ½ to 2× the configured one, J on composite (a) and on composite (b). Each dot is one run's champion, a bar marks the median; the dashed line is the PID (t_s = 0.57 s) on the same case. A J of 10⁶ or more is penalized.",
         ),
         (
             slopes,
