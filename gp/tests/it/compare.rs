@@ -142,7 +142,10 @@ fn compare_scores_every_champion_as_eval_does_under_the_paper_fitness() {
         // Of the five slopes 0.1 … 10×, only factor 1 lies within ½ … 2×.
         let zoom: f64 = row["slope_zoom_unpenalized"].parse().unwrap();
         assert_eq!(zoom, if j < 1e6 { 1.0 } else { 0.0 }, "{run}: zoom share");
-        assert_eq!(row["j_zoom_worst"], row["j_learning"], "{run}: zoom worst J");
+        assert_eq!(
+            row["j_zoom_worst"], row["j_learning"],
+            "{run}: zoom worst J"
+        );
         let nodes: usize = row["nodes"].parse().unwrap();
         let sexp = std::fs::read_to_string(d.join(&run).join("best.sexp")).unwrap();
         assert_eq!(

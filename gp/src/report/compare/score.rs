@@ -10,9 +10,9 @@
 //! direction-change count, limit and band at their defaults), so that a J
 //! means the same in every variant. Options that change only the search
 //! (`gp.parsimony`) or are part of the applied tree (`gp.symmetry`) need
-//! nothing. Champions of one servo are simulated together, a case at a
-//! time on all threads, in a fixed order: the result does not depend on
-//! the number of threads.
+//! nothing. The champions of one servo are simulated together, in lanes,
+//! each case on a thread of its own and collected in case order, so the
+//! result does not depend on the number of threads.
 
 use std::path::PathBuf;
 
