@@ -155,6 +155,11 @@ pub enum Simulated {
 }
 
 impl Simulated {
+    /// Whether it was simulated, stayed valid and was not penalized.
+    pub fn unpenalized(&self) -> bool {
+        self.outcome().is_some_and(|o| o.valid && !o.penalized)
+    }
+
     /// J, or NaN when not simulated.
     pub fn j(&self) -> f64 {
         match self {

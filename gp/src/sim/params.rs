@@ -226,6 +226,18 @@ impl Default for FitnessParams {
 }
 
 impl FitnessParams {
+    /// These settings with the options beyond the paper (what the penalty
+    /// counts, the direction-change limit and band) at their defaults.
+    pub fn paper(&self) -> FitnessParams {
+        let defaults = FitnessParams::default();
+        FitnessParams {
+            oscillation: defaults.oscillation,
+            direction_change_limit: defaults.direction_change_limit,
+            direction_change_band: defaults.direction_change_band,
+            ..self.clone()
+        }
+    }
+
     /// The settings beyond the paper that are at their default, which the
     /// serialization leaves out, as TOML lines with a comment each (what
     /// `servogp config --show` adds so that it shows every setting).
@@ -409,6 +421,16 @@ impl ServoParams {
                 })?;
         }
         Ok(())
+    }
+
+    /// These parameters under the paper's fitness: the configured
+    /// trajectory alone (no extra trajectories) and the fitness options
+    /// beyond the paper at their defaults, every other setting kept; the
+    /// servo on which a J means the same whatever options a run trained with.
+    pub fn with_paper_fitness(&self) -> ServoParams {
+        let mut out = self.with_trajectory(&self.trajectory);
+        out.fitness = self.fitness.paper();
+        out
     }
 
     /// These parameters with `trajectory` as the (only) trajectory: the
@@ -921,5 +943,22 @@ mod tests {
             err.to_string(),
             "servo.clock.substeps must be at least 1, got 0"
         );
+    }
+
+    #[test]
+    fn the_paper_fitness_drops_extra_trajectories_and_the_direction_count() {
+        let mut servo = ServoParams::default();
+        servo.plant.static_friction = 2.5;
+        servo.fitness.oscillation = Oscillation::DirectionChanges;
+        servo.fitness.direction_change_limit = 3;
+        servo.fitness.direction_change_band = 0.0;
+        servo.extra_trajectories = vec![TrajectoryParams {
+            slope: 0.2,
+            ..TrajectoryParams::default()
+        }];
+        let paper = servo.with_paper_fitness();
+        let mut expected = ServoParams::default();
+        expected.plant.static_friction = 2.5;
+        assert_eq!(paper, expected);
     }
 }

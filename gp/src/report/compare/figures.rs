@@ -9,6 +9,7 @@ use std::path::Path;
 
 use plotters::style::RGBColor;
 
+use crate::analysis::sensitivity::Simulated;
 use crate::figures::chart::{Axis, Chart, Panel, ReferenceLine, Series, Span};
 use crate::figures::csv::{Cell, Table as CsvTable};
 use crate::figures::{FigureError, PALETTE, save};
@@ -183,13 +184,7 @@ pub fn slopes(c: &Comparison, dir: &Path) -> Result<Written, FigureError> {
                 }
                 let good = runs
                     .iter()
-                    .filter(|r| {
-                        r.cases
-                            .slopes
-                            .get(i)
-                            .and_then(|s| s.outcome())
-                            .is_some_and(|o| o.valid && !o.penalized)
-                    })
+                    .filter(|r| r.cases.slopes.get(i).is_some_and(Simulated::unpenalized))
                     .count();
                 shares.push((slope(f), good as f64 / runs.len() as f64));
             }
@@ -248,15 +243,23 @@ pub fn slopes(c: &Comparison, dir: &Path) -> Result<Written, FigureError> {
         j_panels.push(j_panel);
         share_panels.push(share_panel);
     }
-    let mut panels = j_panels;
-    panels.extend(share_panels);
-    let mut chart = Chart::new(
+    let chart = two_rows(
+        c,
         "J across the slope of the learning trajectory (the champions trained at the configured slope)",
-        panels,
+        j_panels,
+        share_panels,
     );
+    written(&chart, dir, "slopes", &csv)
+}
+
+/// A chart of `top` above `bottom`, one panel per configuration in each.
+fn two_rows(c: &Comparison, title: &str, top: Vec<Panel>, bottom: Vec<Panel>) -> Chart {
+    let mut panels = top;
+    panels.extend(bottom);
+    let mut chart = Chart::new(title, panels);
     chart.columns = c.configs.len().max(1);
     chart.panel_size = (720, 380);
-    written(&chart, dir, "slopes", &csv)
+    chart
 }
 
 /// The median over `runs` of `per_run(run)[g]` for each generation g that
@@ -329,14 +332,12 @@ pub fn learning(c: &Comparison, dir: &Path) -> Result<Written, FigureError> {
         j_panels.push(j_panel);
         size_panels.push(size_panel);
     }
-    let mut panels = j_panels;
-    panels.extend(size_panels);
-    let mut chart = Chart::new(
+    let chart = two_rows(
+        c,
         "The search: best J so far and bloat per generation, median over each variant's runs",
-        panels,
+        j_panels,
+        size_panels,
     );
-    chart.columns = c.configs.len().max(1);
-    chart.panel_size = (720, 380);
     written(&chart, dir, "learning", &csv)
 }
 

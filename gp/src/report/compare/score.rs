@@ -4,8 +4,8 @@
 //! its slope (the sensitivity range) and on the two composite trajectories;
 //! and the paper's PID (t_s = 0.57 s) on the same cases.
 //!
-//! The paper's fitness means the options that change what J measures are
-//! set back to their defaults: one training trajectory (no
+//! The paper's fitness ([`ServoParams::with_paper_fitness`]) means the
+//! options that change what J measures are set back to their defaults: one training trajectory (no
 //! `servo.extra_trajectories`) and the zero-crossing penalty (the
 //! direction-change count, limit and band at their defaults), so that a J
 //! means the same in every variant. Options that change only the search
@@ -24,21 +24,10 @@ use crate::analysis::sensitivity::{Parameter, Simulated};
 use crate::eval::evaluator::simulate_fastest;
 use crate::eval::fitness_tree;
 use crate::sim::Scenario;
-use crate::sim::params::{FitnessParams, ServoParams, TrajectoryKind, TrajectoryParams};
+use crate::sim::params::{ServoParams, TrajectoryKind, TrajectoryParams};
 use crate::sim::pid::at_paper_ts;
 
 use super::super::data::FinishedRun;
-
-/// `servo` under the paper's fitness: its own trajectory alone and the
-/// zero-crossing penalty, every other setting kept.
-pub fn paper_fitness(servo: &ServoParams) -> ServoParams {
-    let mut out = servo.with_trajectory(&servo.trajectory);
-    let paper = FitnessParams::default();
-    out.fitness.oscillation = paper.oscillation;
-    out.fitness.direction_change_limit = paper.direction_change_limit;
-    out.fitness.direction_change_band = paper.direction_change_band;
-    out
-}
 
 /// One controller's outcomes on every case.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -89,10 +78,7 @@ impl CaseOutcomes {
         if inside.is_empty() {
             return f64::NAN;
         }
-        let good = inside
-            .iter()
-            .filter(|s| s.outcome().is_some_and(|o| o.valid && !o.penalized))
-            .count();
+        let good = inside.iter().filter(|s| s.unpenalized()).count();
         good as f64 / inside.len() as f64
     }
 }
@@ -230,7 +216,7 @@ pub fn score(
 
     let servos: Vec<ServoParams> = runs
         .iter()
-        .map(|r| paper_fitness(&r.run.record.config.servo))
+        .map(|r| r.run.record.config.servo.with_paper_fitness())
         .collect();
     let mut distinct: Vec<ServoParams> = Vec::new();
     for s in &servos {
@@ -300,24 +286,6 @@ pub fn score(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::params::Oscillation;
-
-    #[test]
-    fn the_paper_fitness_drops_extra_trajectories_and_the_direction_count() {
-        let mut servo = ServoParams::default();
-        servo.plant.static_friction = 2.5;
-        servo.fitness.oscillation = Oscillation::DirectionChanges;
-        servo.fitness.direction_change_limit = 3;
-        servo.fitness.direction_change_band = 0.0;
-        servo.extra_trajectories = vec![TrajectoryParams {
-            slope: 0.2,
-            ..TrajectoryParams::default()
-        }];
-        let paper = paper_fitness(&servo);
-        let mut expected = ServoParams::default();
-        expected.plant.static_friction = 2.5;
-        assert_eq!(paper, expected);
-    }
 
     #[test]
     fn cases_are_the_learning_trajectory_the_slopes_and_both_composites() {
