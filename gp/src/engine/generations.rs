@@ -18,6 +18,19 @@ pub trait Evaluator: Sync {
     /// so results never depend on threads or batch composition. NaN and −∞
     /// are treated as +∞.
     fn evaluate(&self, trees: &[&Tree]) -> Vec<f64>;
+
+    /// The complexity of each tree, the hall of fame's second objective
+    /// (docs/model.md §13.6). Default: its nodes.
+    fn complexity(&self, trees: &[&Tree]) -> Vec<usize> {
+        trees.iter().map(|t| t.len()).collect()
+    }
+
+    /// The tree whose numeric constants constant tuning changes in place of
+    /// `tree` (docs/model.md §13.1); its J under [`Evaluator::evaluate`] is
+    /// what tuning lowers. Default: `tree` itself.
+    fn tuning_form(&self, tree: &Tree) -> Tree {
+        tree.clone()
+    }
 }
 
 /// Receives per-generation progress.

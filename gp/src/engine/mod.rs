@@ -19,14 +19,18 @@
 mod breed;
 pub mod build;
 mod generations;
+mod hall_of_fame;
 mod individual;
 mod params;
 pub mod select;
 mod snapshot;
 mod stats;
+pub mod tuning;
 
 pub use generations::{Engine, Evaluator, NoObserver, Observer, RunSummary};
+pub use hall_of_fame::{FameEntry, HallOfFame};
 pub use individual::{EngineRng, Individual};
 pub use params::{GpParamError, GpParams, Parsimony};
 pub use snapshot::SnapshotError;
 pub use stats::GenerationStats;
+pub use tuning::{TuneSettings, Tuned, tune_constants};

@@ -80,6 +80,62 @@ pub struct GpParams {
     /// they were.
     #[serde(skip_serializing_if = "Symmetry::is_none")]
     pub symmetry: Symmetry,
+    /// Weight of ECJ's `MutateERCPipeline` among the breeding operators
+    /// (docs/model.md §13.3): a parent from the tournament, a node picked by
+    /// node selection, every constant in its subtree redrawn uniformly from
+    /// `const_min..=const_max`. Default 0, the paper's Koza pipeline.
+    #[serde(skip_serializing_if = "is_zero_f64")]
+    pub constant_mutation_prob: f64,
+    /// The N best individuals of each generation (of each island) pass
+    /// unchanged into the next (docs/model.md §13.5). Default 0, the paper's
+    /// generational GP without elitism.
+    #[serde(skip_serializing_if = "is_default")]
+    pub elites: usize,
+    /// Trees placed into the initial population, in order, replacing the
+    /// first random ones (docs/model.md §13.4): s-expressions (a file or a
+    /// run directory given in a config file is read into its expression when
+    /// the configuration is loaded). Default none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub seeds: Vec<String>,
+    /// Keep the Pareto front of (J, simplified nodes) over the whole run and
+    /// write it to the run directory (docs/model.md §13.6). Default false.
+    #[serde(skip_serializing_if = "is_default")]
+    pub hall_of_fame: bool,
+    /// Subpopulations of equal size (`population / islands`, the first ones
+    /// one larger when it does not divide), each bred on its own, with
+    /// migration around a ring (docs/model.md §13.7). Default 1: one
+    /// population, the paper's.
+    #[serde(skip_serializing_if = "is_one")]
+    pub islands: usize,
+    /// With islands: generations between migrations. Default 10.
+    #[serde(skip_serializing_if = "is_default_migration_interval")]
+    pub migration_interval: usize,
+    /// With islands: how many of each island's best emigrate to the next
+    /// island at each migration. Default 2.
+    #[serde(skip_serializing_if = "is_default_migrants")]
+    pub migrants: usize,
+    /// With islands: an island whose best J has not improved for this many
+    /// generations is restarted from fresh random trees. Default 0: never.
+    #[serde(skip_serializing_if = "is_default")]
+    pub island_restart: usize,
+    /// Tune the numeric constants after every this many generations, the
+    /// initial one included (docs/model.md §13.1). Default 0: never.
+    #[serde(skip_serializing_if = "is_default")]
+    pub tune_every: usize,
+    /// How many of the generation's best (distinct trees) are tuned. Default 4.
+    #[serde(skip_serializing_if = "is_default_tune_best")]
+    pub tune_best: usize,
+    /// The share of the other newly evaluated individuals tuned, each drawn
+    /// with this probability. Default 0.
+    #[serde(skip_serializing_if = "is_zero_f64")]
+    pub tune_share: f64,
+    /// Closed-loop evaluations one tuning may spend. Default 100.
+    #[serde(skip_serializing_if = "is_default_tune_evaluations")]
+    pub tune_evaluations: usize,
+    /// Constants tuned at most per tree (the first ones in prefix order of
+    /// its simplified form). Default 8.
+    #[serde(skip_serializing_if = "is_default_tune_max_constants")]
+    pub tune_max_constants: usize,
 }
 
 /// How parent selection weighs tree size against fitness, after ECJ's
@@ -117,6 +173,41 @@ fn is_default<T: Default + PartialEq>(value: &T) -> bool {
     *value == T::default()
 }
 
+fn is_zero_f64(value: &f64) -> bool {
+    value.to_bits() == 0
+}
+
+fn is_one(value: &usize) -> bool {
+    *value == 1
+}
+
+/// The defaults of the search options beyond the paper (docs/model.md §13).
+pub const DEFAULT_MIGRATION_INTERVAL: usize = 10;
+pub const DEFAULT_MIGRANTS: usize = 2;
+pub const DEFAULT_TUNE_BEST: usize = 4;
+pub const DEFAULT_TUNE_EVALUATIONS: usize = 100;
+pub const DEFAULT_TUNE_MAX_CONSTANTS: usize = 8;
+
+fn is_default_migration_interval(value: &usize) -> bool {
+    *value == DEFAULT_MIGRATION_INTERVAL
+}
+
+fn is_default_migrants(value: &usize) -> bool {
+    *value == DEFAULT_MIGRANTS
+}
+
+fn is_default_tune_best(value: &usize) -> bool {
+    *value == DEFAULT_TUNE_BEST
+}
+
+fn is_default_tune_evaluations(value: &usize) -> bool {
+    *value == DEFAULT_TUNE_EVALUATIONS
+}
+
+fn is_default_tune_max_constants(value: &usize) -> bool {
+    *value == DEFAULT_TUNE_MAX_CONSTANTS
+}
+
 fn is_default_size_tournament(value: &f64) -> bool {
     value.to_bits() == DEFAULT_SIZE_TOURNAMENT.to_bits()
 }
@@ -148,6 +239,19 @@ impl Default for GpParams {
             parsimony_size_tournament: DEFAULT_SIZE_TOURNAMENT,
             parsimony_length_first: true,
             symmetry: Symmetry::None,
+            constant_mutation_prob: 0.0,
+            elites: 0,
+            seeds: Vec::new(),
+            hall_of_fame: false,
+            islands: 1,
+            migration_interval: DEFAULT_MIGRATION_INTERVAL,
+            migrants: DEFAULT_MIGRANTS,
+            island_restart: 0,
+            tune_every: 0,
+            tune_best: DEFAULT_TUNE_BEST,
+            tune_share: 0.0,
+            tune_evaluations: DEFAULT_TUNE_EVALUATIONS,
+            tune_max_constants: DEFAULT_TUNE_MAX_CONSTANTS,
         }
     }
 }
@@ -210,6 +314,22 @@ pub enum GpParamError {
     /// weight in tree building.
     #[error("gp.terminals lists {signal} more than once")]
     DuplicateTerminal { signal: Signal },
+    /// A count of the search options is larger than what it applies to
+    /// (more elites or migrants than an island holds, more islands than
+    /// individuals, more seeds than the first island holds).
+    #[error("gp.{field} must be below {limit} ({why}), got {got}")]
+    TooLarge {
+        field: &'static str,
+        got: usize,
+        limit: usize,
+        why: &'static str,
+    },
+    /// A share is not a probability.
+    #[error("gp.{field} must lie in [0, 1], got {got}")]
+    ShareOutOfRange { field: &'static str, got: f64 },
+    /// A seed is not a controller expression.
+    #[error("gp.seeds[{index}]: {message}")]
+    BadSeed { index: usize, message: String },
 }
 
 impl GpParams {
@@ -234,6 +354,58 @@ impl GpParams {
             (
                 self.symmetry.is_none(),
                 "symmetry = \"none\"  # \"odd\": the applied control is the odd part of the evolved tree (docs/model.md §12.2)",
+            ),
+            (
+                is_zero_f64(&self.constant_mutation_prob),
+                "constant_mutation_prob = 0.0  # weight of ECJ's MutateERC among the operators: redraw every constant below a selected node (docs/model.md §13.3)",
+            ),
+            (
+                self.elites == 0,
+                "elites = 0  # the N best of each generation (of each island) pass unchanged into the next (§13.5)",
+            ),
+            (
+                self.seeds.is_empty(),
+                "seeds = []  # expressions, files (.sexp, .expr, .rs) or run directories placed into the initial population (§13.4)",
+            ),
+            (
+                !self.hall_of_fame,
+                "hall_of_fame = false  # keep the Pareto front of (J, simplified nodes) and write pareto.json/.csv/.svg (§13.6)",
+            ),
+            (
+                self.islands == 1,
+                "islands = 1  # subpopulations with migration around a ring (§13.7)",
+            ),
+            (
+                is_default_migration_interval(&self.migration_interval),
+                "migration_interval = 10  # islands: generations between migrations",
+            ),
+            (
+                is_default_migrants(&self.migrants),
+                "migrants = 2  # islands: each island's best sent to the next at a migration",
+            ),
+            (
+                self.island_restart == 0,
+                "island_restart = 0  # islands: restart an island from random trees after this many generations without improvement (0: never)",
+            ),
+            (
+                self.tune_every == 0,
+                "tune_every = 0  # tune numeric constants by Nelder-Mead after every K generations, Lamarckian (0: never; §13.1)",
+            ),
+            (
+                is_default_tune_best(&self.tune_best),
+                "tune_best = 4  # tuning: the generation's best n distinct trees",
+            ),
+            (
+                is_zero_f64(&self.tune_share),
+                "tune_share = 0.0  # tuning: probability that another new individual is tuned",
+            ),
+            (
+                is_default_tune_evaluations(&self.tune_evaluations),
+                "tune_evaluations = 100  # tuning: closed-loop evaluations per tuned tree",
+            ),
+            (
+                is_default_tune_max_constants(&self.tune_max_constants),
+                "tune_max_constants = 8  # tuning: constants tuned at most per tree",
             ),
         ]
         .iter()
@@ -314,7 +486,113 @@ impl GpParams {
                 return Err(GpParamError::DuplicateTerminal { signal: *signal });
             }
         }
+        self.validate_search()
+    }
+
+    /// The search options beyond the paper (docs/model.md §13).
+    fn validate_search(&self) -> Result<(), GpParamError> {
+        if !self.constant_mutation_prob.is_finite() || self.constant_mutation_prob < 0.0 {
+            return Err(GpParamError::BadProbability {
+                field: "constant_mutation_prob",
+                got: self.constant_mutation_prob,
+            });
+        }
+        at_least("islands", 1, self.islands)?;
+        let too_large = |field, got, limit, why| {
+            if got >= limit {
+                Err(GpParamError::TooLarge {
+                    field,
+                    got,
+                    limit,
+                    why,
+                })
+            } else {
+                Ok(())
+            }
+        };
+        // Each island must hold at least two individuals, the smallest population.
+        too_large(
+            "islands",
+            self.islands,
+            self.population / 2 + 1,
+            "each island needs two individuals of gp.population",
+        )?;
+        let smallest_island = self.population / self.islands;
+        too_large(
+            "elites",
+            self.elites,
+            smallest_island,
+            "an island must breed at least one individual",
+        )?;
+        if self.tournament_size > smallest_island {
+            return Err(GpParamError::TournamentTooLarge {
+                field: "tournament_size",
+                got: self.tournament_size,
+                population: smallest_island,
+            });
+        }
+        if self.islands > 1 {
+            at_least("migration_interval", 1, self.migration_interval)?;
+            too_large(
+                "migrants",
+                self.migrants,
+                smallest_island - self.elites,
+                "migrants replace bred individuals, not elites",
+            )?;
+        }
+        let first_island = self.population.div_ceil(self.islands);
+        too_large(
+            "seeds",
+            self.seeds.len(),
+            first_island + 1,
+            "the seeds go into the first island",
+        )?;
+        for (index, seed) in self.seeds.iter().enumerate() {
+            codegen::parse(seed).map_err(|e| GpParamError::BadSeed {
+                index,
+                message: e.to_string(),
+            })?;
+        }
+        if !(0.0..=1.0).contains(&self.tune_share) {
+            return Err(GpParamError::ShareOutOfRange {
+                field: "tune_share",
+                got: self.tune_share,
+            });
+        }
+        if self.tune_every > 0 {
+            at_least("tune_evaluations", 2, self.tune_evaluations)?;
+            at_least("tune_max_constants", 1, self.tune_max_constants)?;
+        }
         Ok(())
+    }
+
+    /// The seeds as trees (validated params parse).
+    pub fn seed_trees(&self) -> Vec<codegen::Tree> {
+        self.seeds
+            .iter()
+            .map(|s| codegen::parse(s).expect("validated: every seed parses"))
+            .collect()
+    }
+
+    /// The index ranges of the islands in the population, in order: equal
+    /// sizes, the first `population % islands` one larger.
+    pub fn island_ranges(&self) -> Vec<std::ops::Range<usize>> {
+        let base = self.population / self.islands;
+        let extra = self.population % self.islands;
+        let mut start = 0;
+        (0..self.islands)
+            .map(|i| {
+                let len = base + usize::from(i < extra);
+                let range = start..start + len;
+                start += len;
+                range
+            })
+            .collect()
+    }
+
+    /// Whether the constants are tuned after `generation` is evaluated.
+    pub fn tunes_after(&self, generation: usize) -> bool {
+        self.tune_every > 0 && generation.is_multiple_of(self.tune_every)
     }
 }
 
