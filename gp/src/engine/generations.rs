@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use super::breed::{OperatorChoice, breed};
 use super::build::{Primitives, initial_trees};
+use super::hall_of_fame::HallOfFame;
 use super::individual::{EngineRng, Individual};
 use super::params::{GpParamError, GpParams};
 use super::stats::{GenerationStats, best_index, generation_stats};
@@ -92,6 +93,8 @@ pub struct Engine {
     pub(super) stats: Vec<GenerationStats>,
     pub(super) evaluations: u64,
     pub(super) finished: bool,
+    /// The Pareto front of the run, when `gp.hall_of_fame` is on.
+    pub(super) hall_of_fame: Option<HallOfFame>,
 }
 
 /// An ideal J (the run may stop).
@@ -117,6 +120,7 @@ impl Engine {
     pub(super) fn from_parts(params: GpParams, rng: EngineRng) -> Result<Engine, GpParamError> {
         params.validate()?;
         Ok(Engine {
+            hall_of_fame: params.hall_of_fame.then(HallOfFame::new),
             primitives: Primitives::new(&params),
             operators: OperatorChoice::new(&params),
             params,
@@ -233,6 +237,11 @@ impl Engine {
     /// Statistics of every evaluated generation.
     pub fn stats(&self) -> &[GenerationStats] {
         &self.stats
+    }
+
+    /// The Pareto front of (J, complexity) so far, when `gp.hall_of_fame` is on.
+    pub fn hall_of_fame(&self) -> Option<&HallOfFame> {
+        self.hall_of_fame.as_ref()
     }
 
     /// Trees evaluated so far.

@@ -247,6 +247,21 @@ impl Evaluator for SimEvaluator {
             Backend::Jit => self.evaluate_fast(trees),
         }
     }
+
+    /// The nodes of the simplified applied tree, the size every report calls "simplified".
+    fn complexity(&self, trees: &[&Tree]) -> Vec<usize> {
+        trees
+            .par_iter()
+            .with_max_len(1)
+            .map(|t| self.simulated_tree(t).len())
+            .collect()
+    }
+
+    /// The simplified applied tree: its constants are the gains that act
+    /// (the linear part's coefficients and the remainder's constants).
+    fn tuning_form(&self, tree: &Tree) -> Tree {
+        self.simulated_tree(tree)
+    }
 }
 
 /// A compiled controller, or the interpreter for a tree the JIT rejected.
