@@ -9,7 +9,7 @@
 //! RNG state. Each new individual records whether it needs evaluation;
 //! copies keep their parent's fitness.
 
-use codegen::Tree;
+use codegen::{Node, Tree};
 use rand::RngExt;
 
 use super::build::{BuildMethod, Primitives};
@@ -23,6 +23,8 @@ pub(crate) enum Operator {
     Reproduction,
     Crossover,
     Mutation,
+    /// ECJ's `MutateERCPipeline` (`gp.constant_mutation_prob`).
+    ConstantMutation,
 }
 
 /// The operator probabilities normalized by their sum, as cumulative
@@ -31,16 +33,22 @@ pub(crate) enum Operator {
 pub(crate) struct OperatorChoice {
     reproduction_below: f64,
     crossover_below: f64,
+    mutation_below: f64,
 }
 
 impl OperatorChoice {
     /// Thresholds for validated parameters (the sum is positive).
     pub(crate) fn new(params: &GpParams) -> OperatorChoice {
-        let total = params.reproduction_prob + params.crossover_prob + params.mutation_prob;
+        // Constant mutation adds last, so with its default weight 0 the sum
+        // and the thresholds are the paper's bit for bit.
+        let koza = params.reproduction_prob + params.crossover_prob + params.mutation_prob;
+        let total = koza + params.constant_mutation_prob;
         OperatorChoice {
             reproduction_below: params.reproduction_prob / total,
             // Exactly 1.0 when mutation has weight 0, so it is never chosen.
             crossover_below: (params.reproduction_prob + params.crossover_prob) / total,
+            // Exactly 1.0 when constant mutation has weight 0.
+            mutation_below: koza / total,
         }
     }
 
@@ -51,8 +59,10 @@ impl OperatorChoice {
             Operator::Reproduction
         } else if u < self.crossover_below {
             Operator::Crossover
-        } else {
+        } else if u < self.mutation_below {
             Operator::Mutation
+        } else {
+            Operator::ConstantMutation
         }
     }
 }
@@ -132,12 +142,33 @@ pub(crate) fn mutate(
     (child.depth() <= params.max_depth).then_some(child)
 }
 
+/// ECJ's `MutateERCPipeline` with its default `mutateERC` (a reset): a node
+/// is picked by node selection and every constant in its subtree, in prefix
+/// order, gets a fresh ephemeral random constant. The shape never changes,
+/// so no depth check is needed.
+pub(crate) fn mutate_constants(
+    parent: &Tree,
+    primitives: &Primitives,
+    params: &GpParams,
+    rng: &mut EngineRng,
+) -> Tree {
+    let at = pick_node(parent, params.function_node_prob, rng);
+    let mut nodes = parent.nodes().to_vec();
+    for node in &mut nodes[parent.subtree(at)] {
+        if let Node::Const(_) = node {
+            *node = primitives.random_constant(rng);
+        }
+    }
+    Tree::from_prefix(nodes).expect("only constants were replaced by constants")
+}
+
 /// How many times each operator was picked while breeding.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub(crate) struct OperatorCounts {
     pub(crate) reproduction: usize,
     pub(crate) crossover: usize,
     pub(crate) mutation: usize,
+    pub(crate) constant_mutation: usize,
 }
 
 /// A bred generation before evaluation.
@@ -170,16 +201,16 @@ impl Offspring {
     }
 }
 
-/// Breeds a population of `params.population` individuals from `parents`
-/// (which must not be empty).
+/// Breeds `size` individuals from `parents` (which must not be empty): the
+/// whole population, or an island's less its elites.
 pub(crate) fn breed(
     parents: &[Individual],
+    size: usize,
     params: &GpParams,
     primitives: &Primitives,
     operators: &OperatorChoice,
     rng: &mut EngineRng,
 ) -> Offspring {
-    let size = params.population;
     let mut out = Offspring {
         individuals: Vec::with_capacity(size),
         to_evaluate: Vec::new(),
@@ -209,6 +240,12 @@ pub(crate) fn breed(
                 let child = mutate(&parent.tree, primitives, params, rng);
                 out.push(child, parent);
             }
+            Operator::ConstantMutation => {
+                out.picks.constant_mutation += 1;
+                let parent = &parents[select(parents, params, rng)];
+                let child = mutate_constants(&parent.tree, primitives, params, rng);
+                out.push(Some(child), parent);
+            }
         }
     }
     out
@@ -218,7 +255,7 @@ pub(crate) fn breed(
 mod tests {
     use super::*;
     use crate::engine::build::initial_trees;
-    use codegen::Node;
+
     use rand::SeedableRng;
 
     fn rng(seed: u64) -> EngineRng {
@@ -271,7 +308,7 @@ mod tests {
             let mut population = evaluated(initial_trees(&params, &prims, &mut rng));
             let mut picks = OperatorCounts::default();
             while picks.reproduction + picks.crossover + picks.mutation < 25_000 {
-                let bred = breed(&population, &params, &prims, &ops, &mut rng);
+                let bred = breed(&population, params.population, &params, &prims, &ops, &mut rng);
                 picks.reproduction += bred.picks.reproduction;
                 picks.crossover += bred.picks.crossover;
                 picks.mutation += bred.picks.mutation;
@@ -420,7 +457,7 @@ mod tests {
         let ops = OperatorChoice::new(&params);
         let mut rng = rng(25);
         let population = evaluated(initial_trees(&params, &prims, &mut rng));
-        let bred = breed(&population, &params, &prims, &ops, &mut rng);
+        let bred = breed(&population, params.population, &params, &prims, &ops, &mut rng);
         assert_eq!(bred.individuals.len(), 300);
         for (i, ind) in bred.individuals.iter().enumerate() {
             if !bred.to_evaluate.contains(&i) {

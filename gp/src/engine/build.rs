@@ -139,9 +139,20 @@ impl Primitives {
 /// earlier tree redrawn up to `params.duplicate_retries` times and then
 /// accepted (ECJ's `Subpopulation.populate`).
 pub fn initial_trees(params: &GpParams, primitives: &Primitives, rng: &mut EngineRng) -> Vec<Tree> {
-    let mut trees = Vec::with_capacity(params.population);
-    let mut seen: HashSet<Tree> = HashSet::with_capacity(params.population);
-    for _ in 0..params.population {
+    fresh_trees(params.population, params, primitives, rng)
+}
+
+/// `count` trees built as generation 0's are (an island restarted from
+/// random trees is built the same way).
+pub fn fresh_trees(
+    count: usize,
+    params: &GpParams,
+    primitives: &Primitives,
+    rng: &mut EngineRng,
+) -> Vec<Tree> {
+    let mut trees = Vec::with_capacity(count);
+    let mut seen: HashSet<Tree> = HashSet::with_capacity(count);
+    for _ in 0..count {
         let mut attempt = 0;
         let tree = loop {
             let tree =

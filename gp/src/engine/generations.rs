@@ -6,12 +6,15 @@ use codegen::Tree;
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
-use super::breed::{OperatorChoice, breed};
+use super::breed::OperatorChoice;
 use super::build::{Primitives, initial_trees};
 use super::hall_of_fame::HallOfFame;
 use super::individual::{EngineRng, Individual};
+use super::islands::{IslandRecord, best_indices, next_generation, update_records};
 use super::params::{GpParamError, GpParams};
 use super::stats::{GenerationStats, best_index, generation_stats};
+use super::tuning::{TuneSettings, tune_constants};
+use rand::RngExt;
 
 /// Computes the fitness J of trees (lower is better, 0 ideal, +∞ worst).
 pub trait Evaluator: Sync {
@@ -95,6 +98,19 @@ pub struct Engine {
     pub(super) finished: bool,
     /// The Pareto front of the run, when `gp.hall_of_fame` is on.
     pub(super) hall_of_fame: Option<HallOfFame>,
+    /// Each island's record, with more than one island (else empty).
+    pub(super) islands: Vec<IslandRecord>,
+    /// Closed-loop evaluations spent on constant tuning (not in `evaluations`).
+    pub(super) tuning_evaluations: u64,
+}
+
+/// What one generation's tuning did.
+#[derive(Debug, Default)]
+struct TuningCounts {
+    tuned: usize,
+    evaluations: u64,
+    /// The individuals whose tree tuning changed.
+    changed: Vec<usize>,
 }
 
 /// An ideal J (the run may stop).
@@ -121,6 +137,12 @@ impl Engine {
         params.validate()?;
         Ok(Engine {
             hall_of_fame: params.hall_of_fame.then(HallOfFame::new),
+            islands: if params.islands > 1 {
+                vec![IslandRecord::fresh(); params.islands]
+            } else {
+                Vec::new()
+            },
+            tuning_evaluations: 0,
             primitives: Primitives::new(&params),
             operators: OperatorChoice::new(&params),
             params,
@@ -149,28 +171,37 @@ impl Engine {
             return false;
         }
         let (mut population, to_evaluate) = if self.generation == 0 {
-            let trees = initial_trees(&self.params, &self.primitives, &mut self.rng);
-            let all = (0..trees.len()).collect();
-            let population = trees
-                .into_iter()
-                .map(|tree| Individual {
-                    tree,
-                    fitness: f64::INFINITY,
-                })
-                .collect();
-            (population, all)
+            self.initial_generation()
         } else {
-            let bred = breed(
+            let next = next_generation(
                 &self.population,
+                self.generation,
+                &mut self.islands,
                 &self.params,
                 &self.primitives,
                 &self.operators,
                 &mut self.rng,
             );
-            (bred.individuals, bred.to_evaluate)
+            (next.individuals, next.to_evaluate)
         };
         let evaluations = evaluate(&mut population, &to_evaluate, evaluator);
         self.evaluations += evaluations;
+        let tuning = if self.params.tunes_after(self.generation) {
+            self.tune(&mut population, &to_evaluate, evaluator)
+        } else {
+            TuningCounts::default()
+        };
+        self.tuning_evaluations += tuning.evaluations;
+        if self.hall_of_fame.is_some() {
+            self.offer_to_hall_of_fame(&population, &to_evaluate, &tuning.changed, evaluator);
+        }
+        if !self.islands.is_empty() {
+            update_records(
+                &mut self.islands,
+                &self.params.island_ranges(),
+                &population,
+            );
+        }
 
         let generation_best = &population[best_index(&population)];
         if self
@@ -180,7 +211,9 @@ impl Engine {
         {
             self.best = Some((generation_best.clone(), self.generation));
         }
-        let stats = generation_stats(self.generation, &population, evaluations);
+        let mut stats = generation_stats(self.generation, &population, evaluations);
+        stats.tuned = tuning.tuned;
+        stats.tuning_evaluations = tuning.evaluations;
         self.population = population;
         self.generation += 1;
         self.finished = self.generation >= self.params.generations
@@ -189,6 +222,100 @@ impl Engine {
         let best = &self.best.as_ref().expect("set above").0;
         observer.generation(self.stats.last().expect("pushed above"), best);
         !self.finished
+    }
+
+    /// Generation 0: ramped half-and-half trees, the first replaced by the
+    /// seeds (so the random ones are those of an unseeded run); all to evaluate.
+    fn initial_generation(&mut self) -> (Vec<Individual>, Vec<usize>) {
+        let mut trees = initial_trees(&self.params, &self.primitives, &mut self.rng);
+        for (slot, seed) in trees.iter_mut().zip(self.params.seed_trees()) {
+            *slot = seed;
+        }
+        let all = (0..trees.len()).collect();
+        let population = trees
+            .into_iter()
+            .map(|tree| Individual {
+                tree,
+                fitness: f64::INFINITY,
+            })
+            .collect();
+        (population, all)
+    }
+
+    /// Tunes the constants of the generation's best `tune_best` distinct
+    /// trees and of each other newly evaluated one with probability
+    /// `tune_share` (drawn in population order), writing improvements back
+    /// into the population (Lamarckian).
+    fn tune(
+        &mut self,
+        population: &mut [Individual],
+        evaluated: &[usize],
+        evaluator: &dyn Evaluator,
+    ) -> TuningCounts {
+        let mut chosen: Vec<usize> = Vec::new();
+        for i in best_indices(population, population.len()) {
+            if chosen.len() >= self.params.tune_best || !population[i].fitness.is_finite() {
+                break;
+            }
+            if !chosen.iter().any(|&c| population[c].tree == population[i].tree) {
+                chosen.push(i);
+            }
+        }
+        if self.params.tune_share > 0.0 {
+            for &i in evaluated {
+                let drawn = self.rng.random::<f64>() < self.params.tune_share;
+                if drawn && population[i].fitness.is_finite() && !chosen.contains(&i) {
+                    chosen.push(i);
+                }
+            }
+        }
+        let starts: Vec<(Tree, f64)> = chosen
+            .iter()
+            .map(|&i| (evaluator.tuning_form(&population[i].tree), population[i].fitness))
+            .collect();
+        let settings = TuneSettings {
+            evaluations: self.params.tune_evaluations,
+            max_constants: self.params.tune_max_constants,
+        };
+        let results = tune_constants(evaluator, &starts, &settings, &mut |_| {});
+        let mut counts = TuningCounts {
+            tuned: chosen.len(),
+            ..TuningCounts::default()
+        };
+        for (&i, tuned) in chosen.iter().zip(results) {
+            counts.evaluations += tuned.evaluations;
+            if tuned.improved {
+                population[i] = Individual {
+                    tree: tuned.tree,
+                    fitness: sanitize(tuned.fitness),
+                };
+                counts.changed.push(i);
+            }
+        }
+        counts
+    }
+
+    /// Offers the newly evaluated and the tuned individuals (distinct trees,
+    /// finite J, in population order) to the hall of fame.
+    fn offer_to_hall_of_fame(
+        &mut self,
+        population: &[Individual],
+        evaluated: &[usize],
+        tuned: &[usize],
+        evaluator: &dyn Evaluator,
+    ) {
+        let mut candidates: Vec<usize> = evaluated.iter().chain(tuned).copied().collect();
+        candidates.sort_unstable();
+        candidates.dedup();
+        let mut seen = std::collections::HashSet::new();
+        candidates.retain(|&i| population[i].fitness.is_finite() && seen.insert(&population[i].tree));
+        let trees: Vec<&Tree> = candidates.iter().map(|&i| &population[i].tree).collect();
+        let complexity = evaluator.complexity(&trees);
+        let front = self.hall_of_fame.as_mut().expect("called with a hall of fame");
+        for (&i, nodes) in candidates.iter().zip(complexity) {
+            let ind = &population[i];
+            front.offer(&ind.tree, ind.fitness, nodes, self.generation);
+        }
     }
 
     /// Steps until the run is finished and summarizes it.
@@ -247,6 +374,12 @@ impl Engine {
     /// Trees evaluated so far.
     pub fn evaluations(&self) -> u64 {
         self.evaluations
+    }
+
+    /// Closed-loop evaluations spent on constant tuning so far (not counted
+    /// in [`Engine::evaluations`]).
+    pub fn tuning_evaluations(&self) -> u64 {
+        self.tuning_evaluations
     }
 
     /// The run's parameters.

@@ -21,6 +21,7 @@ pub mod build;
 mod generations;
 mod hall_of_fame;
 mod individual;
+mod islands;
 mod params;
 pub mod select;
 mod snapshot;

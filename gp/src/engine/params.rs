@@ -287,8 +287,8 @@ pub enum GpParamError {
     /// Reproduction, crossover and mutation all have probability 0, so no
     /// individual could ever be bred.
     #[error(
-        "gp.reproduction_prob, gp.crossover_prob and gp.mutation_prob are all zero: \
-         at least one breeding operator must have a positive probability"
+        "gp.reproduction_prob, gp.crossover_prob, gp.mutation_prob and gp.constant_mutation_prob \
+         are all zero: at least one breeding operator must have a positive probability"
     )]
     NoBreedingOperator,
     /// The node-selection probability is not a probability.
@@ -451,7 +451,12 @@ impl GpParams {
                 return Err(GpParamError::BadProbability { field, got });
             }
         }
-        if self.reproduction_prob + self.crossover_prob + self.mutation_prob <= 0.0 {
+        let operators = self.reproduction_prob
+            + self.crossover_prob
+            + self.mutation_prob
+            + self.constant_mutation_prob;
+        // A NaN or negative constant_mutation_prob is refused below, by name.
+        if operators <= 0.0 {
             return Err(GpParamError::NoBreedingOperator);
         }
         // `contains` is false for NaN, so NaN is rejected too.

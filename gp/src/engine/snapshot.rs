@@ -11,6 +11,8 @@ use codegen::Tree;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use super::generations::{Engine, sanitize};
+use super::hall_of_fame::{FameEntry, HallOfFame};
+use super::islands::IslandRecord;
 use super::individual::{EngineRng, Individual};
 use super::params::{GpParamError, GpParams};
 use super::stats::GenerationStats;
@@ -48,6 +50,9 @@ pub enum SnapshotError {
         "engine snapshot has evaluated {generation} generations, more than gp.generations = {limit}"
     )]
     Generations { generation: usize, limit: usize },
+    /// The state of a search option beyond the paper does not fit its settings.
+    #[error("engine snapshot does not hold {what}")]
+    Search { what: &'static str },
 }
 
 #[derive(Serialize, Deserialize)]
@@ -83,6 +88,18 @@ struct StoredStats {
     mean_size_bits: u64,
     evaluations: u64,
     invalid: usize,
+    #[serde(default, skip_serializing_if = "is_zero")]
+    tuned: usize,
+    #[serde(default, skip_serializing_if = "is_zero_u64")]
+    tuning_evaluations: u64,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
+}
+
+fn is_zero_u64(n: &u64) -> bool {
+    *n == 0
 }
 
 impl StoredStats {
@@ -95,6 +112,8 @@ impl StoredStats {
             mean_size_bits: s.mean_size.to_bits(),
             evaluations: s.evaluations,
             invalid: s.invalid,
+            tuned: s.tuned,
+            tuning_evaluations: s.tuning_evaluations,
         }
     }
 
@@ -107,8 +126,20 @@ impl StoredStats {
             mean_size: f64::from_bits(self.mean_size_bits),
             evaluations: self.evaluations,
             invalid: self.invalid,
+            tuned: self.tuned,
+            tuning_evaluations: self.tuning_evaluations,
         }
     }
+}
+
+/// A hall-of-fame member as stored.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StoredFame {
+    tree: Tree,
+    fitness_bits: u64,
+    complexity: usize,
+    generation: usize,
 }
 
 /// The serialized engine.
@@ -124,6 +155,14 @@ pub(crate) struct EngineSnapshot {
     population: Vec<StoredIndividual>,
     best: Option<(StoredIndividual, usize)>,
     stats: Vec<StoredStats>,
+    // The search options beyond the paper; absent when off, so a default
+    // run's checkpoint is what it always was.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    hall_of_fame: Option<Vec<StoredFame>>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    islands: Vec<IslandRecord>,
+    #[serde(default, skip_serializing_if = "is_zero_u64")]
+    tuning_evaluations: u64,
 }
 
 impl From<Engine> for EngineSnapshot {
@@ -144,6 +183,20 @@ impl From<Engine> for EngineSnapshot {
                 .best
                 .map(|(ind, generation)| (StoredIndividual::store(ind), generation)),
             stats: engine.stats.into_iter().map(StoredStats::store).collect(),
+            hall_of_fame: engine.hall_of_fame.map(|front| {
+                front
+                    .members()
+                    .iter()
+                    .map(|m| StoredFame {
+                        tree: m.tree.clone(),
+                        fitness_bits: m.fitness.to_bits(),
+                        complexity: m.complexity,
+                        generation: m.generation,
+                    })
+                    .collect()
+            }),
+            islands: engine.islands,
+            tuning_evaluations: engine.tuning_evaluations,
         }
     }
 }
@@ -196,6 +249,39 @@ impl TryFrom<EngineSnapshot> for Engine {
             .collect();
         engine.best = s.best.map(|(ind, found_in)| (ind.load(), found_in));
         engine.stats = s.stats.into_iter().map(StoredStats::load).collect();
+        if s.hall_of_fame.is_some() != engine.params.hall_of_fame {
+            return Err(SnapshotError::Search {
+                what: "a hall of fame exactly when gp.hall_of_fame is on",
+            });
+        }
+        if let Some(stored) = s.hall_of_fame {
+            let members = stored
+                .into_iter()
+                .map(|m| FameEntry {
+                    tree: m.tree,
+                    fitness: f64::from_bits(m.fitness_bits),
+                    complexity: m.complexity,
+                    generation: m.generation,
+                })
+                .collect();
+            engine.hall_of_fame = Some(HallOfFame::from_members(members).ok_or(
+                SnapshotError::Search {
+                    what: "a hall of fame sorted by complexity with J strictly decreasing",
+                },
+            )?);
+        }
+        let expected_islands = if engine.params.islands > 1 {
+            engine.params.islands
+        } else {
+            0
+        };
+        if s.islands.len() != expected_islands {
+            return Err(SnapshotError::Search {
+                what: "one island record per island of gp.islands",
+            });
+        }
+        engine.islands = s.islands;
+        engine.tuning_evaluations = s.tuning_evaluations;
         Ok(engine)
     }
 }

@@ -32,6 +32,21 @@ pub struct GenerationStats {
     pub evaluations: u64,
     /// Individuals with a non-finite J.
     pub invalid: usize,
+    /// Individuals whose constants were tuned after this generation was
+    /// evaluated (`gp.tune_every`); written only when some were.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub tuned: usize,
+    /// Closed-loop evaluations that tuning spent (not in `evaluations`).
+    #[serde(default, skip_serializing_if = "is_zero_u64")]
+    pub tuning_evaluations: u64,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
+}
+
+fn is_zero_u64(n: &u64) -> bool {
+    *n == 0
 }
 
 /// The index of the best individual: the first with the lowest J, so that
@@ -70,6 +85,8 @@ pub(crate) fn generation_stats(
         mean_size: population.iter().map(|ind| ind.tree.len()).sum::<usize>() as f64 / n as f64,
         evaluations,
         invalid: n - finite.len(),
+        tuned: 0,
+        tuning_evaluations: 0,
     }
 }
 

@@ -210,9 +210,10 @@ impl RunConfig {
             })?;
             merge(&mut merged, table);
         }
-        let config: RunConfig = toml::Value::Table(merged)
+        let mut config: RunConfig = toml::Value::Table(merged)
             .try_into()
             .map_err(|e: toml::de::Error| ConfigError::Invalid(e.message().to_string()))?;
+        config.gp.seeds = resolve_seeds(&config.gp.seeds)?;
         config.validate()?;
         Ok(config)
     }
@@ -372,6 +373,21 @@ fn table_differences(
 }
 
 /// Reads a config file as one layer; returns its shown path and its table.
+/// The seeds as s-expressions: a file, module or run directory is read into
+/// its controller's expression, so that the configuration a run records
+/// holds the trees themselves and reruns without the files.
+fn resolve_seeds(seeds: &[String]) -> Result<Vec<String>, ConfigError> {
+    seeds
+        .iter()
+        .enumerate()
+        .map(|(index, spec)| {
+            crate::runs::controller::read_controller(spec)
+                .map(|read| read.tree.to_string())
+                .map_err(|message| ConfigError::Invalid(format!("gp.seeds[{index}]: {message}")))
+        })
+        .collect()
+}
+
 fn read_layer(path: &Path) -> Result<(String, toml::Table), ConfigError> {
     let shown = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {

@@ -4,14 +4,16 @@
 //! `run.json` and champion ([`run`]), the checkpoint of a run in flight
 //! ([`checkpoint`]), configurations × repetitions in one directory
 //! ([`experiment`]), its division among the tasks of a job array
-//! ([`shards`]), the locks those tasks share ([`lock`]) and the atomic
-//! writes all of them use ([`atomic_file`]).
+//! ([`shards`]), the locks those tasks share ([`lock`]), the atomic
+//! writes all of them use ([`atomic_file`]) and the reading of a
+//! controller from an expression, a file or a run ([`controller`]).
 //! It drives the engine and the evaluator as a user would; it must not know
 //! how either works inside (no simulation, no compilation, no breeding here).
 
 pub mod atomic_file;
 pub mod checkpoint;
 pub mod config;
+pub mod controller;
 pub mod experiment;
 pub mod lock;
 pub mod run;

@@ -23,5 +23,6 @@ mod lanes_equivalence;
 mod numerics;
 mod report;
 mod sim_loop;
+mod search_engine;
 mod study;
 mod symmetry;
