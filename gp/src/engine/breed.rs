@@ -308,7 +308,14 @@ mod tests {
             let mut population = evaluated(initial_trees(&params, &prims, &mut rng));
             let mut picks = OperatorCounts::default();
             while picks.reproduction + picks.crossover + picks.mutation < 25_000 {
-                let bred = breed(&population, params.population, &params, &prims, &ops, &mut rng);
+                let bred = breed(
+                    &population,
+                    params.population,
+                    &params,
+                    &prims,
+                    &ops,
+                    &mut rng,
+                );
                 picks.reproduction += bred.picks.reproduction;
                 picks.crossover += bred.picks.crossover;
                 picks.mutation += bred.picks.mutation;
@@ -457,7 +464,14 @@ mod tests {
         let ops = OperatorChoice::new(&params);
         let mut rng = rng(25);
         let population = evaluated(initial_trees(&params, &prims, &mut rng));
-        let bred = breed(&population, params.population, &params, &prims, &ops, &mut rng);
+        let bred = breed(
+            &population,
+            params.population,
+            &params,
+            &prims,
+            &ops,
+            &mut rng,
+        );
         assert_eq!(bred.individuals.len(), 300);
         for (i, ind) in bred.individuals.iter().enumerate() {
             if !bred.to_evaluate.contains(&i) {

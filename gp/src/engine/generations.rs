@@ -196,11 +196,7 @@ impl Engine {
             self.offer_to_hall_of_fame(&population, &to_evaluate, &tuning.changed, evaluator);
         }
         if !self.islands.is_empty() {
-            update_records(
-                &mut self.islands,
-                &self.params.island_ranges(),
-                &population,
-            );
+            update_records(&mut self.islands, &self.params.island_ranges(), &population);
         }
 
         let generation_best = &population[best_index(&population)];
@@ -257,7 +253,10 @@ impl Engine {
             if chosen.len() >= self.params.tune_best || !population[i].fitness.is_finite() {
                 break;
             }
-            if !chosen.iter().any(|&c| population[c].tree == population[i].tree) {
+            if !chosen
+                .iter()
+                .any(|&c| population[c].tree == population[i].tree)
+            {
                 chosen.push(i);
             }
         }
@@ -271,7 +270,12 @@ impl Engine {
         }
         let starts: Vec<(Tree, f64)> = chosen
             .iter()
-            .map(|&i| (evaluator.tuning_form(&population[i].tree), population[i].fitness))
+            .map(|&i| {
+                (
+                    evaluator.tuning_form(&population[i].tree),
+                    population[i].fitness,
+                )
+            })
             .collect();
         let settings = TuneSettings {
             evaluations: self.params.tune_evaluations,
@@ -308,10 +312,14 @@ impl Engine {
         candidates.sort_unstable();
         candidates.dedup();
         let mut seen = std::collections::HashSet::new();
-        candidates.retain(|&i| population[i].fitness.is_finite() && seen.insert(&population[i].tree));
+        candidates
+            .retain(|&i| population[i].fitness.is_finite() && seen.insert(&population[i].tree));
         let trees: Vec<&Tree> = candidates.iter().map(|&i| &population[i].tree).collect();
         let complexity = evaluator.complexity(&trees);
-        let front = self.hall_of_fame.as_mut().expect("called with a hall of fame");
+        let front = self
+            .hall_of_fame
+            .as_mut()
+            .expect("called with a hall of fame");
         for (&i, nodes) in candidates.iter().zip(complexity) {
             let ind = &population[i];
             front.offer(&ind.tree, ind.fitness, nodes, self.generation);

@@ -102,7 +102,14 @@ pub(crate) fn next_generation(
     let ranges = params.island_ranges();
     if ranges.len() == 1 && params.elites == 0 {
         // The paper's breeding, draw for draw.
-        let bred = breed(population, params.population, params, primitives, operators, rng);
+        let bred = breed(
+            population,
+            params.population,
+            params,
+            primitives,
+            operators,
+            rng,
+        );
         return NextGeneration {
             individuals: bred.individuals,
             to_evaluate: bred.to_evaluate,

@@ -12,8 +12,8 @@ use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use super::generations::{Engine, sanitize};
 use super::hall_of_fame::{FameEntry, HallOfFame};
-use super::islands::IslandRecord;
 use super::individual::{EngineRng, Individual};
+use super::islands::IslandRecord;
 use super::params::{GpParamError, GpParams};
 use super::stats::GenerationStats;
 

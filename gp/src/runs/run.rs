@@ -148,12 +148,20 @@ pub struct RunRecord {
     pub generations: usize,
     /// Controllers simulated in the whole run (copies are not re-simulated).
     pub evaluations: u64,
+    /// Closed-loop evaluations spent on constant tuning (`gp.tune_every`),
+    /// beside `evaluations`; written only when tuning ran.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub tuning_evaluations: u64,
     /// Whether an individual with J = 0 was found.
     pub ideal_found: bool,
     /// Statistics of every generation.
     pub per_generation: Vec<GenerationStats>,
     /// Machine-dependent figures.
     pub timing: Timing,
+}
+
+fn is_zero(n: &u64) -> bool {
+    *n == 0
 }
 
 /// Why a run could not be carried out.
@@ -415,6 +423,7 @@ fn drive(
         best: best_record(evaluator, &summary.best, summary.best_generation),
         generations: summary.generations,
         evaluations: summary.evaluations,
+        tuning_evaluations: engine.tuning_evaluations(),
         ideal_found: summary.ideal_found,
         per_generation: summary.stats,
         timing: Timing {

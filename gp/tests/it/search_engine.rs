@@ -309,16 +309,15 @@ fn the_hall_of_fame_is_a_pareto_front_holding_the_best_j() {
         for other in front {
             let dominates = other.complexity <= m.complexity
                 && other.fitness <= m.fitness
-                && (other.complexity, other.fitness.to_bits()) != (m.complexity, m.fitness.to_bits());
+                && (other.complexity, other.fitness.to_bits())
+                    != (m.complexity, m.fitness.to_bits());
             assert!(!dominates, "{m:?} is dominated by {other:?}");
         }
     }
     // Nothing ever offered dominates a member, and the run's best is on it.
     for &(j, n) in &offered {
         assert!(
-            front
-                .iter()
-                .any(|m| m.complexity <= n && m.fitness <= j),
+            front.iter().any(|m| m.complexity <= n && m.fitness <= j),
             "({j}, {n}) is not covered by the front"
         );
     }
