@@ -15,6 +15,7 @@ mod engine_run;
 mod experiment;
 mod explain;
 mod export;
+mod fake_fitness;
 mod figures;
 mod figures_tree;
 mod hostile_input;
