@@ -2,7 +2,7 @@
 //! each option set with `--set` runs, records itself in `run.json` (and
 //! nothing when unset), resumes from an interruption into the same run,
 //! gives the same run at one and two threads, and its champion reproduces
-//! its J through `eval` and an exported module; bad values exit 2 naming
+//! its J through `eval`, an exported module and `track`; bad values exit 2 naming
 //! the setting; `config --show` lists every option.
 
 use std::path::Path;
@@ -106,6 +106,22 @@ fn each_option_runs_records_itself_and_its_champion_reproduces() {
             eval_j,
             "{name}: eval of the exported module"
         );
+        let track = servogp_ok(
+            &[
+                "track",
+                "--run",
+                &out,
+                "--out",
+                &format!("{out}/track"),
+                "--pid-ts",
+                "0.57",
+                "--json",
+            ],
+            cwd,
+        );
+        let track = String::from_utf8(track.stdout).unwrap();
+        let gp_run = track.split_once("\"driver\":\"gp\"").expect("the gp run").1;
+        assert_eq!(j_text(gp_run), eval_j, "{name}: track");
         if name == "tuning" {
             assert!(record["tuning_evaluations"].as_u64().unwrap() > 0);
         }
