@@ -33,4 +33,4 @@ pub use individual::{EngineRng, Individual};
 pub use params::{GpParamError, GpParams, Parsimony};
 pub use snapshot::SnapshotError;
 pub use stats::GenerationStats;
-pub use tuning::{TuneSettings, Tuned, tune_constants};
+pub use tuning::{TuneSettings, Tuned, constants_tuned, tune_constants};
