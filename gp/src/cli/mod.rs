@@ -28,6 +28,7 @@ mod simplify;
 mod threads;
 mod track;
 mod tree;
+mod tune;
 
 use std::process::ExitCode;
 
@@ -69,6 +70,8 @@ enum Command {
     Export(export::ExportArgs),
     /// Write the `generated/` crate's modules from its manifest.
     Generate(export::GenerateArgs),
+    /// Polish a controller's numeric constants by Nelder–Mead on its closed-loop J.
+    Tune(tune::TuneArgs),
     /// Compare two controllers by their simplified forms (exit 0 equal, 1 different).
     Diff(diff::DiffArgs),
     /// Measure evaluation speed of every simulation path on the built-in tree corpus.
@@ -94,6 +97,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Explain(a) => explain::run(a),
         Command::Simplify(a) => simplify::run(a),
         Command::Export(a) => export::run(a),
+        Command::Tune(a) => tune::run(a),
         Command::Diff(a) => diff::run(a),
         Command::Generate(a) => export::generate(a),
         Command::Bench(a) => bench::run(a),

@@ -246,9 +246,15 @@ impl StepProgress {
     pub fn step(&self) {
         if let Some(bar) = &self.bar {
             bar.inc(1);
-            if bar.is_hidden() && bar.elapsed() >= STEPS_BAR_AFTER {
-                bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
-            }
+            reveal_late(bar);
+        }
+    }
+
+    /// `done` steps done in all (work that reports running totals).
+    pub fn set_done(&self, done: u64) {
+        if let Some(bar) = &self.bar {
+            bar.set_position(done);
+            reveal_late(bar);
         }
     }
 
@@ -257,5 +263,12 @@ impl StepProgress {
         if let Some(bar) = &self.bar {
             bar.finish_and_clear();
         }
+    }
+}
+
+/// Shows a hidden bar once its work has taken [`STEPS_BAR_AFTER`].
+fn reveal_late(bar: &ProgressBar) {
+    if bar.is_hidden() && bar.elapsed() >= STEPS_BAR_AFTER {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
     }
 }
