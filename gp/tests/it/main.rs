@@ -25,3 +25,4 @@ mod report;
 mod sim_loop;
 mod study;
 mod symmetry;
+mod tune;
