@@ -63,7 +63,13 @@ impl HallOfFame {
 
     /// Offers a candidate; it enters unless dominated (or invalid), and the
     /// members it dominates leave. Returns whether it entered.
-    pub fn offer(&mut self, tree: &Tree, fitness: f64, complexity: usize, generation: usize) -> bool {
+    pub fn offer(
+        &mut self,
+        tree: &Tree,
+        fitness: f64,
+        complexity: usize,
+        generation: usize,
+    ) -> bool {
         if !self.admits(fitness, complexity) {
             return false;
         }
@@ -96,7 +102,10 @@ mod tests {
         let mut front = HallOfFame::new();
         assert!(front.offer(&leaf(1.0), 5.0, 3, 0));
         assert!(!front.offer(&leaf(2.0), 6.0, 4, 0), "dominated");
-        assert!(!front.offer(&leaf(3.0), 5.0, 3, 1), "equal: the earlier stays");
+        assert!(
+            !front.offer(&leaf(3.0), 5.0, 3, 1),
+            "equal: the earlier stays"
+        );
         assert!(!front.offer(&leaf(4.0), f64::INFINITY, 1, 1), "invalid");
         assert!(front.offer(&leaf(5.0), 1.0, 9, 1));
         assert!(front.offer(&leaf(6.0), 7.0, 1, 2));
