@@ -28,3 +28,4 @@ mod search_engine;
 mod sim_loop;
 mod study;
 mod symmetry;
+mod tune;
