@@ -1,8 +1,9 @@
 //! The committed studies (`docs/study/`) reproduce: runs re-run from the
 //! definition their `run.json` records give the same `run.json` apart from
 //! the machine-dependent `timing` (two of the paper's study; of one run per
-//! option beyond the paper, the first generations), and the comparison of
-//! `docs/study/beyond/` is the one committed, byte for byte.
+//! option beyond the paper and of each search option, the first
+//! generations), and the comparisons of `docs/study/beyond/` and
+//! `docs/study/search/` are the ones committed, byte for byte.
 
 use std::path::{Path, PathBuf};
 
@@ -66,6 +67,16 @@ const OPTION_RUNS: [&str; 4] = [
     "beyond/slopes/runs/NA02b-r002",
 ];
 
+/// One committed run of each search option of `docs/study/search/`
+/// (docs/model.md §13), those that change the search.
+const SEARCH_RUNS: [&str; 5] = [
+    "search/elites/runs/NA02b-r001",
+    "search/constant-mutation/runs/NA02b-r001",
+    "search/islands/runs/NA02b-r001",
+    "search/seed-pid/runs/NA02b-r001",
+    "search/tuning/runs/NA02b-r001",
+];
+
 /// Generations of each option run re-run: a fifth of the 100, since the
 /// first generations do not depend on how many follow.
 const OPTION_GENERATIONS: usize = 20;
@@ -73,7 +84,7 @@ const OPTION_GENERATIONS: usize = 20;
 #[test]
 fn committed_option_runs_reproduce_their_first_generations() {
     let dir = tempfile::tempdir().unwrap();
-    for run in OPTION_RUNS {
+    for run in OPTION_RUNS.iter().chain(&SEARCH_RUNS) {
         let (fresh, committed) = rerun(run, Some(OPTION_GENERATIONS), dir.path());
         assert_eq!(
             fresh["per_generation"].as_array().unwrap()[..],
@@ -103,6 +114,37 @@ fn committed_comparison_reproduces_from_the_committed_runs() {
     servogp_ok(&args, &beyond);
     for file in ["summary.csv", "runs.csv", "slopes.csv"] {
         let committed = beyond.join("compare").join(file);
+        assert!(
+            std::fs::read(&committed).unwrap() == std::fs::read(out.join(file)).unwrap(),
+            "{} differs from a fresh `servogp compare` of the committed runs",
+            committed.display()
+        );
+    }
+}
+
+/// The variants of the search pilot (`docs/study/search/`), the baseline
+/// (the paper's settings, shared with the study beyond the paper) first.
+const SEARCH: [&str; 7] = [
+    "../beyond/default",
+    "elites",
+    "constant-mutation",
+    "islands",
+    "seed-pid",
+    "tuning",
+    "hall-of-fame",
+];
+
+#[test]
+fn committed_search_comparison_reproduces_from_the_committed_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let search = study().join("search");
+    let out = dir.path().join("compare");
+    let mut args: Vec<&str> = vec!["compare"];
+    args.extend(SEARCH);
+    args.extend(["--out", out.to_str().unwrap(), "--json"]);
+    servogp_ok(&args, &search);
+    for file in ["summary.csv", "runs.csv", "slopes.csv"] {
+        let committed = search.join("compare").join(file);
         assert!(
             std::fs::read(&committed).unwrap() == std::fs::read(out.join(file)).unwrap(),
             "{} differs from a fresh `servogp compare` of the committed runs",
