@@ -1,4 +1,5 @@
-//! `servogp pid`: the PID baseline (docs/model.md §7), at one settling time or swept.
+//! `servogp pid`: the PID baseline (docs/model.md §7), at one settling time or
+//! swept, or written as a controller expression in velocity form (`--sexp`, §7.1).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -10,7 +11,7 @@ use gp::figures;
 use gp::json_float::number_or_null;
 use gp::sim::pid::{
     PAPER_J as PAPER_PID_J, PAPER_TS as PAPER_PID_TS, Pid, PidGains, SweepPoint, best,
-    settling_time_grid, sweep_observed,
+    settling_time_grid, sweep_observed, velocity_form_tree,
 };
 use gp::sim::{Scenario, simulate, simulate_traced};
 
@@ -52,6 +53,10 @@ pub struct PidArgs {
     /// CSV file (the same columns as `servogp eval --trace`).
     #[arg(long, value_name = "FILE", conflicts_with = "sweep")]
     trace: Option<PathBuf>,
+    /// Print the PID of --ts as one controller expression in velocity form
+    /// (docs/model.md §7.1) instead of simulating it, for `servogp eval --expr`.
+    #[arg(long, conflicts_with_all = ["sweep", "trace"])]
+    sexp: bool,
     /// Print one JSON object instead of a report.
     #[arg(long)]
     json: bool,
@@ -138,7 +143,22 @@ pub fn run(a: PidArgs) -> anyhow::Result<ExitCode> {
             Some(_) => anyhow::bail!("--ts: one settling time without --sweep --plot"),
         };
         let gains = PidGains::from_settling_time(ts, plant);
-        let mut pid = Pid::new(gains, scenario.params().clock.control_period);
+        let period = scenario.params().clock.control_period;
+        if a.sexp {
+            let tree = velocity_form_tree(gains, period);
+            if a.json {
+                print_json(&json!({
+                    "ts": ts,
+                    "kp": gains.kp, "ki": gains.ki, "kd": gains.kd,
+                    "control_period": period,
+                    "expr": tree.to_string(),
+                }));
+            } else {
+                println!("{tree}");
+            }
+            return Ok(ExitCode::SUCCESS);
+        }
+        let mut pid = Pid::new(gains, period);
         let outcome = match &a.trace {
             Some(path) => {
                 let (outcome, rows) = simulate_traced(&scenario, &mut pid);

@@ -13,10 +13,13 @@
 //!   for other on-grid starts, else `from + i·step`. Values up to `to + 1e-9` are included. A
 //!   non-finite or non-positive step, or `to < from`, gives an empty grid.
 //! - [`best`] ignores nothing: invalid runs have J = +∞ and lose to every valid one.
+//!
+//! [`velocity_form_tree`] writes the same PID as a controller expression
+//! (docs/model.md §7.1), so every command that reads a tree can take it.
 
 use rayon::prelude::*;
 
-use codegen::{Controller, Signals};
+use codegen::{Controller, Node, Signal, Signals, Tree};
 
 use crate::sim::closed_loop::simulate;
 use crate::sim::fitness::Outcome;
@@ -35,22 +38,33 @@ pub const DEFAULT_SWEEP: (f64, f64, f64) = (0.05, 3.0, 0.01);
 /// t_s = [`PAPER_TS`], simulated on `scn` (one simulation; `servogp pid
 /// --sweep` gives the sweep's minimum).
 pub fn at_paper_ts(scn: &Scenario) -> SweepPoint {
-    let mut pid = Pid::new(
-        PidGains::from_settling_time(PAPER_TS, &scn.params().plant),
-        scn.params().clock.control_period,
-    );
-    SweepPoint {
-        ts: PAPER_TS,
-        outcome: simulate(scn, &mut pid),
-    }
+    at_ts(scn, PAPER_TS)
 }
 
 /// [`at_paper_ts`] on each training scenario (see [`Scenario::training`]),
 /// as one point whose outcome is their mean, like a controller's fitness.
 pub fn at_paper_ts_training(scenarios: &[Scenario]) -> SweepPoint {
-    let outcomes: Vec<Outcome> = scenarios.iter().map(|s| at_paper_ts(s).outcome).collect();
+    at_ts_training(scenarios, PAPER_TS)
+}
+
+/// The PID of settling time `ts` simulated on `scn` (gains from its plant).
+pub fn at_ts(scn: &Scenario, ts: f64) -> SweepPoint {
+    let mut pid = Pid::new(
+        PidGains::from_settling_time(ts, &scn.params().plant),
+        scn.params().clock.control_period,
+    );
     SweepPoint {
-        ts: PAPER_TS,
+        ts,
+        outcome: simulate(scn, &mut pid),
+    }
+}
+
+/// [`at_ts`] on each training scenario, as one point whose outcome is their
+/// mean ([`Outcome::mean`]), the J a controller's fitness is set beside.
+pub fn at_ts_training(scenarios: &[Scenario], ts: f64) -> SweepPoint {
+    let outcomes: Vec<Outcome> = scenarios.iter().map(|s| at_ts(s, ts).outcome).collect();
+    SweepPoint {
+        ts,
         outcome: Outcome::mean(&outcomes),
     }
 }
@@ -91,6 +105,46 @@ impl PidGains {
             kd: 27.0 / (k * ts),
         }
     }
+}
+
+/// The PID in velocity form as one controller tree (docs/model.md §7.1):
+/// `u_k = u_{k−1} + k_p(e_k − e_{k−1}) + k_i·Δ*·e_k + (k_d/Δ*)(e_k − 2e_{k−1} + e_{k−2})`
+/// with `e = (- R P)`, `C` for u_{k−1} and `(U x)` for a unit delay:
+///
+/// `(+ C (+ (* k_p (- e (U e))) (+ (* k_iΔ* e) (* k_d/Δ* (+ (- e (* 2 (U e))) (U (U e)))))))`
+///
+/// The delays start at 0 like e_{−1} = e_{−2} = 0 and C_0 = 0, so it is
+/// [`Pid`] algebraically as long as the control is not clamped (C is the
+/// clamped control); the sums are grouped differently, so its J agrees with
+/// the PID's up to rounding, not bit for bit.
+pub fn velocity_form_tree(gains: PidGains, control_period: f64) -> Tree {
+    let leaf = |s: Signal| Tree::leaf(Node::Input(s));
+    let constant = |c: f64| Tree::leaf(Node::Const(c));
+    let apply = |op: Node, children: &[&Tree]| Tree::apply(op, children);
+    let e = apply(Node::Sub, &[&leaf(Signal::R), &leaf(Signal::P)]);
+    let e1 = apply(Node::Delay, &[&e]);
+    let e2 = apply(Node::Delay, &[&e1]);
+    let proportional = apply(
+        Node::Mul,
+        &[&constant(gains.kp), &apply(Node::Sub, &[&e, &e1])],
+    );
+    let integral = apply(Node::Mul, &[&constant(gains.ki * control_period), &e]);
+    let second_difference = apply(
+        Node::Add,
+        &[
+            &apply(Node::Sub, &[&e, &apply(Node::Mul, &[&constant(2.0), &e1])]),
+            &e2,
+        ],
+    );
+    let derivative = apply(
+        Node::Mul,
+        &[&constant(gains.kd / control_period), &second_difference],
+    );
+    let increment = apply(
+        Node::Add,
+        &[&proportional, &apply(Node::Add, &[&integral, &derivative])],
+    );
+    apply(Node::Add, &[&leaf(Signal::C), &increment])
 }
 
 /// A discrete PID controller with its integral and previous error.
@@ -263,6 +317,41 @@ mod tests {
         assert!((pid.step(&sig(0.0, 1.0)) + 9.0).abs() < 1e-12);
         pid.reset();
         assert!((pid.step(&sig(1.0, 0.0)) - 8.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn velocity_form_is_the_tree_of_model_7_1_and_steps_like_the_pid() {
+        let gains = PidGains::from_settling_time(PAPER_TS, &PlantParams::default());
+        let tree = velocity_form_tree(gains, 0.001);
+        // The expression of docs/model.md §7.1, with k_i·Δ* as f64 computes
+        // it (2332.7015599941687 × 0.001, not the decimal shift …41687).
+        let e = "(- R P)";
+        let expected = format!(
+            "(+ C (+ (* 664.819944598338 (- {e} (U {e}))) (+ (* 2.332701559994169 {e}) \
+             (* 47368.42105263158 (+ (- {e} (* 2 (U {e}))) (U (U {e})))))))"
+        );
+        assert_eq!(tree.to_string(), expected);
+        // Unclamped, it steps like the PID up to rounding.
+        let small = PidGains {
+            kp: 2.0,
+            ki: 10.0,
+            kd: 0.5,
+        };
+        let mut pid = Pid::new(small, 0.1);
+        let mut interp = codegen::Interpreter::new(&velocity_form_tree(small, 0.1));
+        let mut previous = 0.0;
+        for (r, p) in [(1.0, 0.0), (1.0, 0.5), (0.0, 1.0), (0.3, -0.2)] {
+            let sig = Signals {
+                r,
+                p,
+                c: previous,
+                v: 99.0,
+                a: 99.0,
+            };
+            let (want, got) = (pid.step(&sig), interp.step(&sig));
+            assert!((want - got).abs() < 1e-12, "{want} {got}");
+            previous = got;
+        }
     }
 
     #[test]
