@@ -1,11 +1,11 @@
 //! Runs on disk: from a configuration and a seed to the files a run leaves.
 //!
 //! Owns the run configuration and its presets ([`config`]), one run with its
-//! `run.json` and champion ([`run`]), the checkpoint of a run in flight
-//! ([`checkpoint`]), configurations × repetitions in one directory
-//! ([`experiment`]), its division among the tasks of a job array
-//! ([`shards`]), the locks those tasks share ([`lock`]) and the atomic
-//! writes all of them use ([`atomic_file`]).
+//! `run.json` and champion ([`run`]), its hall of fame ([`pareto`]), the
+//! checkpoint of a run in flight ([`checkpoint`]), configurations ×
+//! repetitions in one directory ([`experiment`]), its division among the
+//! tasks of a job array ([`shards`]), the locks those tasks share ([`lock`])
+//! and the atomic writes all of them use ([`atomic_file`]).
 //! It drives the engine and the evaluator as a user would; it must not know
 //! how either works inside (no simulation, no compilation, no breeding here).
 
@@ -14,6 +14,7 @@ pub mod checkpoint;
 pub mod config;
 pub mod experiment;
 pub mod lock;
+pub mod pareto;
 pub mod run;
 pub mod shards;
 

@@ -433,14 +433,22 @@ fn drive(
         remove_if_present(&final_state)?;
     }
     write_run_dir(&options.out_dir, &record)?;
+    crate::runs::pareto::write_front_of(&options.out_dir, evaluator, engine.hall_of_fame())?;
     // The finished run.json is what counts; a checkpoint left by a crash here is stale but harmless.
     remove_if_present(&checkpoint_file)?;
     Ok(record)
 }
 
-/// Removes a finished run's files from `dir`: its record, champion and final state.
+/// Removes a finished run's files from `dir`: its record, champion, final state and front.
 fn remove_results(dir: &Path) -> Result<(), RunError> {
-    for file in [RUN_FILE, CHAMPION_FILE, FINAL_STATE_FILE] {
+    use crate::runs::pareto::{PARETO_CSV, PARETO_JSON};
+    for file in [
+        RUN_FILE,
+        CHAMPION_FILE,
+        FINAL_STATE_FILE,
+        PARETO_JSON,
+        PARETO_CSV,
+    ] {
         remove_if_present(&dir.join(file))?;
     }
     Ok(())
