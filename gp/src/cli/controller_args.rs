@@ -1,6 +1,9 @@
 //! The options of the commands that look at one controller (`track`,
-//! `sensitivity`, `tree`, `explain`): where the controller comes from, the
-//! servo it runs on, the PID it is set beside, and the folder its figures go to.
+//! `sensitivity`, `tree`, `explain`; `eval`, `simplify` and `export` take
+//! the run and its front member too): where the controller comes from (an
+//! expression, a file, a run's champion or a member of its Pareto front),
+//! the servo it runs on, the PID it is set beside, and the folder its
+//! figures go to.
 
 use std::path::{Path, PathBuf};
 
@@ -9,7 +12,8 @@ use clap::Args;
 
 use codegen::Tree;
 use gp::runs::config::{RunConfig, overrides_from_preset};
-use gp::runs::run::RunRecord;
+use gp::runs::pareto::{self, ParetoMember, Pick};
+use gp::runs::run::{BestRecord, RunRecord};
 use gp::sim::Scenario;
 
 use gp::sim::pid::{default_sweep_best, default_sweep_len};
@@ -17,10 +21,20 @@ use gp::sim::pid::{default_sweep_best, default_sweep_len};
 use super::progress::StepProgress;
 use super::servo_args::{ServoArgs, flag_overrides};
 
-/// Where the controller comes from: exactly one of the three.
+/// Where the controller comes from, and which member of a run's Pareto front.
+#[derive(Debug, Args)]
+pub struct ControllerArgs {
+    #[command(flatten)]
+    pub source: SourceArgs,
+    #[command(flatten)]
+    pub member: MemberArgs,
+}
+
+/// Where the controller comes from: exactly one of the three. (A group of
+/// its own: clap leaves a group empty when its struct flattens another.)
 #[derive(Debug, Args)]
 #[group(required = true, multiple = false)]
-pub struct ControllerArgs {
+pub struct SourceArgs {
     /// The controller as an s-expression, e.g. "(- (* 600 (- R P)) (* 40 V))".
     #[arg(long, value_name = "SEXP")]
     pub expr: Option<String>,
@@ -28,10 +42,61 @@ pub struct ControllerArgs {
     /// (for trees too long for a command line).
     #[arg(long, value_name = "FILE")]
     pub expr_file: Option<PathBuf>,
-    /// A run directory: its best of run, on its own servo settings unless
+    /// A run directory: its best of run (or, with --pareto or --max-nodes, a
+    /// member of its Pareto front), on its own servo settings unless
     /// --config or --config-file says otherwise.
     #[arg(long, value_name = "DIR")]
     pub run: Option<PathBuf>,
+}
+
+/// Which member of a run's Pareto front (`pareto.json`, written when the
+/// run had `gp.hall_of_fame = true`) to take instead of its best of run.
+/// (Negative numbers are read as values, so clap refuses them by the flag's name.)
+#[derive(Debug, Args, Default)]
+pub struct MemberArgs {
+    /// With --run: member N of the run's Pareto front, 0 = the simplest
+    /// (`servogp pareto --run DIR` lists them).
+    #[arg(
+        long,
+        value_name = "N",
+        requires = "run",
+        conflicts_with = "max_nodes",
+        allow_negative_numbers = true
+    )]
+    pub pareto: Option<usize>,
+    /// With --run: the member of the run's Pareto front with the lowest J
+    /// among those of at most K simplified nodes.
+    #[arg(
+        long,
+        value_name = "K",
+        requires = "run",
+        allow_negative_numbers = true
+    )]
+    pub max_nodes: Option<usize>,
+}
+
+impl MemberArgs {
+    /// The member asked for, with the flag as written for messages.
+    fn pick(&self) -> Option<(Pick, String)> {
+        match (self.pareto, self.max_nodes) {
+            (Some(n), _) => Some((Pick::Member(n), format!("--pareto {n}"))),
+            (None, Some(k)) => Some((Pick::MaxNodes(k), format!("--max-nodes {k}"))),
+            (None, None) => None,
+        }
+    }
+
+    /// Refuses --pareto and --max-nodes when the controller is no run's:
+    /// clap's `requires = "run"` is not checked once --expr or --expr-file,
+    /// which exclude --run, is given.
+    pub fn only_with_run(&self) -> anyhow::Result<()> {
+        match self.pick() {
+            Some((_, flag)) => anyhow::bail!(
+                "{flag} picks a member of a run's Pareto front: give the run with --run DIR, \
+                 not --expr or --expr-file"
+            ),
+            None => Ok(()),
+        }
+    }
 }
 
 /// A controller and, when it came from a run, that run's record.
@@ -39,29 +104,52 @@ pub struct Chosen {
     pub tree: Tree,
     /// Where it came from, for reports: the expression's source or the run.
     pub label: String,
+    /// The run's record; for a member of its front, with that member in
+    /// place of the champion ([`record_with_member`]).
     pub run: Option<RunRecord>,
 }
 
 impl ControllerArgs {
     /// Reads the controller; errors name the flag, the file or the run.
     pub fn load(&self) -> anyhow::Result<Chosen> {
-        if let Some(dir) = &self.run {
-            return load_run(dir);
-        }
-        let tree = super::load::expr_or_file(self.expr.as_deref(), self.expr_file.as_deref())?;
-        let label = match &self.expr_file {
-            Some(path) => path.display().to_string(),
-            None => "--expr".to_string(),
-        };
-        Ok(Chosen {
-            tree,
-            label,
-            run: None,
-        })
+        let source = &self.source;
+        load_controller(
+            source.expr.as_deref(),
+            source.expr_file.as_deref(),
+            source.run.as_deref(),
+            &self.member,
+        )
     }
 }
 
-fn load_run(dir: &Path) -> anyhow::Result<Chosen> {
+/// The controller of `--expr`, `--expr-file` or `--run` (with `member`
+/// choosing from the run's front), for the commands that spell those flags
+/// themselves; errors name the flag, the file or the run.
+pub fn load_controller(
+    expr: Option<&str>,
+    expr_file: Option<&Path>,
+    run: Option<&Path>,
+    member: &MemberArgs,
+) -> anyhow::Result<Chosen> {
+    if let Some(dir) = run {
+        return load_run(dir, member);
+    }
+    member.only_with_run()?;
+    let tree = super::load::expr_or_file(expr, expr_file)?;
+    let label = match expr_file {
+        Some(path) => path.display().to_string(),
+        None => "--expr".to_string(),
+    };
+    Ok(Chosen {
+        tree,
+        label,
+        run: None,
+    })
+}
+
+/// The run in `dir`: its champion, or the member of its front `member`
+/// asks for; errors name --run, --pareto or --max-nodes and the file.
+pub fn load_run(dir: &Path, member: &MemberArgs) -> anyhow::Result<Chosen> {
     anyhow::ensure!(
         dir.is_dir(),
         "--run: {} is not a run directory",
@@ -70,19 +158,75 @@ fn load_run(dir: &Path) -> anyhow::Result<Chosen> {
     let run = gp::runs::run::read_run(dir)
         .map_err(anyhow::Error::msg)
         .with_context(|| format!("--run {}", dir.display()))?;
-    let tree = codegen::parse(&run.best.expr)
-        .with_context(|| format!("--run {}: best.expr", dir.display()))?;
+    let Some((pick, flag)) = member.pick() else {
+        let tree = codegen::parse(&run.best.expr)
+            .with_context(|| format!("--run {}: best.expr", dir.display()))?;
+        return Ok(Chosen {
+            tree,
+            label: format!(
+                "{} (run {} seed {}, generation {})",
+                dir.display(),
+                run.config.name,
+                run.seed,
+                run.best.generation
+            ),
+            run: Some(run),
+        });
+    };
+    let members = read_front_of(dir, &run, &flag)?;
+    let path = pareto::front_path(dir);
+    let chosen = pareto::select(&members, pick)
+        .map_err(|e| anyhow::anyhow!("{flag}: {}: {e}", path.display()))?;
+    let tree = chosen
+        .tree()
+        .with_context(|| format!("{flag}: {}: member {}", path.display(), chosen.index))?;
     Ok(Chosen {
-        tree,
         label: format!(
-            "{} (run {} seed {}, generation {})",
+            "{} (run {} seed {}, Pareto member {}: {} nodes, generation {})",
             dir.display(),
             run.config.name,
             run.seed,
-            run.best.generation
+            chosen.index,
+            chosen.complexity,
+            chosen.generation
         ),
-        run: Some(run),
+        run: Some(record_with_member(&run, chosen, &tree)),
+        tree,
     })
+}
+
+/// The Pareto front of the run in `dir` whose record is `run`; errors start
+/// with `flag` and name the file (a missing one says whether the run kept a
+/// hall of fame at all).
+pub fn read_front_of(dir: &Path, run: &RunRecord, flag: &str) -> anyhow::Result<Vec<ParetoMember>> {
+    let path = pareto::front_path(dir);
+    if run.config.gp.hall_of_fame && !path.exists() {
+        anyhow::bail!(
+            "{flag}: {} is missing, although the run kept a hall of fame \
+             (gp.hall_of_fame = true): it was removed, or the run stopped while writing it",
+            path.display()
+        );
+    }
+    pareto::read_front(dir).map_err(|e| anyhow::anyhow!("{flag}: {e}"))
+}
+
+/// The run's record with `member` in place of its champion: what every
+/// command that reads a run's champion (its label, an export's provenance,
+/// a manifest entry) reads instead. `tree` is the member's parsed tree.
+pub fn record_with_member(record: &RunRecord, member: &ParetoMember, tree: &Tree) -> RunRecord {
+    RunRecord {
+        best: BestRecord {
+            expr: member.expr.clone(),
+            j: member.j,
+            mse: member.mse,
+            zero_crossings: member.zero_crossings,
+            direction_changes: member.direction_changes,
+            generation: member.generation,
+            size: member.size,
+            depth: tree.depth(),
+        },
+        ..record.clone()
+    }
 }
 
 impl ServoArgs {
@@ -110,6 +254,13 @@ impl ServoArgs {
     pub fn scenario_for(&self, chosen: &Chosen) -> anyhow::Result<Scenario> {
         let config = self.run_config_for(chosen)?;
         Scenario::new(&config.servo).context("cannot set up the simulation")
+    }
+
+    /// The training scenarios of `chosen` (the trajectory, then any extra
+    /// ones), whose mean J is the fitness (see [`ServoArgs::run_config_for`]).
+    pub fn training_for(&self, chosen: &Chosen) -> anyhow::Result<Vec<Scenario>> {
+        let config = self.run_config_for(chosen)?;
+        Scenario::training(&config.servo).context("cannot set up the simulation")
     }
 }
 

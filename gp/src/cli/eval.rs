@@ -1,4 +1,5 @@
-//! `servogp eval`: one controller expression in the closed loop.
+//! `servogp eval`: one controller in the closed loop: an expression, a file,
+//! or a run's champion or Pareto front member on the run's own servo.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -6,6 +7,7 @@ use std::process::ExitCode;
 use clap::Args;
 use serde_json::json;
 
+use super::controller_args::{MemberArgs, load_controller};
 use super::report::{print_json, print_outcome, print_windows, windows_json, write_trace};
 use super::servo_args::ServoArgs;
 use gp::eval::Backend;
@@ -26,12 +28,22 @@ fn trajectory_name(scn: &Scenario) -> String {
 #[derive(Debug, Args)]
 pub struct EvalArgs {
     /// The controller as an s-expression, e.g. "(- (* 600 (- R P)) (* 40 V))".
-    #[arg(long, value_name = "SEXP", required_unless_present = "expr_file")]
+    #[arg(
+        long,
+        value_name = "SEXP",
+        required_unless_present_any = ["expr_file", "run"]
+    )]
     expr: Option<String>,
     /// Read the controller from FILE: an s-expression, or an emitted `.rs` module
     /// (for trees too long for a command line).
-    #[arg(long, value_name = "FILE", conflicts_with = "expr")]
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["expr", "run"])]
     expr_file: Option<PathBuf>,
+    /// A run directory: its best of run (or a member of its Pareto front), on
+    /// the run's own servo settings unless --config or --config-file says otherwise.
+    #[arg(long, value_name = "DIR", conflicts_with = "expr")]
+    run: Option<PathBuf>,
+    #[command(flatten)]
+    member: MemberArgs,
     #[command(flatten)]
     servo: ServoArgs,
     /// Simulate the tree exactly as written instead of its simplified form (the form
@@ -51,13 +63,19 @@ pub struct EvalArgs {
 }
 
 pub fn run(a: EvalArgs) -> anyhow::Result<ExitCode> {
-    let tree = super::load::expr_or_file(a.expr.as_deref(), a.expr_file.as_deref())?;
-    let training = a.servo.training()?;
+    let chosen = load_controller(
+        a.expr.as_deref(),
+        a.expr_file.as_deref(),
+        a.run.as_deref(),
+        &a.member,
+    )?;
+    let tree = &chosen.tree;
+    let training = a.servo.training_for(&chosen)?;
     let scenario = &training[0];
     let simulated = if a.raw {
         tree.clone()
     } else {
-        gp::eval::fitness_tree(&tree)
+        gp::eval::fitness_tree(tree)
     };
     let first = match &a.trace {
         Some(path) => {
@@ -110,6 +128,9 @@ pub fn run(a: EvalArgs) -> anyhow::Result<ExitCode> {
         }
         print_json(&report);
     } else {
+        if chosen.run.is_some() {
+            println!("run            {}", chosen.label);
+        }
         println!("controller     {tree}");
         println!("nodes, depth   {}, {}", tree.len(), tree.depth());
         print_outcome(&outcome);

@@ -10,7 +10,7 @@ use serde_json::json;
 
 use gp::export::{ChampionEntry, Manifest, champion_module, render_crate};
 
-use super::load::load;
+use super::controller_args::{MemberArgs, load_run};
 use super::report::print_json;
 
 #[derive(Debug, Args)]
@@ -27,9 +27,12 @@ pub struct ExportArgs {
     /// (for trees too long for a command line).
     #[arg(long, value_name = "FILE", conflicts_with_all = ["expr", "run"])]
     expr_file: Option<PathBuf>,
-    /// A run directory: exports its champion with the run's provenance and control limits.
+    /// A run directory: exports its champion (or a member of its Pareto front)
+    /// with the run's provenance and control limits.
     #[arg(long, value_name = "DIR")]
     run: Option<PathBuf>,
+    #[command(flatten)]
+    member: MemberArgs,
     /// The controller's name (letters, digits, `_`), recorded in the module.
     #[arg(long)]
     name: String,
@@ -66,13 +69,16 @@ pub fn run(a: ExportArgs) -> anyhow::Result<ExitCode> {
                 "--run {}: not a run directory (no such directory)",
                 dir.display()
             );
-            let loaded = load(&dir.display().to_string())?;
-            (loaded.tree, loaded.run)
+            let chosen = load_run(dir, &a.member)?;
+            (chosen.tree, chosen.run)
         }
-        None => (
-            super::load::expr_or_file(a.expr.as_deref(), a.expr_file.as_deref())?,
-            None,
-        ),
+        None => {
+            a.member.only_with_run()?;
+            (
+                super::load::expr_or_file(a.expr.as_deref(), a.expr_file.as_deref())?,
+                None,
+            )
+        }
     };
     if let Some(manifest_path) = &a.add_to {
         let record = record.context("--add-to needs --run")?;

@@ -11,8 +11,6 @@ use codegen::Tree;
 pub struct Loaded {
     pub tree: Tree,
     pub label: String,
-    /// The run it came from, when it came from a run directory.
-    pub run: Option<gp::runs::run::RunRecord>,
 }
 
 /// Loads `spec`: an existing directory is a run directory, an existing
@@ -27,14 +25,12 @@ pub fn load(spec: &str) -> anyhow::Result<Loaded> {
         return Ok(Loaded {
             tree,
             label: format!("{} (run {} seed {})", spec, run.config.name, run.seed),
-            run: Some(run),
         });
     }
     if path.is_file() {
         return Ok(Loaded {
             tree: tree_from_file(path)?,
             label: spec.to_string(),
-            run: None,
         });
     }
     let tree = codegen::parse(spec).with_context(|| {
@@ -47,7 +43,6 @@ pub fn load(spec: &str) -> anyhow::Result<Loaded> {
     Ok(Loaded {
         tree,
         label: spec.to_string(),
-        run: None,
     })
 }
 

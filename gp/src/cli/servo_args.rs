@@ -61,13 +61,6 @@ impl ServoArgs {
         let config = self.run_config()?;
         Scenario::new(&config.servo).context("cannot set up the simulation")
     }
-
-    /// The training scenarios (the trajectory, then any extra ones), whose
-    /// mean J is the fitness.
-    pub fn training(&self) -> anyhow::Result<Vec<Scenario>> {
-        let config = self.run_config()?;
-        Scenario::training(&config.servo).context("cannot set up the simulation")
-    }
 }
 
 /// `--sensor` and `--trajectory` as the settings they change, laid over

@@ -1,4 +1,6 @@
-//! `servogp simplify`: a controller's canonical form, linear part plus nonlinear remainder.
+//! `servogp simplify`: a controller's canonical form, linear part plus
+//! nonlinear remainder (of an expression, a file, or a run's champion or
+//! Pareto front member).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -8,24 +10,40 @@ use serde_json::json;
 
 use gp::json_float::number_or_null;
 
+use super::controller_args::{MemberArgs, load_controller};
 use super::report::print_json;
 
 #[derive(Debug, Args)]
 pub struct SimplifyArgs {
     /// The controller as an s-expression.
-    #[arg(long, value_name = "SEXP", required_unless_present = "expr_file")]
+    #[arg(
+        long,
+        value_name = "SEXP",
+        required_unless_present_any = ["expr_file", "run"]
+    )]
     expr: Option<String>,
     /// Read the controller from FILE: an s-expression, or an emitted `.rs` module
     /// (for trees too long for a command line).
-    #[arg(long, value_name = "FILE", conflicts_with = "expr")]
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["expr", "run"])]
     expr_file: Option<PathBuf>,
+    /// A run directory: its best of run, or a member of its Pareto front.
+    #[arg(long, value_name = "DIR", conflicts_with = "expr")]
+    run: Option<PathBuf>,
+    #[command(flatten)]
+    member: MemberArgs,
     /// Print one JSON object instead of a report.
     #[arg(long)]
     json: bool,
 }
 
 pub fn run(a: SimplifyArgs) -> anyhow::Result<ExitCode> {
-    let tree = super::load::expr_or_file(a.expr.as_deref(), a.expr_file.as_deref())?;
+    let tree = load_controller(
+        a.expr.as_deref(),
+        a.expr_file.as_deref(),
+        a.run.as_deref(),
+        &a.member,
+    )?
+    .tree;
     let canon = codegen::simplify(&tree);
     if a.json {
         let linear: Vec<_> = canon
