@@ -17,6 +17,7 @@ mod explain;
 mod export;
 mod interrupt;
 mod load;
+mod pareto;
 mod pid;
 mod progress;
 mod report;
@@ -55,6 +56,8 @@ enum Command {
     Eval(eval::EvalArgs),
     /// Simulate the PID baseline for one settling time or sweep the settling time.
     Pid(pid::PidArgs),
+    /// A run's hall of fame (its Pareto front of J and complexity) as a table and a figure.
+    Pareto(pareto::ParetoArgs),
     /// Figures of a controller's tracking and control, beside the PID's, optionally switched with it.
     Track(track::TrackArgs),
     /// Figures of J as each servo parameter is scaled, for a controller and the PID.
@@ -88,6 +91,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Experiment(a) => experiment::run(a),
         Command::Eval(a) => eval::run(a),
         Command::Pid(a) => pid::run(a),
+        Command::Pareto(a) => pareto::run(a),
         Command::Track(a) => track::run(a),
         Command::Sensitivity(a) => sensitivity::run(a),
         Command::Tree(a) => tree::run(a),

@@ -11,12 +11,14 @@
 //!
 //! [`chart`] holds line charts (log axes with decade ticks, legends,
 //! labelled reference lines, shaded spans); [`tree`] the figures of an
-//! expression tree and its simplified form (with their Graphviz DOT text).
+//! expression tree and its simplified form (with their Graphviz DOT text);
+//! [`pareto`] a run's hall of fame.
 
 pub mod chart;
 pub mod csv;
 pub mod explain;
 mod fonts;
+pub mod pareto;
 pub mod pid;
 pub mod sensitivity;
 pub mod track;
