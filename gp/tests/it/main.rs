@@ -21,6 +21,7 @@ mod hostile_input;
 mod interrupt_resume;
 mod lanes_equivalence;
 mod numerics;
+mod pareto;
 mod pid_tree;
 mod report;
 mod sim_loop;
