@@ -52,7 +52,7 @@ enum Command {
     Experiment(experiment::ExperimentArgs),
     /// How an experiment divides into N shards (job-array tasks) and how far each has got.
     Shards(shards::ShardsArgs),
-    /// Simulate one controller expression in the closed loop and report J.
+    /// Simulate one controller (an expression, a file or a run's) in the closed loop and report J.
     Eval(eval::EvalArgs),
     /// Simulate the PID baseline for one settling time or sweep the settling time.
     Pid(pid::PidArgs),
