@@ -22,6 +22,8 @@ mod hostile_input;
 mod interrupt_resume;
 mod lanes_equivalence;
 mod numerics;
+mod pareto;
+mod pid_tree;
 mod report;
 mod search_cli;
 mod search_engine;
