@@ -14,6 +14,7 @@ use codegen::hash::{fnv1a64, splitmix64};
 use serde::{Deserialize, Serialize};
 
 use crate::engine::GpParams;
+use crate::runs::profile::{profile_comment, profile_layer, profile_names};
 use crate::sim::params::{SensorKind, ServoParams};
 
 /// The preset used when none is named: the paper's best configuration.
@@ -29,6 +30,10 @@ pub struct RunConfig {
     pub gp: GpParams,
     /// The servo model, sensors, trajectory and fitness.
     pub servo: ServoParams,
+    /// The profile laid over the preset (docs/model.md §13.8), if any; its
+    /// settings are recorded with the others. Written only when set.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub profile: Option<String>,
 }
 
 impl Default for RunConfig {
@@ -158,6 +163,7 @@ pub fn preset(name: &str) -> Result<RunConfig, ConfigError> {
         name: name.to_string(),
         gp,
         servo,
+        profile: None,
     })
 }
 
@@ -199,17 +205,31 @@ impl RunConfig {
             (None, _) => DEFAULT_PRESET.to_string(),
         };
         let base = preset(&base_name)?;
-        let mut merged = toml::Table::try_from(&base).expect("configurations serialize to TOML");
+        // The user's layers first on their own, to see whether they name a
+        // profile, which goes between the preset and them.
+        let mut user = toml::Table::new();
         if let Some((_, table)) = layer {
-            merge(&mut merged, table);
+            merge(&mut user, table);
         }
         for text in overrides {
             let table = parse_override(text).map_err(|message| ConfigError::Override {
                 text: text.clone(),
                 message,
             })?;
-            merge(&mut merged, table);
+            merge(&mut user, table);
         }
+        let mut merged = toml::Table::try_from(&base).expect("configurations serialize to TOML");
+        match user.get("profile") {
+            Some(toml::Value::String(name)) => merge(&mut merged, profile_layer(name)?),
+            Some(other) => {
+                return Err(ConfigError::Invalid(format!(
+                    "profile must be a profile's name ({}), got {other}",
+                    profile_names().join(", ")
+                )));
+            }
+            None => {}
+        }
+        merge(&mut merged, user);
         let mut config: RunConfig = toml::Value::Table(merged)
             .try_into()
             .map_err(|e: toml::de::Error| ConfigError::Invalid(e.message().to_string()))?;
@@ -277,7 +297,23 @@ impl RunConfig {
             "[servo.fitness]\n",
             &self.servo.fitness.unwritten_defaults_toml(),
         );
-        append_to_table(text, "[gp]\n", &self.gp.unwritten_defaults_toml())
+        let text = append_to_table(text, "[gp]\n", &self.gp.unwritten_defaults_toml());
+        match &self.profile {
+            Some(name) => match profile_comment(name) {
+                Ok(comment) => comment + &text,
+                Err(_) => text,
+            },
+            None => {
+                let mut head = String::from(
+                    "# profile: unset. `profile = \"NAME\"` (or --set profile=NAME) lays a set of \
+                     search options beyond the paper over the preset (docs/model.md §13.8):\n",
+                );
+                for name in profile_names() {
+                    head.push_str(&profile_comment(name).expect("a known profile"));
+                }
+                head + &text
+            }
+        }
     }
 }
 

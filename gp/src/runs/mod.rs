@@ -1,6 +1,7 @@
 //! Runs on disk: from a configuration and a seed to the files a run leaves.
 //!
-//! Owns the run configuration and its presets ([`config`]), one run with its
+//! Owns the run configuration, its presets and profiles ([`config`],
+//! [`profile`]), one run with its
 //! `run.json` and champion ([`run`]), its hall of fame ([`pareto`]), the
 //! checkpoint of a run in flight ([`checkpoint`]), configurations ×
 //! repetitions in one directory ([`experiment`]), its division among the
@@ -17,6 +18,7 @@ pub mod controller;
 pub mod experiment;
 pub mod lock;
 pub mod pareto;
+pub mod profile;
 pub mod run;
 pub mod shards;
 

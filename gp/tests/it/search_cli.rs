@@ -253,3 +253,31 @@ fn bad_search_settings_exit_2_naming_the_setting() {
         assert!(!cwd.join("bad/run.json").exists(), "{set} left a run");
     }
 }
+
+#[test]
+fn the_deploy_profile_sets_its_options_which_can_be_overridden() {
+    let dir = tempfile::tempdir().unwrap();
+    let cwd = dir.path();
+    let sets = ["profile=deploy", "gp.islands=2", "gp.tune_evaluations=6"];
+    servogp_ok(&evolve_args(&sets, "2", "deploy", "2"), cwd);
+    let record: Value =
+        serde_json::from_str(&std::fs::read_to_string(cwd.join("deploy/run.json")).unwrap())
+            .unwrap();
+    assert_eq!(record["config"]["profile"], "deploy");
+    let gp = &record["config"]["gp"];
+    assert_eq!(gp["tune_every"], 5, "set by the profile");
+    assert_eq!(gp["hall_of_fame"], true, "set by the profile");
+    assert_eq!(gp["islands"], 2, "overridden");
+    assert_eq!(gp["tune_evaluations"], 6, "overridden");
+    assert!(cwd.join("deploy/pareto.json").exists());
+    // config --show lists what the profile would set.
+    let shown = String::from_utf8(servogp_ok(&["config", "--show", "NA02"], cwd).stdout).unwrap();
+    assert!(shown.contains("#   gp.tune_every = 5"), "{shown}");
+    let out = servogp(&evolve_args(&["profile=fast"], "1", "bad", "1"), cwd);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("\"fast\" is not a profile; known: deploy"),
+        "{err}"
+    );
+}
