@@ -1,0 +1,1 @@
+(I (- (I V 36 (U (I V (U (U (U (/ V P)))) (U (U (- (- (I V 26 (I P 17 C)) (/ V P)) (S (I C P (S (I (- (I V 36 P) (/ V P)) V 97)))))))))) (I (- (I (/ (I (- (- (I V 82 (I P 33 C)) (/ V C)) (/ V P)) V 62) P) 36 (U (I V (U (U (U (U P)))) 17))) (/ V P)) V 97)) V (U (I V (U (U (I (- (- (U 22) (/ V P)) (/ V P)) V 64))) 38)))

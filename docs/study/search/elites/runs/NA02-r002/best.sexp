@@ -1,0 +1,1 @@
+(U (U (U (U (I (U (U (I P (* (U (U (I P (U (/ (U (I P V 96)) (+ P P))) 96))) V) 96))) (U (I P (U (U (I P (U (/ (U (I (U (U V)) V R)) (+ C P))) 96))) (/ (* V R) (U (/ V (U (U (I P (* V V) 96)))))))) (U (I P (U (/ (U (U (I (U (U V)) V R))) (+ C (+ C P)))) (I P V 96))))))))
