@@ -45,13 +45,24 @@ pub fn steps(members: &[ParetoMember]) -> Vec<(f64, f64)> {
 
 /// The chart of `members` with the PID's and the paper's lines.
 pub fn chart(title: &str, members: &[ParetoMember], pid: PidLine) -> Chart {
+    // A PID far below the front (at the rounding floor, 1e-32, say) would
+    // squeeze the front into the top of the plot: it is then named in the
+    // legend but not drawn.
+    let lowest = members.iter().map(|m| m.j).fold(PAPER_J, f64::min);
+    let pid_drawn = pid.j >= lowest / PID_DECADES_BELOW;
     let mut panel = Panel::new(
         &format!(
             "the hall of fame: {} members, the lowest J for each complexity",
             members.len()
         ),
         Axis::linear("complexity (nodes of the simplified tree)"),
-        log_axis_around(members.iter().map(|m| m.j).chain([pid.j, PAPER_J])),
+        log_axis_around(
+            members
+                .iter()
+                .map(|m| m.j)
+                .chain([PAPER_J])
+                .chain(pid_drawn.then_some(pid.j)),
+        ),
     );
     let dots: Vec<(f64, f64)> = members.iter().map(|m| (m.complexity as f64, m.j)).collect();
     let (lo, hi) = dots
@@ -70,9 +81,17 @@ pub fn chart(title: &str, members: &[ParetoMember], pid: PidLine) -> Chart {
         Series::new("front", "members", PALETTE[0], dots).markers(),
         Series::new(
             "pid",
-            &format!("PID t_s = {} s: J = {:.3e}", pid.ts, pid.j),
+            &if pid_drawn {
+                format!("PID t_s = {} s: J = {:.3e}", pid.ts, pid.j)
+            } else {
+                format!("PID t_s = {} s: J = {:.3e}, below the axis", pid.ts, pid.j)
+            },
             PALETTE[1],
-            vec![(span.0, pid.j), (span.1, pid.j)],
+            if pid_drawn {
+                vec![(span.0, pid.j), (span.1, pid.j)]
+            } else {
+                Vec::new()
+            },
         )
         .dashed(),
     ];
@@ -82,6 +101,10 @@ pub fn chart(title: &str, members: &[ParetoMember], pid: PidLine) -> Chart {
         ..Chart::new(title, vec![panel])
     }
 }
+
+/// How far below the front and the paper's J the PID's line may lie and
+/// still be drawn: six decades.
+const PID_DECADES_BELOW: f64 = 1e6;
 
 /// A log J axis whose decades leave room above and below every value
 /// drawn (fitted to the data, the extremes would sit on the frame).
