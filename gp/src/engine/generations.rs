@@ -1,6 +1,6 @@
 //! The [`Engine`]: a seeded run, stepped one generation at a time, and the
-//! traits through which it meets the rest of the system ([`Evaluator`] for
-//! fitness, [`Observer`] for progress).
+//! trait through which it reports progress ([`Observer`]); fitness comes
+//! through [`Evaluator`].
 
 use codegen::Tree;
 use rand::SeedableRng;
@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use super::breed::OperatorChoice;
 use super::build::{Primitives, initial_trees};
+use super::evaluator::{Evaluator, sanitize};
 use super::hall_of_fame::HallOfFame;
 use super::individual::{EngineRng, Individual};
 use super::islands::{IslandRecord, best_indices, next_generation, update_records};
@@ -15,27 +16,6 @@ use super::params::{GpParamError, GpParams};
 use super::stats::{GenerationStats, best_index, generation_stats};
 use super::tuning::{TuneSettings, tune_constants};
 use rand::RngExt;
-
-/// Computes the fitness J of trees (lower is better, 0 ideal, +∞ worst).
-pub trait Evaluator: Sync {
-    /// Fitness of each tree, in order. Must be a pure function of the tree,
-    /// so results never depend on threads or batch composition. NaN and −∞
-    /// are treated as +∞.
-    fn evaluate(&self, trees: &[&Tree]) -> Vec<f64>;
-
-    /// The complexity of each tree, the hall of fame's second objective
-    /// (docs/model.md §13.6). Default: its nodes.
-    fn complexity(&self, trees: &[&Tree]) -> Vec<usize> {
-        trees.iter().map(|t| t.len()).collect()
-    }
-
-    /// The tree whose numeric constants constant tuning changes in place of
-    /// `tree` (docs/model.md §13.1); its J under [`Evaluator::evaluate`] is
-    /// what tuning lowers. Default: `tree` itself.
-    fn tuning_form(&self, tree: &Tree) -> Tree {
-        tree.clone()
-    }
-}
 
 /// Receives per-generation progress.
 pub trait Observer {
@@ -116,15 +96,6 @@ struct TuningCounts {
 /// An ideal J (the run may stop).
 fn is_ideal(j: f64) -> bool {
     j <= 0.0
-}
-
-/// A fitness as the engine stores it: NaN and −∞ become +∞ (invalid).
-pub(super) fn sanitize(j: f64) -> f64 {
-    if j.is_nan() || j == f64::NEG_INFINITY {
-        f64::INFINITY
-    } else {
-        j
-    }
 }
 
 impl Engine {

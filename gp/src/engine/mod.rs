@@ -18,6 +18,7 @@
 
 mod breed;
 pub mod build;
+mod evaluator;
 mod generations;
 mod hall_of_fame;
 mod individual;
@@ -28,7 +29,8 @@ mod snapshot;
 mod stats;
 pub mod tuning;
 
-pub use generations::{Engine, Evaluator, NoObserver, Observer, RunSummary};
+pub use evaluator::Evaluator;
+pub use generations::{Engine, NoObserver, Observer, RunSummary};
 pub use hall_of_fame::{FameEntry, HallOfFame};
 pub use individual::{EngineRng, Individual};
 pub use params::{GpParamError, GpParams, Parsimony};

@@ -10,7 +10,8 @@
 use codegen::Tree;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
-use super::generations::{Engine, sanitize};
+use super::evaluator::sanitize;
+use super::generations::Engine;
 use super::hall_of_fame::{FameEntry, HallOfFame};
 use super::individual::{EngineRng, Individual};
 use super::islands::IslandRecord;

@@ -24,7 +24,7 @@ use argmin::core::{CostFunction, Error as ArgminError, Executor};
 use argmin::solver::neldermead::NelderMead;
 use codegen::{Node, Tree};
 
-use super::generations::{Evaluator, sanitize};
+use super::evaluator::{Evaluator, sanitize};
 
 /// How much one tuning may do.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

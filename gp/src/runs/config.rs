@@ -220,7 +220,10 @@ impl RunConfig {
         }
         let mut merged = toml::Table::try_from(&base).expect("configurations serialize to TOML");
         match user.get("profile") {
-            Some(toml::Value::String(name)) => merge(&mut merged, profile_layer(name)?),
+            Some(toml::Value::String(name)) => merge(
+                &mut merged,
+                profile_layer(name).map_err(ConfigError::Invalid)?,
+            ),
             Some(other) => {
                 return Err(ConfigError::Invalid(format!(
                     "profile must be a profile's name ({}), got {other}",

@@ -8,8 +8,6 @@
 //! set, so the record reruns as it ran even if a later release changes the
 //! profile.
 
-use crate::runs::config::ConfigError;
-
 /// The profiles: name, what it is for, its settings as TOML.
 const PROFILES: [(&str, &str, &str); 1] = [(
     "deploy",
@@ -33,23 +31,24 @@ pub fn profile_names() -> Vec<&'static str> {
     PROFILES.iter().map(|(name, _, _)| *name).collect()
 }
 
-fn find(name: &str) -> Result<&'static (&'static str, &'static str, &'static str), ConfigError> {
+/// The profile `name`; the error says which profiles exist.
+fn find(name: &str) -> Result<&'static (&'static str, &'static str, &'static str), String> {
     PROFILES.iter().find(|(n, _, _)| *n == name).ok_or_else(|| {
-        ConfigError::Invalid(format!(
+        format!(
             "profile = \"{name}\" is not a profile; known: {}",
             profile_names().join(", ")
-        ))
+        )
     })
 }
 
 /// The settings of the profile `name` as a TOML table.
-pub fn profile_layer(name: &str) -> Result<toml::Table, ConfigError> {
+pub fn profile_layer(name: &str) -> Result<toml::Table, String> {
     let (_, _, text) = find(name)?;
     Ok(text.parse().expect("the built-in profiles are valid TOML"))
 }
 
 /// What the profile `name` sets, as TOML comment lines (for `config --show`).
-pub fn profile_comment(name: &str) -> Result<String, ConfigError> {
+pub fn profile_comment(name: &str) -> Result<String, String> {
     let (_, purpose, text) = find(name)?;
     let mut out = format!("# profile \"{name}\": {purpose}; it sets (each can be overridden):\n");
     let mut table = String::new();
@@ -75,7 +74,7 @@ mod tests {
             let comment = profile_comment(name).unwrap();
             assert!(comment.contains("#   gp.tune_every = 5"), "{comment}");
         }
-        let err = profile_layer("fast").unwrap_err().to_string();
+        let err = profile_layer("fast").unwrap_err();
         assert!(
             err.contains("\"fast\" is not a profile; known: deploy"),
             "{err}"
