@@ -69,7 +69,8 @@ const OPTION_RUNS: [&str; 4] = [
 
 /// One committed run of each search option of `docs/study/search/`
 /// (docs/model.md §13), those that change the search.
-const SEARCH_RUNS: [&str; 5] = [
+const SEARCH_RUNS: [&str; 6] = [
+    "search/deploy/runs/NA02b-r001",
     "search/elites/runs/NA02b-r001",
     "search/constant-mutation/runs/NA02b-r001",
     "search/islands/runs/NA02b-r001",
@@ -124,7 +125,7 @@ fn committed_comparison_reproduces_from_the_committed_runs() {
 
 /// The variants of the search pilot (`docs/study/search/`), the baseline
 /// (the paper's settings, shared with the study beyond the paper) first.
-const SEARCH: [&str; 7] = [
+const SEARCH: [&str; 8] = [
     "../beyond/default",
     "elites",
     "constant-mutation",
@@ -132,6 +133,7 @@ const SEARCH: [&str; 7] = [
     "seed-pid",
     "tuning",
     "hall-of-fame",
+    "deploy",
 ];
 
 #[test]
