@@ -32,3 +32,21 @@ pub(crate) fn sanitize(j: f64) -> f64 {
         j
     }
 }
+
+/// `evaluator`'s fitness of `trees`, each [`sanitize`]d.
+///
+/// # Panics
+///
+/// If the evaluator breaks its contract by returning a different number of
+/// fitnesses than trees.
+pub(crate) fn evaluate_checked(evaluator: &dyn Evaluator, trees: &[&Tree]) -> Vec<f64> {
+    let fitness = evaluator.evaluate(trees);
+    assert_eq!(
+        fitness.len(),
+        trees.len(),
+        "Evaluator::evaluate returned {} fitness values for {} trees",
+        fitness.len(),
+        trees.len()
+    );
+    fitness.into_iter().map(sanitize).collect()
+}

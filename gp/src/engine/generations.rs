@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use super::breed::OperatorChoice;
 use super::build::{Primitives, initial_trees};
-use super::evaluator::{Evaluator, sanitize};
+use super::evaluator::{Evaluator, evaluate_checked, sanitize};
 use super::hall_of_fame::HallOfFame;
 use super::individual::{EngineRng, Individual};
 use super::islands::{IslandRecord, best_indices, next_generation, update_records};
@@ -391,16 +391,9 @@ fn evaluate(population: &mut [Individual], indices: &[usize], evaluator: &dyn Ev
         return 0;
     }
     let trees: Vec<&Tree> = indices.iter().map(|&i| &population[i].tree).collect();
-    let fitness = evaluator.evaluate(&trees);
-    assert_eq!(
-        fitness.len(),
-        trees.len(),
-        "Evaluator::evaluate returned {} fitness values for {} trees",
-        fitness.len(),
-        trees.len()
-    );
+    let fitness = evaluate_checked(evaluator, &trees);
     for (&i, j) in indices.iter().zip(fitness) {
-        population[i].fitness = sanitize(j);
+        population[i].fitness = j;
     }
     indices.len() as u64
 }

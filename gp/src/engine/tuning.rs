@@ -24,7 +24,7 @@ use argmin::core::{CostFunction, Error as ArgminError, Executor};
 use argmin::solver::neldermead::NelderMead;
 use codegen::{Node, Tree};
 
-use super::evaluator::{Evaluator, sanitize};
+use super::evaluator::{Evaluator, evaluate_checked};
 
 /// How much one tuning may do.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -163,19 +163,12 @@ fn coordinate(
         let mut fitness = if trees.is_empty() {
             Vec::new()
         } else {
-            evaluator.evaluate(&trees)
+            evaluate_checked(evaluator, &trees)
         };
-        assert_eq!(
-            fitness.len(),
-            trees.len(),
-            "Evaluator::evaluate returned {} fitness values for {} trees",
-            fitness.len(),
-            trees.len()
-        );
         fitness.reverse();
         for (index, tree) in &round {
             let j = match tree {
-                Some(_) => sanitize(fitness.pop().expect("one fitness per tree")),
+                Some(_) => fitness.pop().expect("one fitness per tree"),
                 None => f64::INFINITY,
             };
             if let Some(reply) = &replies[*index] {

@@ -104,23 +104,29 @@ const BEYOND: [&str; 5] = [
     "slopes",
 ];
 
-#[test]
-fn committed_comparison_reproduces_from_the_committed_runs() {
+/// A fresh `servogp compare` of `variants` (run in `docs/study/STUDY`)
+/// gives the committed `STUDY/compare` CSVs byte for byte.
+fn assert_comparison_reproduces(study_dir: &str, variants: &[&str]) {
     let dir = tempfile::tempdir().unwrap();
-    let beyond = study().join("beyond");
+    let root = study().join(study_dir);
     let out = dir.path().join("compare");
     let mut args: Vec<&str> = vec!["compare"];
-    args.extend(BEYOND);
+    args.extend(variants);
     args.extend(["--out", out.to_str().unwrap(), "--json"]);
-    servogp_ok(&args, &beyond);
+    servogp_ok(&args, &root);
     for file in ["summary.csv", "runs.csv", "slopes.csv"] {
-        let committed = beyond.join("compare").join(file);
+        let committed = root.join("compare").join(file);
         assert!(
             std::fs::read(&committed).unwrap() == std::fs::read(out.join(file)).unwrap(),
             "{} differs from a fresh `servogp compare` of the committed runs",
             committed.display()
         );
     }
+}
+
+#[test]
+fn committed_comparison_reproduces_from_the_committed_runs() {
+    assert_comparison_reproduces("beyond", &BEYOND);
 }
 
 /// The variants of the search pilot (`docs/study/search/`), the baseline
@@ -138,19 +144,5 @@ const SEARCH: [&str; 8] = [
 
 #[test]
 fn committed_search_comparison_reproduces_from_the_committed_runs() {
-    let dir = tempfile::tempdir().unwrap();
-    let search = study().join("search");
-    let out = dir.path().join("compare");
-    let mut args: Vec<&str> = vec!["compare"];
-    args.extend(SEARCH);
-    args.extend(["--out", out.to_str().unwrap(), "--json"]);
-    servogp_ok(&args, &search);
-    for file in ["summary.csv", "runs.csv", "slopes.csv"] {
-        let committed = search.join("compare").join(file);
-        assert!(
-            std::fs::read(&committed).unwrap() == std::fs::read(out.join(file)).unwrap(),
-            "{} differs from a fresh `servogp compare` of the committed runs",
-            committed.display()
-        );
-    }
+    assert_comparison_reproduces("search", &SEARCH);
 }
