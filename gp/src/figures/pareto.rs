@@ -198,20 +198,7 @@ pub fn write(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn member(index: usize, complexity: usize, j: f64) -> ParetoMember {
-        ParetoMember {
-            index,
-            expr: "(- R P)".into(),
-            j,
-            mse: j,
-            zero_crossings: 0,
-            direction_changes: None,
-            complexity,
-            size: complexity,
-            generation: 0,
-        }
-    }
+    use crate::runs::pareto::test_member as member;
 
     #[test]
     fn the_step_line_runs_right_then_down() {

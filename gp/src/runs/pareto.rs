@@ -311,23 +311,26 @@ pub fn select(members: &[ParetoMember], pick: Pick) -> Result<&ParetoMember, Sel
     }
 }
 
+/// A front member for unit tests (here and in the figure's).
+#[cfg(test)]
+pub(crate) fn test_member(index: usize, complexity: usize, j: f64) -> ParetoMember {
+    ParetoMember {
+        index,
+        expr: "(- R P)".into(),
+        j,
+        mse: j,
+        zero_crossings: 1,
+        direction_changes: None,
+        complexity,
+        size: complexity + 2,
+        generation: index,
+    }
+}
+
 #[cfg(test)]
 mod tests {
+    use super::test_member as member;
     use super::*;
-
-    fn member(index: usize, complexity: usize, j: f64) -> ParetoMember {
-        ParetoMember {
-            index,
-            expr: "(- R P)".into(),
-            j,
-            mse: j,
-            zero_crossings: 1,
-            direction_changes: None,
-            complexity,
-            size: complexity + 2,
-            generation: index,
-        }
-    }
 
     #[test]
     fn picks_by_index_and_by_node_budget() {

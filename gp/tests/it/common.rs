@@ -127,3 +127,14 @@ pub fn csv_rows(path: &Path) -> Vec<std::collections::HashMap<String, String>> {
         })
         .collect()
 }
+
+/// The classes of every element of an SVG file (which must parse as XML).
+pub fn svg_classes(path: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(path).expect("the SVG exists");
+    let doc = roxmltree::Document::parse(&text).expect("the SVG is XML");
+    assert_eq!(doc.root_element().tag_name().name(), "svg");
+    doc.descendants()
+        .filter_map(|n| n.attribute("class"))
+        .flat_map(|c| c.split_whitespace().map(str::to_string).collect::<Vec<_>>())
+        .collect()
+}

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use serde_json::Value;
 
-use crate::common::{csv_rows, servogp, servogp_ok};
+use crate::common::{csv_rows, servogp, servogp_ok, svg_classes};
 
 /// A small controller that tracks the ramp (and crosses zero rarely).
 const EXPR: &str = "(+ (* 600 (- R P)) (* 40 (- (U P) P)))";
@@ -18,17 +18,6 @@ fn json(args: &[&str], dir: &Path) -> Value {
 
 fn j_of(v: &Value) -> f64 {
     v["j"].as_f64().expect("a finite J")
-}
-
-/// The classes of every element of an SVG file (which must parse as XML).
-fn svg_classes(path: &Path) -> Vec<String> {
-    let text = std::fs::read_to_string(path).expect("the SVG exists");
-    let doc = roxmltree::Document::parse(&text).expect("the SVG is XML");
-    assert_eq!(doc.root_element().tag_name().name(), "svg");
-    doc.descendants()
-        .filter_map(|n| n.attribute("class"))
-        .flat_map(|c| c.split_whitespace().map(str::to_string).collect::<Vec<_>>())
-        .collect()
 }
 
 fn assert_png(path: &Path) {

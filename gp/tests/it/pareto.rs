@@ -17,7 +17,7 @@ use gp::runs::pareto::{PARETO_CSV, PARETO_JSON, ParetoMember, read_front, write_
 use gp::runs::run::read_run;
 use gp::sim::Scenario;
 
-use crate::common::{csv_rows, servogp, servogp_ok};
+use crate::common::{csv_rows, servogp, servogp_ok, svg_classes};
 
 /// Candidates, simplest first: a P controller (J 8.0e-2, 3 nodes), a PD
 /// (8.5e-5, 12 nodes), the PID of t_s = 0.57 s as a tree (3.4e-14, 21
@@ -291,17 +291,6 @@ fn a_bad_choice_of_member_is_refused_by_flag_with_exit_code_2() {
     }
     assert!(!d.join("x").exists(), "nothing written on a refusal");
     assert!(!d.join("c.rs").exists());
-}
-
-/// The classes of every element of an SVG file (which must parse as XML).
-fn svg_classes(path: &Path) -> Vec<String> {
-    let text = std::fs::read_to_string(path).expect("the SVG exists");
-    let doc = roxmltree::Document::parse(&text).expect("the SVG is XML");
-    assert_eq!(doc.root_element().tag_name().name(), "svg");
-    doc.descendants()
-        .filter_map(|n| n.attribute("class"))
-        .flat_map(|c| c.split_whitespace().map(str::to_string).collect::<Vec<_>>())
-        .collect()
 }
 
 #[test]
