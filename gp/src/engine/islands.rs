@@ -1,6 +1,6 @@
 //! Breeding one generation with the search options beyond the paper
 //! (docs/model.md §13): elites, islands with migration around a ring and
-//! the restart of a stagnant island.
+//! the restart of a stagnant island, and the nursery.
 //!
 //! With one island, no elites and no restart this is exactly the paper's
 //! breeding ([`breed`] over the whole population, the same draws in the same
@@ -11,7 +11,10 @@
 //! each island's emigrants replace distinct uniformly drawn individuals of
 //! the next island around the ring, never its elites. A migrant keeps its
 //! fitness (evaluation is a pure function of the tree), and a bred child it
-//! replaces is never evaluated.
+//! replaces is never evaluated. With a nursery, island 0 is rebuilt from
+//! random trees at a fixed interval and receives no migrants: the ring
+//! becomes a chain that carries what a young population finds upward,
+//! while nothing older can crowd it out (after Hornby's age layers).
 
 use std::ops::Range;
 
@@ -80,6 +83,11 @@ pub(crate) fn best_indices(population: &[Individual], n: usize) -> Vec<usize> {
     order
 }
 
+/// Whether the nursery (island 0) is rebuilt in generation `generation`.
+fn nursery_restarts(params: &GpParams, generation: usize) -> bool {
+    params.nursery_every > 0 && generation.is_multiple_of(params.nursery_every)
+}
+
 /// A bred generation before evaluation.
 pub(crate) struct NextGeneration {
     pub(crate) individuals: Vec<Individual>,
@@ -134,13 +142,14 @@ pub(crate) fn next_generation(
     let mut to_evaluate = Vec::new();
     for (island, range) in ranges.iter().enumerate() {
         let parents = &population[range.clone()];
-        let start = individuals.len();
-        let restart = params.island_restart > 0
+        let stagnant = params.island_restart > 0
             && ranges.len() > 1
             && records[island].stale >= params.island_restart;
+        let restart = stagnant || (island == 0 && nursery_restarts(params, generation));
         if restart {
             records[island] = IslandRecord::fresh();
             let trees = fresh_trees(parents.len(), params, primitives, rng);
+            let start = individuals.len();
             to_evaluate.extend(start..start + trees.len());
             individuals.extend(trees.into_iter().map(|tree| Individual {
                 tree,
@@ -167,6 +176,9 @@ pub(crate) fn next_generation(
         let islands = ranges.len();
         let mut replaced = vec![false; params.population];
         for (island, range) in ranges.iter().enumerate() {
+            if island == 0 && params.nursery_every > 0 {
+                continue;
+            }
             let arriving = &emigrants[(island + islands - 1) % islands];
             // Distinct slots among the bred ones, drawn as ECJ's
             // select-to-die draws them (uniform, redrawn while taken).

@@ -118,6 +118,11 @@ pub struct GpParams {
     /// generations is restarted from fresh random trees. Default 0: never.
     #[serde(skip_serializing_if = "is_default")]
     pub island_restart: usize,
+    /// With islands: island 0 is a nursery, rebuilt from fresh random trees
+    /// every this many generations and sent no migrants, so that migration
+    /// runs up a chain from it (docs/model.md §13.8). Default 0: no nursery.
+    #[serde(skip_serializing_if = "is_default")]
+    pub nursery_every: usize,
     /// Tune the numeric constants after every this many generations, the
     /// initial one included (docs/model.md §13.1). Default 0: never.
     #[serde(skip_serializing_if = "is_default")]
@@ -247,6 +252,7 @@ impl Default for GpParams {
             migration_interval: DEFAULT_MIGRATION_INTERVAL,
             migrants: DEFAULT_MIGRANTS,
             island_restart: 0,
+            nursery_every: 0,
             tune_every: 0,
             tune_best: DEFAULT_TUNE_BEST,
             tune_share: 0.0,
@@ -330,6 +336,17 @@ pub enum GpParamError {
     /// A seed is not a controller expression.
     #[error("gp.seeds[{index}]: {message}")]
     BadSeed { index: usize, message: String },
+    /// An island option set for a single population.
+    #[error("gp.{field} needs gp.islands of at least 2")]
+    NeedsIslands { field: &'static str },
+    /// An interval that must be a multiple of another.
+    #[error("gp.{field} must be a multiple of gp.{of} ({base}), got {got}")]
+    NotMultiple {
+        field: &'static str,
+        got: usize,
+        of: &'static str,
+        base: usize,
+    },
 }
 
 impl GpParams {
@@ -386,6 +403,10 @@ impl GpParams {
             (
                 self.island_restart == 0,
                 "island_restart = 0  # islands: restart an island from random trees after this many generations without improvement (0: never)",
+            ),
+            (
+                self.nursery_every == 0,
+                "nursery_every = 0  # islands: rebuild island 0 from random trees every G generations and send it no migrants (0: no nursery; §13.8)",
             ),
             (
                 self.tune_every == 0,
@@ -529,6 +550,24 @@ impl GpParams {
             smallest_island,
             "an island must breed at least one individual",
         )?;
+        if self.nursery_every > 0 && self.islands < 2 {
+            return Err(GpParamError::NeedsIslands {
+                field: "nursery_every",
+            });
+        }
+        if self.nursery_every > 0
+            && self.migration_interval > 0
+            && !self.nursery_every.is_multiple_of(self.migration_interval)
+        {
+            // Otherwise what the nursery found since its last emigration
+            // would be lost when it is rebuilt.
+            return Err(GpParamError::NotMultiple {
+                field: "nursery_every",
+                got: self.nursery_every,
+                of: "migration_interval",
+                base: self.migration_interval,
+            });
+        }
         if self.tournament_size > smallest_island {
             return Err(GpParamError::TournamentTooLarge {
                 field: "tournament_size",

@@ -30,7 +30,7 @@ pub struct RunConfig {
     pub gp: GpParams,
     /// The servo model, sensors, trajectory and fitness.
     pub servo: ServoParams,
-    /// The profile laid over the preset (docs/model.md §13.8), if any; its
+    /// The profile laid over the preset (docs/model.md §13.9), if any; its
     /// settings are recorded with the others. Written only when set.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub profile: Option<String>,
@@ -309,7 +309,7 @@ impl RunConfig {
             None => {
                 let mut head = String::from(
                     "# profile: unset. `profile = \"NAME\"` (or --set profile=NAME) lays a set of \
-                     search options beyond the paper over the preset (docs/model.md §13.8):\n",
+                     search options beyond the paper over the preset (docs/model.md §13.9):\n",
                 );
                 for name in profile_names() {
                     head.push_str(&profile_comment(name).expect("a known profile"));

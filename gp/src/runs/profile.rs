@@ -1,6 +1,6 @@
 //! Profiles: named sets of settings beyond the paper that work together,
 //! laid over a configuration by one key, `profile = "NAME"` (docs/model.md
-//! §13.8).
+//! §13.9).
 //!
 //! A profile is a TOML layer between the preset and the user's file and
 //! `--set` overrides, so every setting it makes can still be overridden. The
@@ -11,8 +11,8 @@
 /// The profiles: name, what it is for, its settings as TOML.
 const PROFILES: [(&str, &str, &str); 1] = [(
     "deploy",
-    "the search options the pilot of docs/study/search supports: tuned real constants, elites, \
-     islands with restarts and the hall of fame",
+    "tuned real constants, elites, islands fed by a nursery, and the hall of fame \
+     (docs/study/deploy/README.md has the pilots that chose them)",
     "[gp]
 tune_every = 5
 tune_best = 4
@@ -21,7 +21,7 @@ elites = 5
 islands = 4
 migration_interval = 10
 migrants = 2
-island_restart = 25
+nursery_every = 20
 hall_of_fame = true
 ",
 )];

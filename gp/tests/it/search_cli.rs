@@ -23,6 +23,7 @@ const OPTIONS: [(&str, &[&str]); 6] = [
             "gp.islands=3",
             "gp.migration_interval=2",
             "gp.island_restart=2",
+            "gp.nursery_every=2",
         ],
     ),
     (
@@ -181,6 +182,7 @@ fn the_defaults_record_none_of_the_options_and_config_show_lists_them() {
         "migration_interval = 10",
         "migrants = 2",
         "island_restart = 0",
+        "nursery_every = 0",
         "tune_every = 0",
         "tune_best = 4",
         "tune_share = 0.0",
@@ -267,6 +269,7 @@ fn the_deploy_profile_sets_its_options_which_can_be_overridden() {
     let gp = &record["config"]["gp"];
     assert_eq!(gp["tune_every"], 5, "set by the profile");
     assert_eq!(gp["hall_of_fame"], true, "set by the profile");
+    assert_eq!(gp["nursery_every"], 20, "set by the profile");
     assert_eq!(gp["islands"], 2, "overridden");
     assert_eq!(gp["tune_evaluations"], 6, "overridden");
     assert!(cwd.join("deploy/pareto.json").exists());

@@ -2,11 +2,11 @@
 //! engine's public API with cheap fake evaluators: elitism keeps the best,
 //! constant mutation changes constants only, seeds land in generation 0,
 //! the hall of fame is a Pareto front holding the best, islands migrate and
-//! restart, and every option resumes from a snapshot bit for bit and gives
+//! restart, the nursery is rebuilt and shielded, and every option resumes from a snapshot bit for bit and gives
 //! the same run at any thread count.
 
 use codegen::{Node, Tree};
-use gp::engine::{Engine, Evaluator, GpParams, NoObserver, RunSummary};
+use gp::engine::{Engine, Evaluator, GpParams, Individual, NoObserver, RunSummary};
 use rayon::prelude::*;
 
 use crate::fake_fitness::hashed_fitness;
@@ -92,6 +92,16 @@ fn variants() -> Vec<(&'static str, GpParams)> {
                 migration_interval: 3,
                 migrants: 2,
                 island_restart: 4,
+                elites: 1,
+                ..base()
+            },
+        ),
+        (
+            "nursery",
+            GpParams {
+                nursery_every: 4,
+                islands: 3,
+                migration_interval: 2,
                 elites: 1,
                 ..base()
             },
@@ -306,6 +316,66 @@ fn the_hall_of_fame_is_a_pareto_front_holding_the_best_j() {
     assert_eq!(front.last().unwrap().fitness, best.fitness);
 }
 
+/// The individual of the lowest J, the earlier among equals.
+fn lowest_j(individuals: &[Individual]) -> Individual {
+    individuals
+        .iter()
+        .min_by(|a, b| a.fitness.total_cmp(&b.fitness))
+        .unwrap()
+        .clone()
+}
+
+#[test]
+fn the_nursery_is_rebuilt_on_schedule_and_receives_no_migrants() {
+    // With reproduction only, an island's bred individuals are copies of its
+    // own last generation, so anything else in it came by migration or by a
+    // rebuild.
+    let params = GpParams {
+        islands: 3,
+        nursery_every: 3,
+        migration_interval: 1,
+        migrants: 2,
+        reproduction_prob: 1.0,
+        crossover_prob: 0.0,
+        mutation_prob: 0.0,
+        ..base()
+    };
+    let ranges = params.island_ranges();
+    let mut engine = Engine::new(params.clone(), 5).unwrap();
+    engine.step(&HashEvaluator, &mut NoObserver);
+    for generation in 1..=6 {
+        let before_population = engine.population().to_vec();
+        let before: Vec<Tree> = before_population.iter().map(|i| i.tree.clone()).collect();
+        engine.step(&HashEvaluator, &mut NoObserver);
+        let after = engine.population();
+        let nursery_before = &before[ranges[0].clone()];
+        let kept = after[ranges[0].clone()]
+            .iter()
+            .filter(|ind| nursery_before.contains(&ind.tree))
+            .count();
+        if generation % 3 == 0 {
+            assert!(
+                kept < ranges[0].len() / 2,
+                "generation {generation}: the nursery was not rebuilt"
+            );
+        } else {
+            assert_eq!(
+                kept,
+                ranges[0].len(),
+                "generation {generation}: a migrant entered the nursery"
+            );
+        }
+        // The chain still carries the nursery's best upward.
+        let nursery_best = lowest_j(&before_population[ranges[0].clone()]).tree;
+        assert!(
+            after[ranges[1].clone()]
+                .iter()
+                .any(|ind| ind.tree == nursery_best),
+            "generation {generation}: the nursery's best did not reach island 1"
+        );
+    }
+}
+
 #[test]
 fn islands_exchange_their_best_and_restart_when_stagnant() {
     // A constant J never improves, so with island_restart = 2 every island
@@ -345,12 +415,7 @@ fn islands_exchange_their_best_and_restart_when_stagnant() {
     let mut engine = Engine::new(params.clone(), 9).unwrap();
     engine.step(&HashEvaluator, &mut NoObserver);
     let ranges = params.island_ranges();
-    let island0 = &engine.population()[ranges[0].clone()];
-    let best0 = island0
-        .iter()
-        .min_by(|a, b| a.fitness.total_cmp(&b.fitness))
-        .unwrap()
-        .clone();
+    let best0 = lowest_j(&engine.population()[ranges[0].clone()]);
     engine.step(&HashEvaluator, &mut NoObserver);
     assert!(
         engine.population()[ranges[1].clone()]
@@ -428,6 +493,21 @@ fn bad_search_settings_name_the_setting() {
                 ..base()
             },
             "gp.migrants must be below 30",
+        ),
+        (
+            GpParams {
+                nursery_every: 5,
+                ..base()
+            },
+            "gp.nursery_every needs gp.islands of at least 2",
+        ),
+        (
+            GpParams {
+                islands: 2,
+                nursery_every: 15,
+                ..base()
+            },
+            "gp.nursery_every must be a multiple of gp.migration_interval (10), got 15",
         ),
         (
             GpParams {
