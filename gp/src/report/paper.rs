@@ -53,6 +53,11 @@ pub struct PaperConfig {
     pub mean_note: Option<String>,
     #[serde(default)]
     pub min: Option<f64>,
+    /// The significant digits of `min` the text gives, when fewer than the
+    /// paper's three (a digit lost in the OCR): the minimum is `min`
+    /// rounded down to that many digits.
+    #[serde(default)]
+    pub min_digits: Option<usize>,
     #[serde(default)]
     pub min_note: Option<String>,
 }
@@ -106,6 +111,24 @@ mod tests {
                 }
                 assert!(c.mean.is_some() || c.mean_note.is_some(), "{}", c.name);
                 assert!(c.min.is_some() || c.min_note.is_some(), "{}", c.name);
+                assert!(c.min_digits.is_none() || c.min.is_some(), "{}", c.name);
+                // A minimum lies in the lowest decade its column counts a run in.
+                if let (Some(min), Some(counts)) = (c.min, &c.counts) {
+                    let deepest = table
+                        .decades
+                        .iter()
+                        .zip(counts)
+                        .filter(|(_, n)| **n > 0)
+                        .map(|(d, _)| *d)
+                        .max()
+                        .unwrap();
+                    assert_eq!(
+                        crate::report::tables::bin(min, false),
+                        crate::report::tables::Bin::Decade(deepest),
+                        "{}: minimum {min:e}",
+                        c.name
+                    );
+                }
             }
         }
     }
@@ -131,6 +154,17 @@ mod tests {
         assert_eq!(t.table4.config("NA02").unwrap().min, Some(3.94e-22));
         assert_eq!(t.table4.config("F02").unwrap().min, Some(1.03e-21));
         assert_eq!(t.table5.count("NA03b", 9), Some(1));
+        // Row 23 read again: the minima whose exponent the decade counts fix.
+        let min = |name: &str| {
+            let c = t.table4.config(name).unwrap();
+            (c.min, c.min_digits)
+        };
+        assert_eq!(min("NA03"), (Some(1.3e-19), Some(2)));
+        assert_eq!(min("NV01"), (Some(6.00e-9), None));
+        assert_eq!(min("NV02"), (Some(3.6e-14), Some(2)));
+        assert_eq!(min("NAV02"), (Some(1.05e-9), None));
+        assert_eq!(min("NAVC02"), (Some(4.6e-7), Some(2)));
+        assert_eq!(min("NAV01"), (None, None));
         assert_eq!(t.table5.count("F01a", 1), Some(48));
     }
 }

@@ -1,8 +1,10 @@
 //! Tables 4 and 5 in the paper's form, from the finished runs: per
 //! configuration the decade histogram of best-of-run J, the penalized and
 //! non-finite runs, the runs better than each PID reference, the mean and
-//! the minimum, beside the paper's own values; written as Markdown, CSV
-//! and JSON.
+//! the minimum, each beside the paper's own value in a paired row where
+//! its text gives one; written as Markdown, CSV and JSON. A run counts as
+//! penalized when its record says so ([`crate::runs::run::BestRecord::penalized`]),
+//! whatever the penalty was set to.
 //!
 //! A decade d is [10^-(d+1), 10^-d), bounds included or excluded exactly:
 //! the bounds are the doubles nearest to the powers of ten (`1e-6` as
@@ -21,8 +23,10 @@ use crate::runs::atomic_file::write_atomic;
 use super::data::{ConfigRuns, Reference, References, TableKind};
 use super::paper::{PaperConfig, PaperTable};
 
-/// J from which a run counts as penalized (the zero-crossing penalty adds 10^6).
-pub const PENALIZED_FROM: f64 = 1e6;
+/// The default penalty (docs/model.md §6): [`format_j`] writes a J in
+/// [penalty, 2 × penalty) as `1e6 + MSE`. Whether a run *is* penalized is
+/// its record's to say, never this number's.
+pub const DEFAULT_PENALTY: f64 = 1e6;
 
 /// Where a best-of-run J falls.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -31,7 +35,7 @@ pub enum Bin {
     Zero,
     /// [10^-(d+1), 10^-d), d = 1 for [0.01, 0.1); J ≥ 0.1 gives d ≤ 0.
     Decade(i32),
-    /// J ≥ 10^6.
+    /// The penalty was added to J (the run's record says so).
     Penalized,
     /// J is +∞ or NaN.
     NonFinite,
@@ -42,12 +46,12 @@ pub fn pow10(e: i32) -> f64 {
     format!("1e{e}").parse().expect("1eE is a float literal")
 }
 
-/// The bin of `j`.
-pub fn bin(j: f64) -> Bin {
+/// The bin of a best-of-run `j`, `penalized` as its record says.
+pub fn bin(j: f64, penalized: bool) -> Bin {
     if !j.is_finite() {
         return Bin::NonFinite;
     }
-    if j >= PENALIZED_FROM {
+    if penalized {
         return Bin::Penalized;
     }
     if j <= 0.0 {
@@ -133,8 +137,8 @@ impl Table {
         };
         let data_decades = configs
             .iter()
-            .flat_map(|c| c.best_js())
-            .filter_map(|j| match bin(j) {
+            .flat_map(|c| bins(c))
+            .filter_map(|b| match b {
                 Bin::Decade(d) => Some(d),
                 _ => None,
             });
@@ -187,6 +191,19 @@ impl Table {
                 format!("J ∈ {}", decade_label(d)),
                 each(&|c| Value::Count(c.decades[i])),
             );
+            // The paper's count of the same decade, where its text gives the column.
+            let paper = each(&|c| {
+                self.paper
+                    .count(&c.name, d)
+                    .map_or(Value::Absent, |n| Value::Count(n as usize))
+            });
+            if paper.iter().any(|v| *v != Value::Absent) {
+                push(
+                    format!("paper_j_in_1e{}_1e{}", -(d + 1), -d),
+                    format!("paper: J ∈ {}", decade_label(d)),
+                    paper,
+                );
+            }
         }
         if self.has_zero() {
             push(
@@ -197,7 +214,7 @@ impl Table {
         }
         push(
             "penalized".into(),
-            "penalized, J ≥ 1e6".into(),
+            "penalized (J includes the penalty)".into(),
             each(&|c| Value::Count(c.penalized)),
         );
         push(
@@ -265,8 +282,11 @@ impl Table {
             each(&|c| {
                 c.paper
                     .as_ref()
-                    .and_then(|p| p.min)
-                    .map_or(Value::Absent, |m| Value::J(m, None))
+                    .map_or(Value::Absent, |p| match (p.min, p.min_digits) {
+                        (Some(m), Some(digits)) => Value::Rounded(m, digits),
+                        (Some(m), None) => Value::J(m, None),
+                        (None, _) => Value::Absent,
+                    })
             }),
         );
         rows
@@ -284,6 +304,18 @@ impl Table {
         ];
         if let Some(n) = &self.paper.decades_note {
             notes.push(format!("Paper: {n}."));
+        }
+        let unmatched: Vec<String> = self
+            .decades
+            .iter()
+            .filter(|d| !self.paper.decades.contains(d))
+            .map(|&d| decade_label(d))
+            .collect();
+        if !unmatched.is_empty() {
+            notes.push(format!(
+                "Paper: its table has no row for J ∈ {}, so no paper count stands beside ours there.",
+                unmatched.join(", ")
+            ));
         }
         for c in &self.columns {
             match &c.paper {
@@ -356,7 +388,7 @@ impl Table {
             let mut cells = vec![Cell::Text(row.key)];
             cells.extend(row.cells.iter().map(|v| match v {
                 Value::Count(n) => Cell::Count(*n as u64),
-                Value::J(j, _) => Cell::Number(*j),
+                Value::J(j, _) | Value::Rounded(j, _) => Cell::Number(*j),
                 Value::Absent => Cell::Text(String::new()),
             }));
             t.push(cells);
@@ -378,7 +410,7 @@ impl Table {
                 for row in &rows {
                     let v = match &row.cells[i] {
                         Value::Count(n) => json!(n),
-                        Value::J(j, _) => number_or_null(*j),
+                        Value::J(j, _) | Value::Rounded(j, _) => number_or_null(*j),
                         Value::Absent => serde_json::Value::Null,
                     };
                     fields.insert(row.key.clone(), v);
@@ -449,6 +481,8 @@ pub enum Value {
     Count(usize),
     /// A J, with the PID's settling time when it is a PID's.
     J(f64, Option<f64>),
+    /// A J known to this many significant digits only (a paper value partly legible).
+    Rounded(f64, usize),
     /// Not given (a paper value its text lacks, a reference this servo has not).
     Absent,
 }
@@ -460,6 +494,7 @@ impl Value {
             Value::Count(n) => n.to_string(),
             Value::J(j, None) => format_j(*j),
             Value::J(j, Some(ts)) => format!("{} (t_s {ts} s)", format_j(*j)),
+            Value::Rounded(j, digits) => format!("{:.*e}", digits.saturating_sub(1), j),
             Value::Absent => "—".into(),
         }
     }
@@ -471,11 +506,19 @@ impl Value {
 pub fn format_j(j: f64) -> String {
     if !j.is_finite() {
         "inf".into()
-    } else if (PENALIZED_FROM..2.0 * PENALIZED_FROM).contains(&j) {
-        format!("1e6 + {:.1e}", j - PENALIZED_FROM)
+    } else if (DEFAULT_PENALTY..2.0 * DEFAULT_PENALTY).contains(&j) {
+        format!("1e6 + {:.1e}", j - DEFAULT_PENALTY)
     } else {
         format!("{j:.2e}")
     }
+}
+
+/// The bin of every finished run of `c`, in repetition order.
+fn bins(c: &ConfigRuns) -> Vec<Bin> {
+    c.finished
+        .iter()
+        .map(|r| bin(r.record.best.j, r.record.best.penalized()))
+        .collect()
 }
 
 fn column(
@@ -487,8 +530,8 @@ fn column(
     let js = c.best_js();
     let mut counts = vec![0; decades.len()];
     let (mut zero, mut penalized, mut non_finite) = (0, 0, 0);
-    for &j in &js {
-        match bin(j) {
+    for b in bins(c) {
+        match b {
             Bin::Zero => zero += 1,
             Bin::Penalized => penalized += 1,
             Bin::NonFinite => non_finite += 1,
@@ -529,31 +572,42 @@ mod tests {
 
     #[test]
     fn powers_of_ten_open_their_decade() {
-        assert_eq!(bin(1e-6), Bin::Decade(5));
-        assert_eq!(bin(f64::from_bits(1e-6f64.to_bits() - 1)), Bin::Decade(6));
-        assert_eq!(bin(9.999999e-6), Bin::Decade(5));
-        assert_eq!(bin(1e-22), Bin::Decade(21));
-        assert_eq!(bin(3.94e-22), Bin::Decade(21));
-        assert_eq!(bin(0.05), Bin::Decade(1));
-        assert_eq!(bin(0.1), Bin::Decade(0));
-        assert_eq!(bin(5.0), Bin::Decade(-1));
-        assert_eq!(bin(999_999.0), Bin::Decade(-6));
-        assert_eq!(bin(1e6), Bin::Penalized);
-        assert_eq!(bin(1e6 + 4.3e-9), Bin::Penalized);
-        assert_eq!(bin(f64::INFINITY), Bin::NonFinite);
-        assert_eq!(bin(f64::NAN), Bin::NonFinite);
-        assert_eq!(bin(0.0), Bin::Zero);
-        assert_eq!(bin(f64::MIN_POSITIVE), Bin::Decade(307));
-        assert_eq!(bin(5e-324), Bin::Decade(323));
+        let bin_j = |j| bin(j, false);
+        assert_eq!(bin_j(1e-6), Bin::Decade(5));
+        assert_eq!(bin_j(f64::from_bits(1e-6f64.to_bits() - 1)), Bin::Decade(6));
+        assert_eq!(bin_j(9.999999e-6), Bin::Decade(5));
+        assert_eq!(bin_j(1e-22), Bin::Decade(21));
+        assert_eq!(bin_j(3.94e-22), Bin::Decade(21));
+        assert_eq!(bin_j(0.05), Bin::Decade(1));
+        assert_eq!(bin_j(0.1), Bin::Decade(0));
+        assert_eq!(bin_j(5.0), Bin::Decade(-1));
+        assert_eq!(bin_j(999_999.0), Bin::Decade(-6));
+        // Penalized only by the record: an unpenalized J of 1e6 has a decade,
+        // a penalized J below 1e6 (another penalty setting) has none.
+        assert_eq!(bin_j(1e6), Bin::Decade(-7));
+        assert_eq!(bin(1e6 + 4.3e-9, true), Bin::Penalized);
+        assert_eq!(bin(5.0 + 4.3e-9, true), Bin::Penalized);
+        assert_eq!(bin(f64::INFINITY, true), Bin::NonFinite);
+        assert_eq!(bin_j(f64::INFINITY), Bin::NonFinite);
+        assert_eq!(bin_j(f64::NAN), Bin::NonFinite);
+        assert_eq!(bin_j(0.0), Bin::Zero);
+        assert_eq!(bin_j(f64::MIN_POSITIVE), Bin::Decade(307));
+        assert_eq!(bin_j(5e-324), Bin::Decade(323));
         for e in -300..6 {
-            assert_eq!(bin(pow10(e)), Bin::Decade(-(e + 1)), "1e{e}");
+            assert_eq!(bin_j(pow10(e)), Bin::Decade(-(e + 1)), "1e{e}");
             let below = f64::from_bits(pow10(e).to_bits() - 1);
-            assert_eq!(bin(below), Bin::Decade(-e), "just below 1e{e}");
+            assert_eq!(bin_j(below), Bin::Decade(-e), "just below 1e{e}");
         }
     }
 
     #[test]
     fn penalized_j_keeps_its_mse_in_text() {
+        assert_eq!(
+            DEFAULT_PENALTY,
+            crate::sim::params::FitnessParams::default().penalty
+        );
+        assert_eq!(Value::Rounded(1.3e-19, 2).text(), "1.3e-19");
+        assert_eq!(Value::Rounded(6.0e-9, 3).text(), "6.00e-9");
         assert_eq!(format_j(1e6 + 4.331e-9), "1e6 + 4.3e-9");
         assert_eq!(format_j(3.44e-14), "3.44e-14");
         assert_eq!(format_j(f64::INFINITY), "inf");

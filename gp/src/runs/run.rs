@@ -114,6 +114,17 @@ pub struct BestRecord {
     pub depth: usize,
 }
 
+impl BestRecord {
+    /// Whether the penalty was added to its J. The record holds J and the
+    /// MSE it was made of: J is the MSE exactly when no penalty was added
+    /// (on several training trajectories both are means over them), and
+    /// more by the penalty (or its share) when one was, whatever the
+    /// penalty was set to. A non-finite J is not penalized but invalid.
+    pub fn penalized(&self) -> bool {
+        self.j.is_finite() && self.j > self.mse
+    }
+}
+
 /// Figures that depend on the machine, not on the seed: excluded when runs are compared.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Timing {
