@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use clap::Args;
 use serde_json::json;
 
-use gp::report::{DEFAULT_LEARNING, Options, write};
+use gp::report::{CycleData, DEFAULT_LEARNING, Options, write};
 
 use super::report::print_json;
 
@@ -26,6 +26,10 @@ pub struct ReportArgs {
     /// Skip the champion section (tracking, sensitivity, explain, trees of the best runs).
     #[arg(long)]
     no_champions: bool,
+    /// Do not keep the champions' per-cycle CSVs (megabytes each); the page
+    /// then links only the files that remain and says how to get the rest.
+    #[arg(long)]
+    no_cycle_data: bool,
     /// Print one JSON object instead of a report.
     #[arg(long)]
     json: bool,
@@ -36,6 +40,11 @@ pub fn run(a: ReportArgs) -> anyhow::Result<ExitCode> {
         out: a.out.clone().unwrap_or_else(|| a.dir.join("report")),
         learning: a.learning.clone(),
         champions: !a.no_champions,
+        cycle_data: if a.no_cycle_data {
+            CycleData::Drop
+        } else {
+            CycleData::Keep
+        },
     };
     let quiet = a.json;
     let written = write(&a.dir, &options, &|stage| {

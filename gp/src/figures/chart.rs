@@ -9,6 +9,11 @@
 //! non-positive ones on a log axis, break a line instead of ending the
 //! chart. Long series are drawn through a min/max envelope per pixel
 //! column, which keeps every spike; the CSV beside the figure holds every point.
+//!
+//! A *context* series (a reference drawn per column, such as a PID's J)
+//! widens a log axis by at most [`CONTEXT_DECADES`] beyond the other data:
+//! one further away would squeeze them into a sliver, so it is marked by a
+//! triangle at the plot's edge instead, and its legend entry says so.
 
 use std::ops::Range;
 
@@ -70,6 +75,15 @@ impl Axis {
     }
 }
 
+/// The mark of a series drawn point by point.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Marker {
+    /// A filled dot (runs).
+    Dot,
+    /// A filled diamond (a value from elsewhere, such as the paper's).
+    Diamond,
+}
+
 /// One curve.
 #[derive(Clone, Debug)]
 pub struct Series {
@@ -80,8 +94,11 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
     pub color: RGBColor,
     pub dashed: bool,
-    /// Drawn as a dot per point instead of a line.
-    pub markers: bool,
+    /// Drawn as a mark per point instead of a line.
+    pub marker: Option<Marker>,
+    /// Context (see the module's doc): it does not stretch a log y axis
+    /// beyond [`CONTEXT_DECADES`] of the other data.
+    pub context: bool,
 }
 
 impl Series {
@@ -93,13 +110,26 @@ impl Series {
             points,
             color,
             dashed: false,
-            markers: false,
+            marker: None,
+            context: false,
         }
     }
 
     /// The same series drawn as dots of `MARKER_RADIUS`, not joined.
     pub fn markers(mut self) -> Series {
-        self.markers = true;
+        self.marker = Some(Marker::Dot);
+        self
+    }
+
+    /// The same series drawn as diamonds, not joined.
+    pub fn diamonds(mut self) -> Series {
+        self.marker = Some(Marker::Diamond);
+        self
+    }
+
+    /// The same series as context: marked at the edge when far off the other data.
+    pub fn context(mut self) -> Series {
+        self.context = true;
         self
     }
 
@@ -110,11 +140,30 @@ impl Series {
     }
 }
 
-/// A horizontal dashed line at `y`, labelled in the legend.
+/// A horizontal line at `y` across the plot, labelled in the legend.
 #[derive(Clone, Debug)]
 pub struct ReferenceLine {
     pub label: String,
     pub y: f64,
+    /// Dotted instead of dashed, to tell two reference lines apart.
+    pub dotted: bool,
+}
+
+impl ReferenceLine {
+    /// A dashed reference line.
+    pub fn new(label: impl Into<String>, y: f64) -> ReferenceLine {
+        ReferenceLine {
+            label: label.into(),
+            y,
+            dotted: false,
+        }
+    }
+
+    /// The same line dotted.
+    pub fn dotted(mut self) -> ReferenceLine {
+        self.dotted = true;
+        self
+    }
 }
 
 /// A shaded band over x ∈ [from, to].
@@ -169,6 +218,8 @@ const SPAN_COLOR: RGBColor = RGBColor(0xEE, 0xEE, 0xB0);
 const TITLE_HEIGHT: u32 = 36;
 /// The radius of a marker dot in pixels.
 pub const MARKER_RADIUS: u32 = 3;
+/// How many decades a context series may widen a log y axis beyond the other data.
+pub const CONTEXT_DECADES: f64 = 8.0;
 
 impl Chart {
     /// A chart of one column.
@@ -237,15 +288,78 @@ fn panel_ranges(panel: &Panel) -> (Range<f64>, Range<f64>) {
         .flat_map(|s| s.points.iter().map(|p| p.0))
         .chain(panel.spans.iter().flat_map(|s| [s.from, s.to]));
     let x = fit_range(&panel.x, xs.filter(|&v| shown(&panel.x, v)));
-    let ys = panel
-        .series
+    let ys_of = |context: bool| {
+        panel
+            .series
+            .iter()
+            .filter(move |s| s.context == context)
+            .flat_map(|s| s.points.iter())
+            .filter(|p| p.0 >= x.start && p.0 <= x.end)
+            .map(|p| p.1)
+            .filter(|&v| shown(&panel.y, v))
+    };
+    let primary: Vec<f64> = ys_of(false)
+        .chain(panel.references.iter().map(|r| r.y))
+        .filter(|&v| shown(&panel.y, v))
+        .collect();
+    let (lo, hi) = primary
         .iter()
-        .flat_map(|s| s.points.iter())
-        .filter(|p| p.0 >= x.start && p.0 <= x.end)
-        .map(|p| p.1)
-        .chain(panel.references.iter().map(|r| r.y));
-    let y = fit_range(&panel.y, ys.filter(|&v| shown(&panel.y, v)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+            (lo.min(v), hi.max(v))
+        });
+    // Context within CONTEXT_DECADES of the other data widens the axis; the rest is marked at its edge.
+    let near = |v: f64| {
+        panel.y.scale == Scale::Linear
+            || !lo.is_finite()
+            || (v.log10() >= lo.log10() - CONTEXT_DECADES
+                && v.log10() <= hi.log10() + CONTEXT_DECADES)
+    };
+    let context: Vec<f64> = ys_of(true).filter(|&v| near(v)).collect();
+    let y = fit_range(&panel.y, primary.into_iter().chain(context));
     (x, y)
+}
+
+/// Which edge of the plot a context point off the y range is marked at.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Edge {
+    Bottom,
+    Top,
+}
+
+/// Where a context series' points fall off `y`: the x of each mark and its
+/// edge (a line's segments are marked once, at their middle).
+fn off_scale(s: &Series, x: &Range<f64>, y: &Range<f64>) -> Vec<(f64, Edge)> {
+    if !s.context {
+        return Vec::new();
+    }
+    let edge = |v: f64| {
+        if !v.is_finite() {
+            None
+        } else if v < y.start {
+            Some(Edge::Bottom)
+        } else if v > y.end {
+            Some(Edge::Top)
+        } else {
+            None
+        }
+    };
+    let marks: Vec<(f64, Edge)> = if s.marker.is_some() {
+        s.points
+            .iter()
+            .filter_map(|p| edge(p.1).map(|e| (p.0, e)))
+            .collect()
+    } else {
+        segments(&s.points, |p| p.0.is_finite() && p.1.is_finite())
+            .filter_map(|seg| {
+                let mid = seg.iter().map(|p| p.0).sum::<f64>() / seg.len() as f64;
+                seg.iter().find_map(|p| edge(p.1)).map(|e| (mid, e))
+            })
+            .collect()
+    };
+    marks
+        .into_iter()
+        .filter(|(px, _)| *px >= x.start && *px <= x.end)
+        .collect()
 }
 
 /// The axis's fixed range, or the data's (padded by 5 % on a linear axis,
@@ -467,36 +581,61 @@ where
             && (x_scale == Scale::Linear || *px > 0.0)
             && (y_scale == Scale::Linear || *py > 0.0)
     };
+    // A context point off the y range is marked at the edge, not drawn.
+    let on_scale = |s: &Series, v: f64| !s.context || (v >= y.start && v <= y.end);
     for s in &panel.series {
         // One pixel: plotters joins thick bitmap lines with miters, which
         // turn every sharp reversal of a bang-bang control into a long spike.
         let style = ShapeStyle::from(s.color).stroke_width(1);
-        if s.markers {
-            let dots = s
+        if let Some(marker) = s.marker {
+            let points: Vec<(f64, f64)> = s
                 .points
                 .iter()
-                .filter(|p| visible(p) && p.0 >= x.start && p.0 <= x.end)
-                .map(|&p| Circle::new(p, MARKER_RADIUS, style.filled()));
-            chart.draw_series(dots).map_err(err(&s.label))?;
-            continue;
-        }
-        for segment in segments(&s.points, visible) {
-            let inside: Vec<(f64, f64)> = segment
-                .iter()
                 .copied()
-                .filter(|p| p.0 >= x.start && p.0 <= x.end)
+                .filter(|p| visible(p) && p.0 >= x.start && p.0 <= x.end && on_scale(s, p.1))
                 .collect();
-            let drawn = envelope(&inside, width);
-            if s.dashed {
-                chart
-                    .draw_series(DashedLineSeries::new(drawn, 8, 5, style))
-                    .map_err(err(&s.label))?;
-            } else {
-                chart
-                    .draw_series(LineSeries::new(drawn, style))
-                    .map_err(err(&s.label))?;
+            match marker {
+                Marker::Dot => chart.draw_series(
+                    points
+                        .iter()
+                        .map(|&p| Circle::new(p, MARKER_RADIUS, style.filled())),
+                ),
+                Marker::Diamond => {
+                    chart.draw_series(points.iter().map(|&p| {
+                        EmptyElement::at(p) + Polygon::new(diamond((0, 0)), style.filled())
+                    }))
+                }
+            }
+            .map_err(err(&s.label))?;
+        } else {
+            for segment in segments(&s.points, |p| visible(p) && on_scale(s, p.1)) {
+                let inside: Vec<(f64, f64)> = segment
+                    .iter()
+                    .copied()
+                    .filter(|p| p.0 >= x.start && p.0 <= x.end)
+                    .collect();
+                let drawn = envelope(&inside, width);
+                if s.dashed {
+                    chart
+                        .draw_series(DashedLineSeries::new(drawn, 8, 5, style))
+                        .map_err(err(&s.label))?;
+                } else {
+                    chart
+                        .draw_series(LineSeries::new(drawn, style))
+                        .map_err(err(&s.label))?;
+                }
             }
         }
+        let edges = off_scale(s, &x, &y);
+        let triangles = edges.iter().map(|&(px, edge)| {
+            // A triangle pointing off the plot, its tip on the edge.
+            let (at, dy) = match edge {
+                Edge::Bottom => ((px, y.start), -9),
+                Edge::Top => ((px, y.end), 9),
+            };
+            EmptyElement::at(at) + Polygon::new(vec![(0, 0), (-6, dy), (6, dy)], style.filled())
+        });
+        chart.draw_series(triangles).map_err(err(&s.label))?;
     }
 
     for r in &panel.references {
@@ -504,11 +643,12 @@ where
             continue;
         }
         let style = ShapeStyle::from(REFERENCE_COLOR).stroke_width(1);
+        let (dash, gap) = if r.dotted { (2, 3) } else { (6, 4) };
         chart
             .draw_series(DashedLineSeries::new(
                 [(x.start, r.y), (x.end, r.y)],
-                6,
-                4,
+                dash,
+                gap,
                 style,
             ))
             .map_err(err("reference line"))?;
@@ -521,20 +661,24 @@ where
     for (i, (label, mark)) in legend.iter().enumerate() {
         let y = 40 + 20 * i as i32;
         match *mark {
-            Mark::Line(color, dashed) => {
+            Mark::Line(color, pattern) => {
                 let style = ShapeStyle::from(color).stroke_width(2);
-                if dashed {
-                    for x in [left, left + 12] {
-                        area.draw(&PathElement::new([(x, y), (x + 7, y)], style))
-                            .map_err(draw)?;
-                    }
-                } else {
-                    area.draw(&PathElement::new([(left, y), (left + 20, y)], style))
+                let pieces: &[(i32, i32)] = match pattern {
+                    Pattern::Solid => &[(0, 20)],
+                    Pattern::Dashed => &[(0, 7), (12, 19)],
+                    Pattern::Dotted => &[(0, 2), (6, 8), (12, 14), (18, 20)],
+                };
+                for &(from, to) in pieces {
+                    area.draw(&PathElement::new([(left + from, y), (left + to, y)], style))
                         .map_err(draw)?;
                 }
             }
-            Mark::Dot(color) => {
+            Mark::Point(color, Marker::Dot) => {
                 area.draw(&Circle::new((left + 10, y), MARKER_RADIUS, color.filled()))
+                    .map_err(draw)?;
+            }
+            Mark::Point(color, Marker::Diamond) => {
+                area.draw(&Polygon::new(diamond((left + 10, y)), color.filled()))
                     .map_err(draw)?;
             }
             Mark::Band => {
@@ -555,37 +699,71 @@ where
     Ok(())
 }
 
+/// The corners of a diamond around `(x, y)`, in pixels.
+fn diamond((x, y): (i32, i32)) -> Vec<(i32, i32)> {
+    let r = MARKER_RADIUS as i32 + 2;
+    vec![(x, y - r), (x + r, y), (x, y + r), (x - r, y)]
+}
+
 /// How a legend entry is drawn.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Mark {
-    /// A line sample in a colour, dashed or solid.
-    Line(RGBColor, bool),
-    /// A marker dot in a colour.
-    Dot(RGBColor),
+    /// A line sample in a colour and a pattern.
+    Line(RGBColor, Pattern),
+    /// A point mark in a colour.
+    Point(RGBColor, Marker),
     /// A shaded band.
     Band,
 }
 
-/// The legend of a panel: its labelled series, the shaded spans, the reference lines.
+/// How a line is stroked.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Pattern {
+    Solid,
+    Dashed,
+    Dotted,
+}
+
+/// The legend of a panel: its labelled series (a context series off the
+/// scale says where it is marked), the shaded spans, the reference lines.
 fn legend_entries(panel: &Panel) -> Vec<(String, Mark)> {
+    let (x, y) = panel_ranges(panel);
     let mut entries: Vec<(String, Mark)> = panel
         .series
         .iter()
         .filter(|s| !s.label.is_empty())
         .map(|s| {
-            let mark = if s.markers {
-                Mark::Dot(s.color)
-            } else {
-                Mark::Line(s.color, s.dashed)
+            let mark = match s.marker {
+                Some(m) => Mark::Point(s.color, m),
+                None if s.dashed => Mark::Line(s.color, Pattern::Dashed),
+                None => Mark::Line(s.color, Pattern::Solid),
             };
-            (s.label.clone(), mark)
+            let edges = off_scale(s, &x, &y);
+            let label = if edges.is_empty() {
+                s.label.clone()
+            } else {
+                let edge = if edges.iter().all(|e| e.1 == Edge::Bottom) {
+                    "off the scale: marks at the bottom"
+                } else if edges.iter().all(|e| e.1 == Edge::Top) {
+                    "off the scale: marks at the top"
+                } else {
+                    "off the scale: marks at the edges"
+                };
+                format!("{} ({edge})", s.label)
+            };
+            (label, mark)
         })
         .collect();
     if !panel.spans.is_empty() && !panel.span_label.is_empty() {
         entries.push((panel.span_label.clone(), Mark::Band));
     }
     for r in &panel.references {
-        entries.push((r.label.clone(), Mark::Line(REFERENCE_COLOR, true)));
+        let pattern = if r.dotted {
+            Pattern::Dotted
+        } else {
+            Pattern::Dashed
+        };
+        entries.push((r.label.clone(), Mark::Line(REFERENCE_COLOR, pattern)));
     }
     entries
 }
@@ -705,5 +883,88 @@ mod tests {
         };
         let (_, y) = panel_ranges(&panel);
         assert_eq!((y.start, y.end), (1e-3, 1e-2));
+    }
+
+    /// A panel of runs at 1e-3 and 1e-2 and a context series of two bars.
+    fn panel_with_context(low: f64) -> Panel {
+        let names = vec!["a".to_string(), "b".to_string()];
+        let mut panel = Panel::new("p", Axis::categories("c", &names), Axis::log("J"));
+        panel.series.push(
+            Series::new(
+                "runs",
+                "runs",
+                super::super::PALETTE[0],
+                vec![(1.0, 1e-3), (2.0, 1e-2)],
+            )
+            .markers(),
+        );
+        let nan = (f64::NAN, f64::NAN);
+        panel.series.push(
+            Series::new(
+                "pid",
+                "pid",
+                super::super::PALETTE[1],
+                vec![(0.6, low), (1.4, low), nan, (1.6, 1e-5), (2.4, 1e-5), nan],
+            )
+            .context(),
+        );
+        panel
+            .references
+            .push(ReferenceLine::new("paper", 9.5e-6).dotted());
+        panel
+    }
+
+    #[test]
+    fn context_far_off_the_data_is_marked_at_the_edge_instead_of_stretching_the_axis() {
+        let panel = panel_with_context(1e-32);
+        let (x, y) = panel_ranges(&panel);
+        let close = |a: f64, b: f64| (a / b - 1.0).abs() < 1e-9;
+        assert!(close(y.start, 1e-6) && close(y.end, 1e-2), "{y:?}");
+        assert_eq!(
+            off_scale(&panel.series[1], &x, &y),
+            vec![(1.0, Edge::Bottom)]
+        );
+        // Ordinary series never count as off the scale.
+        assert!(off_scale(&panel.series[0], &x, &y).is_empty());
+        let legend = legend_entries(&panel);
+        assert_eq!(
+            legend[0],
+            (
+                "runs".to_string(),
+                Mark::Point(super::super::PALETTE[0], Marker::Dot)
+            )
+        );
+        assert_eq!(legend[1].0, "pid (off the scale: marks at the bottom)");
+        assert_eq!(
+            legend[2],
+            (
+                "paper".to_string(),
+                Mark::Line(REFERENCE_COLOR, Pattern::Dotted)
+            )
+        );
+
+        // Within CONTEXT_DECADES of the data the axis widens to show it.
+        let panel = panel_with_context(1e-9);
+        let (x, y) = panel_ranges(&panel);
+        assert!(close(y.start, 1e-9), "{y:?}");
+        assert!(off_scale(&panel.series[1], &x, &y).is_empty());
+        assert_eq!(legend_entries(&panel)[1].0, "pid");
+    }
+
+    #[test]
+    fn context_points_above_the_data_are_marked_at_the_top() {
+        let mut panel = panel_with_context(1e-4);
+        panel.series[1].points[0].1 = 1e12;
+        panel.series[1].points[1].1 = 1e12;
+        let (x, y) = panel_ranges(&panel);
+        assert_eq!(off_scale(&panel.series[1], &x, &y), vec![(1.0, Edge::Top)]);
+        panel.series[1].points[3].1 = 1e-30;
+        panel.series[1].points[4].1 = 1e-30;
+        let (x, y) = panel_ranges(&panel);
+        assert_eq!(off_scale(&panel.series[1], &x, &y).len(), 2);
+        assert_eq!(
+            legend_entries(&panel)[1].0,
+            "pid (off the scale: marks at the edges)"
+        );
     }
 }

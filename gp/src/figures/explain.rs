@@ -130,7 +130,7 @@ pub fn chart(x: &Explanation, scenario: &Scenario, label: &str) -> Chart {
             r_squared(&x.pid_only)
         ),
         Axis::linear("t (s)"),
-        Axis::linear("u"),
+        Axis::linear("u (force / K)"),
     ));
     whole.series = vec![
         control.clone(),
@@ -161,7 +161,7 @@ pub fn chart(x: &Explanation, scenario: &Scenario, label: &str) -> Chart {
             r_squared(&x.windows)
         ),
         Axis::linear("t (s)").over(from, to),
-        Axis::linear("u"),
+        Axis::linear("u (force / K)"),
     ));
     zoom.series = vec![
         Series::new(
@@ -181,9 +181,11 @@ pub fn chart(x: &Explanation, scenario: &Scenario, label: &str) -> Chart {
     zoom.references = x
         .window_control
         .iter()
-        .map(|w| ReferenceLine {
-            label: format!("mean u in ({}, {}] = {}", w.from, w.to, significant(w.mean)),
-            y: w.mean,
+        .map(|w| {
+            ReferenceLine::new(
+                format!("mean u in ({}, {}] = {}", w.from, w.to, significant(w.mean)),
+                w.mean,
+            )
         })
         .collect();
 
@@ -191,7 +193,7 @@ pub fn chart(x: &Explanation, scenario: &Scenario, label: &str) -> Chart {
     let mut residuals = shaded(Panel::new(
         "residuals u − fit",
         Axis::linear("t (s)"),
-        Axis::linear("u − fit"),
+        Axis::linear("u − fit (force / K)"),
     ));
     residuals.series = vec![
         Series::new(

@@ -38,10 +38,10 @@ pub fn sweep_chart(title: &str, points: &[SweepPoint], best: &SweepPoint) -> Cha
         PALETTE[1],
         vec![(x - dx, y), (x + dx, y), (x, y), (x, y * 3.0), (x, y / 3.0)],
     ));
-    panel.references.push(ReferenceLine {
-        label: format!("J_minPID (paper) {PAPER_J:e} at t_s = {PAPER_TS} s"),
-        y: PAPER_J,
-    });
+    panel.references.push(ReferenceLine::new(
+        format!("J_minPID (paper) {PAPER_J:e} at t_s = {PAPER_TS} s"),
+        PAPER_J,
+    ));
     Chart::new(title, vec![panel])
 }
 
@@ -109,8 +109,9 @@ pub fn response_chart(title: &str, runs: &[(f64, Vec<TraceRow>)]) -> Chart {
         Axis::linear("t (s)").over(0.0, duration),
         Axis::linear("p (m)"),
     );
-    whole.series.extend(reference.clone());
+    // The reference goes on top: the well-tuned position would hide it.
     whole.series.extend(positions.iter().cloned());
+    whole.series.extend(reference.clone());
     let mut panels = vec![whole];
     let (a, b) = RESPONSE_ZOOM;
     if duration >= b {
@@ -119,8 +120,8 @@ pub fn response_chart(title: &str, runs: &[(f64, Vec<TraceRow>)]) -> Chart {
             Axis::linear("t (s)").over(a, b),
             Axis::linear("p (m)"),
         );
-        zoom.series.extend(reference);
         zoom.series.extend(positions);
+        zoom.series.extend(reference);
         panels.push(zoom);
         // On the ramp the positions lie on the reference; their error tells them apart.
         let mut error = Panel::new(

@@ -21,10 +21,7 @@ fn colour(p: Parameter) -> plotters::style::RGBColor {
 
 /// The reference line of the paper's tuned PID.
 pub fn paper_pid_line() -> ReferenceLine {
-    ReferenceLine {
-        label: format!("J_minPID (paper) {PAPER_J:e}"),
-        y: PAPER_J,
-    }
+    ReferenceLine::new(format!("J_minPID (paper) {PAPER_J:e}"), PAPER_J)
 }
 
 /// The chart of the whole-range and zoom points.

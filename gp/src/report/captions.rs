@@ -64,11 +64,15 @@ pub fn strip(kind: TableKind, configs: &[&ConfigRuns]) -> String {
         .min_by(|a, b| a.1.record.best.j.total_cmp(&b.1.record.best.j));
     let ours = match best {
         Some((c, r)) => format!(
-            "Here: {} runs; the best is {} r{:03} with J = {}. Dots: runs (spread sideways); dashed bars: our PID under each configuration's servo; the dashed line across: the paper's J_minPID.",
+            "Here: {} runs; the best is {} r{:03} with J = {}. Dots: runs (spread sideways); red and green bars: our mean and minimum; dark diamonds at a column's centre: the paper's mean and minimum, where its table gives them legibly ({}); dashed half bars: our PID under each configuration's servo, t_s = 0.57 s on the left half of a column and the sweep minimum on the right, marked by a triangle at the plot's edge when it lies more than 8 decades beyond the other values (the legend says so); the dashed line across: the paper's J_minPID.",
             configs.iter().map(|c| c.finished.len()).sum::<usize>(),
             c.config.name,
             r.rep,
-            format_j(r.record.best.j)
+            format_j(r.record.best.j),
+            match kind {
+                TableKind::Ideal => "Table 4 gives minima, its means are garbled",
+                TableKind::Real => "Table 5 gives means, its minima are garbled",
+            }
         ),
         None => "Here: no finished run yet.".into(),
     };
@@ -104,7 +108,7 @@ pub fn learning(configs: &[&ConfigRuns]) -> String {
         })
         .collect();
     format!(
-        "Paper (Figure 8): best J per generation of every run, NA02 (a) and NAVC02 (b); NAVC02 learns far worse, and many NA02 runs still improve at generation 500. Here: {}.",
+        "Paper (Figure 8): best J per generation of every run, NA02 (a) and NAVC02 (b); NAVC02 learns far worse, and many NA02 runs still improve at generation 500. Here, a colour per run (the legend names its repetition), the paper's J_minPID dashed and our PID at t_s = 0.57 s dotted: {}.",
         ours.join("; ")
     )
 }

@@ -5,7 +5,9 @@
 //! and [11, 14) s (the paper's Figure 12), the sensitivity to each servo
 //! parameter (`servogp sensitivity`), the PID-terms fit (`servogp
 //! explain`), the trees (`servogp tree`) and the simplified form as text
-//! (`servogp simplify`).
+//! (`servogp simplify`). The per-cycle CSVs (tracking, composite, the
+//! explain fit: megabytes each) may be left out ([`CycleData::Drop`]);
+//! the page then links the small tables instead and says how to get them.
 
 use std::path::{Path, PathBuf};
 
@@ -88,12 +90,46 @@ pub fn best_per_sensor(experiment: &Loaded) -> Vec<(SensorKind, &FinishedRun)> {
     out
 }
 
+/// Whether the champions' per-cycle CSVs are kept beside their figures.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CycleData {
+    Keep,
+    /// Removed once written (`servogp report --no-cycle-data`), so that a
+    /// committed report links only files that are there.
+    Drop,
+}
+
+impl CycleData {
+    /// The figure's link to `csv`, or none (the file removed) and the
+    /// sentence that says how to get it.
+    fn link(self, csv: PathBuf) -> Result<(Option<PathBuf>, String), ChampionError> {
+        match self {
+            CycleData::Keep => Ok((Some(csv), String::new())),
+            CycleData::Drop => {
+                std::fs::remove_file(&csv).map_err(|e| {
+                    ChampionError::Other(format!("cannot remove {}: {e}", csv.display()))
+                })?;
+                let name = csv
+                    .file_name()
+                    .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+                Ok((
+                    None,
+                    format!(
+                        " Its per-cycle data ({name}) are not kept with this report (--no-cycle-data); `servogp report` without that flag writes them beside the figure."
+                    ),
+                ))
+            }
+        }
+    }
+}
+
 /// Writes the champion section of `run` into `dir` (created).
 pub fn write(
     sensor: SensorKind,
     run: &FinishedRun,
     references: &[References],
     dir: &Path,
+    cycle_data: CycleData,
 ) -> Result<Champion, ChampionError> {
     std::fs::create_dir_all(dir)
         .map_err(|e| ChampionError::Other(format!("cannot create {}: {e}", dir.display())))?;
@@ -141,12 +177,13 @@ pub fn write(
     );
     let (files, csv) =
         crate::figures::track::write(&title, &scenario, &tracking, None, dir, "track")?;
+    let (data, how) = cycle_data.link(csv)?;
     figure(
         "track",
         files.svg,
-        Some(csv),
+        data,
         format!(
-            "Paper (Figures 10 and 16): the best controllers' position error and control, whole run and fitness windows; with ideal sensors the error settles at about ±2e-11 and the control is constant during ramp tracking, with real sensors the control oscillates without changing sign. Here, on the learning trajectory: GP J = {}, PID (t_s = {pid_ts} s, our sweep minimum) J = {}.",
+            "Paper (Figures 10 and 16): the best controllers' position error and control, whole run and fitness windows; with ideal sensors the error settles at about ±2e-11 and the control is constant during ramp tracking, with real sensors the control oscillates without changing sign. Here, on the learning trajectory: GP J = {}, PID (t_s = {pid_ts} s, our sweep minimum) J = {}.{how}",
             format_j(tracking[0].outcome.j),
             format_j(tracking[1].outcome.j)
         ),
@@ -175,12 +212,13 @@ pub fn write(
         dir,
         "composite-a",
     )?;
+    let (data, how) = cycle_data.link(csv)?;
     figure(
         "composite-a",
         files.svg,
-        Some(csv),
+        data,
         format!(
-            "Paper (Figure 12): composite trajectories tracked by the champion, by the PID and by PID+GP switching (the PID drives in [0, 3] s and [11, 14] s). Here, composite (a): GP J = {}, PID (t_s = {PAPER_TS} s) J = {}, PID+GP J = {}.",
+            "Paper (Figure 12): composite trajectories tracked by the champion, by the PID and by PID+GP switching (the PID drives in [0, 3] s and [11, 14] s). Here, composite (a): GP J = {}, PID (t_s = {PAPER_TS} s) J = {}, PID+GP J = {}.{how}",
             format_j(composite[0].outcome.j),
             format_j(composite[1].outcome.j),
             format_j(composite[2].outcome.j)
@@ -235,12 +273,14 @@ pub fn write(
             let written = crate::figures::explain::write(&x, &scenario, &label, dir)?;
             let pid = PidGains::from_settling_time(PAPER_TS, plant);
             let summary = crate::figures::explain::summary(&x, &pid, PAPER_TS);
+            // Without the per-cycle data the coefficients' table is the figure's data.
+            let (data, how) = cycle_data.link(written.csv)?;
             figure(
                 "explain",
                 written.figure.svg,
-                Some(written.csv),
+                data.or(Some(written.coefficients)),
                 format!(
-                    "Paper: no such fit (it reads the trees, Figures 9, 13 and 14). Here, the champion's control fitted by PID-like terms (`servogp explain`): {summary}"
+                    "Paper: no such fit (it reads the trees, Figures 9, 13 and 14). Here, the champion's control fitted by PID-like terms (`servogp explain`): {summary}{how}"
                 ),
             );
             summary

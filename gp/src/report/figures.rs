@@ -1,17 +1,22 @@
 //! The report's figures of many runs: the strip plot of best-of-run J per
-//! configuration (the paper's Figures 7 and 15), best J per generation of
+//! configuration with the paper's mean and minimum beside ours (the
+//! layout of the paper's Figures 7 and 15), best J per generation of
 //! every repetition (Figure 8), mean tree size per generation (bloat), and
-//! wall time and evaluations per run; each as SVG, PNG and CSV.
+//! wall time and evaluations per run; each as SVG, PNG and CSV. The
+//! titles say "cf. the paper's Figure N": the data are this study's.
 
 use std::path::Path;
 
-use crate::figures::chart::{Axis, Chart, Panel, ReferenceLine, Series};
+use plotters::style::RGBColor;
+
+use crate::figures::chart::{Axis, Chart, Panel, ReferenceLine, Series, Span};
 use crate::figures::csv::{Cell, Table as CsvTable};
 use crate::figures::sensitivity::paper_pid_line;
 use crate::figures::{FigureError, FigureFiles, PALETTE, save};
 use crate::report::tables::format_j;
 
 use super::data::{ConfigRuns, References, TableKind};
+use super::paper::PaperTable;
 
 /// A written figure: its files, data and what it shows.
 #[derive(Clone, Debug)]
@@ -25,12 +30,17 @@ pub struct Written {
 /// The x of repetition `k` of `n` in column `i` (from 0): spread over ±0.3
 /// so that equal J stay apart.
 pub(crate) fn jittered(i: usize, k: usize, n: usize) -> f64 {
+    spread_in_column(i, k, n, 0.6)
+}
+
+/// The x of repetition `k` of `n` in column `i`, spread over `width` around its centre.
+fn spread_in_column(i: usize, k: usize, n: usize, width: f64) -> f64 {
     let spread = if n > 1 {
         k as f64 / (n - 1) as f64 - 0.5
     } else {
         0.0
     };
-    i as f64 + 1.0 + 0.6 * spread
+    i as f64 + 1.0 + width * spread
 }
 
 /// A bar at `y` across column `i` (from 0), then a break (NaN) before the next.
@@ -39,31 +49,61 @@ pub(crate) fn column_bar(i: usize, y: f64) -> [(f64, f64); 3] {
     [(x - 0.4, y), (x + 0.4, y), (f64::NAN, f64::NAN)]
 }
 
+/// A bar at `y` across the left or the right half of column `i`, so that
+/// two references with equal J both stay visible.
+fn half_bar(i: usize, y: f64, left: bool) -> [(f64, f64); 3] {
+    let x = i as f64 + 1.0;
+    let (from, to) = if left {
+        (x - 0.4, x - 0.03)
+    } else {
+        (x + 0.03, x + 0.4)
+    };
+    [(from, y), (to, y), (f64::NAN, f64::NAN)]
+}
+
+/// The x of a value from elsewhere (the paper's) in column `i`: its centre,
+/// between the runs' dots spread to either side.
+fn column_centre(i: usize) -> f64 {
+    i as f64 + 1.0
+}
+
 /// Wide enough that every configuration's name fits under its column.
 pub(crate) fn categorical_width(columns: usize) -> u32 {
     (300 + 80 * columns as u32).max(1000)
 }
 
-/// The PID lines a strip plot draws per configuration, in this order.
-const STRIP_REFERENCES: [&str; 4] = [
-    "pid_ts057",
-    "pid_sweep",
-    "pid_ts057_nopenalty",
-    "pid_sweep_nopenalty",
+/// The PID lines a strip plot draws per configuration, in this order, and
+/// the half of the column each takes (t_s = 0.57 s left, the sweep right).
+const STRIP_REFERENCES: [(&str, bool); 4] = [
+    ("pid_ts057", true),
+    ("pid_sweep", false),
+    ("pid_ts057_nopenalty", true),
+    ("pid_sweep_nopenalty", false),
 ];
 
-/// The strip plot of one table's configurations (Figure 7 or 15).
+/// A PID reference of a strip plot: its key, its bars and the distinct J they draw.
+type StripLine = (String, Vec<(f64, f64)>, Vec<f64>);
+
+/// The colours of the paper's mean and minimum, darker than ours.
+const PAPER_MEAN_COLOR: RGBColor = RGBColor(0x7A, 0x10, 0x10);
+const PAPER_MIN_COLOR: RGBColor = RGBColor(0x10, 0x5A, 0x10);
+
+/// The strip plot of one table's configurations (Figure 7 or 15), with
+/// the paper's mean and minimum beside ours where its table gives them.
 pub fn strip(
     kind: TableKind,
     configs: &[&ConfigRuns],
     references: &[References],
+    paper: &PaperTable,
     dir: &Path,
 ) -> Result<Written, FigureError> {
     let names: Vec<String> = configs.iter().map(|c| c.config.name.clone()).collect();
     let mut runs = Vec::new();
     let mut means = Vec::new();
     let mut mins = Vec::new();
-    let mut lines: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
+    let mut paper_means = Vec::new();
+    let mut paper_mins = Vec::new();
+    let mut lines: Vec<StripLine> = Vec::new();
     let mut csv = CsvTable::new(&["config", "rep", "best_j"]);
     let mut not_drawn = 0;
     for (i, c) in configs.iter().enumerate() {
@@ -86,19 +126,26 @@ pub fn strip(
         if let Some(min) = c.best_js().into_iter().min_by(f64::total_cmp) {
             mins.extend(column_bar(i, min));
         }
+        if let Some(p) = paper.config(&c.config.name) {
+            paper_means.extend(p.mean.map(|m| (column_centre(i), m)));
+            paper_mins.extend(p.min.map(|m| (column_centre(i), m)));
+        }
         let refs = references.iter().find(|r| r.servo == c.config.servo);
         for r in refs.into_iter().flat_map(|r| &r.list) {
-            if !STRIP_REFERENCES.contains(&r.key.as_str()) {
+            let Some(&(_, left)) = STRIP_REFERENCES.iter().find(|(key, _)| *key == r.key) else {
                 continue;
-            }
-            let at = match lines.iter().position(|(key, _)| *key == r.key) {
+            };
+            let at = match lines.iter().position(|(key, _, _)| *key == r.key) {
                 Some(at) => at,
                 None => {
-                    lines.push((r.key.clone(), Vec::new()));
+                    lines.push((r.key.clone(), Vec::new(), Vec::new()));
                     lines.len() - 1
                 }
             };
-            lines[at].1.extend(column_bar(i, r.j));
+            lines[at].1.extend(half_bar(i, r.j, left));
+            if !lines[at].2.contains(&r.j) {
+                lines[at].2.push(r.j);
+            }
         }
     }
     let mut panel = Panel::new(
@@ -123,27 +170,52 @@ pub fn strip(
     panel
         .series
         .push(Series::new("min", "minimum", PALETTE[2], mins));
-    for (n, (key, points)) in lines.into_iter().enumerate() {
+    let table = kind.number();
+    if !paper_means.is_empty() {
+        panel.series.push(
+            Series::new(
+                "paper-mean",
+                &format!("paper: mean (Table {table})"),
+                PAPER_MEAN_COLOR,
+                paper_means,
+            )
+            .diamonds(),
+        );
+    }
+    if !paper_mins.is_empty() {
+        panel.series.push(
+            Series::new(
+                "paper-min",
+                &format!("paper: minimum (Table {table})"),
+                PAPER_MIN_COLOR,
+                paper_mins,
+            )
+            .diamonds(),
+        );
+    }
+    for (n, (key, points, js)) in lines.into_iter().enumerate() {
         panel.series.push(
             Series::new(
                 &key,
-                &reference_legend(&key),
+                &reference_legend(&key, &js),
                 PALETTE[3 + n % (PALETTE.len() - 3)],
                 points,
             )
-            .dashed(),
+            .dashed()
+            .context(),
         );
     }
     panel.references.push(paper_pid_line());
     let mut chart = Chart::new(
         &format!(
-            "Figure {} (paper): best-of-run J, {} sensors",
-            kind.figure(),
-            kind.slug()
+            "This study's best-of-run J, {} sensors, beside the paper's values (cf. the paper's Figure {})",
+            kind.slug(),
+            kind.figure()
         ),
         vec![panel],
     );
-    chart.panel_size = (categorical_width(names.len()), 520);
+    // Room for the legend, which names each reference with its J.
+    chart.panel_size = (categorical_width(names.len()) + 300, 520);
     let stem = format!("fig{}-strip-{}", kind.figure(), kind.slug());
     let files = save(&chart, dir, &stem)?;
     let csv_path = dir.join(format!("{stem}.csv"));
@@ -155,14 +227,24 @@ pub fn strip(
     })
 }
 
-/// The legend text of a PID reference drawn per column.
-fn reference_legend(key: &str) -> String {
-    match key {
-        "pid_ts057" => "our PID, t_s = 0.57 s".into(),
-        "pid_sweep" => "our PID, sweep minimum".into(),
-        "pid_ts057_nopenalty" => "our PID, t_s = 0.57 s, penalty off".into(),
-        "pid_sweep_nopenalty" => "our PID, sweep minimum, penalty off".into(),
-        other => other.into(),
+/// The legend text of a PID reference drawn per column: which one, the
+/// half of the column it takes, and its J when every column has the same.
+fn reference_legend(key: &str, js: &[f64]) -> String {
+    let what = match key {
+        "pid_ts057" => "our PID, t_s = 0.57 s",
+        "pid_sweep" => "our PID, sweep minimum",
+        "pid_ts057_nopenalty" => "our PID, t_s = 0.57 s, penalty off",
+        "pid_sweep_nopenalty" => "our PID, sweep minimum, penalty off",
+        other => other,
+    };
+    let half = match STRIP_REFERENCES.iter().find(|(k, _)| *k == key) {
+        Some((_, true)) => ", left half",
+        Some((_, false)) => ", right half",
+        None => "",
+    };
+    match js {
+        [j] => format!("{what}{half}: {}", format_j(*j)),
+        _ => format!("{what}{half}"),
     }
 }
 
@@ -214,6 +296,7 @@ pub fn learning(
             }
             let color = PALETTE[k % PALETTE.len()];
             let class = format!("rep-{}", k % PALETTE.len());
+            let label = format!("r{:03}", r.rep);
             let best: Vec<(f64, f64)> = stats
                 .iter()
                 .map(|s| (s.generation as f64, s.best_j))
@@ -222,16 +305,19 @@ pub fn learning(
                 .iter()
                 .map(|s| (s.generation as f64, s.mean_size))
                 .collect();
-            j_panel.series.push(Series::new(&class, "", color, best));
+            j_panel
+                .series
+                .push(Series::new(&class, &label, color, best));
             size_panel.series.push(Series::new(&class, "", color, size));
         }
         j_panel.references.push(paper_pid_line());
         let own = references.iter().find(|r| r.servo == c.config.servo);
         if let Some(r) = own.and_then(|r| r.list.iter().find(|r| r.key == "pid_ts057")) {
-            j_panel.references.push(ReferenceLine {
-                label: format!("our PID, t_s = 0.57 s: {}", format_j(r.j)),
-                y: r.j,
-            });
+            // Dotted: the paper's J_minPID beside it is dashed.
+            j_panel.references.push(
+                ReferenceLine::new(format!("our PID, t_s = 0.57 s: {}", format_j(r.j)), r.j)
+                    .dotted(),
+            );
         }
         j_panels.push(j_panel);
         size_panels.push(size_panel);
@@ -240,7 +326,7 @@ pub fn learning(
     for (stem, title, panels) in [
         (
             "fig8-learning",
-            "Figure 8 (paper): best J per generation, every repetition",
+            "This study's best J per generation, every repetition (cf. the paper's Figure 8)",
             j_panels,
         ),
         (
@@ -281,7 +367,8 @@ pub fn timing(configs: &[ConfigRuns], dir: &Path) -> Result<Written, FigureError
         let n = c.finished.len();
         for (k, r) in c.finished.iter().enumerate() {
             let t = &r.record.timing;
-            let x = jittered(i, k, n);
+            // Close together: the shading, not the gaps, tells the configurations apart.
+            let x = spread_in_column(i, k, n, 0.3);
             wall.push((x, t.wall_s));
             evaluations.push((x, r.record.evaluations as f64));
             csv.push(vec![
@@ -301,8 +388,17 @@ pub fn timing(configs: &[ConfigRuns], dir: &Path) -> Result<Written, FigureError
             Axis::categories("configuration", &names),
             Axis::linear(y),
         );
-        p.series
-            .push(Series::new(class, "a run", color, points).markers());
+        p.series.push(
+            Series::new(class, "a run (one column per configuration)", color, points).markers(),
+        );
+        // Every other configuration's column shaded, so its runs read as one group.
+        p.spans = (1..names.len())
+            .step_by(2)
+            .map(|i| Span {
+                from: i as f64 + 0.5,
+                to: i as f64 + 1.5,
+            })
+            .collect();
         p
     };
     let mut chart = Chart::new(

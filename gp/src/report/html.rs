@@ -29,6 +29,60 @@ pub fn escape(text: &str) -> String {
         .replace('"', "&quot;")
 }
 
+/// A table cell's text as HTML whose numbers never break across lines
+/// (a decade label, `1e6 + 4.3e-9` or `1.03e-21` broken mid-number
+/// misreads, and a browser breaks after a hyphen as readily as at a
+/// space): the text may break only between its parts, before a `(`, after
+/// a `…` and after a comma that ends a phrase (`p 0.008, q 0.17`, not the
+/// `1e-7, 1e-6` of a decade); each part that could break otherwise is kept
+/// whole by a `nw` span.
+pub(crate) fn cell_text(text: &str) -> String {
+    let chars: Vec<char> = text.chars().collect();
+    let mut parts = vec![String::new()];
+    for (i, &c) in chars.iter().enumerate() {
+        let before = i.checked_sub(1).map(|j| chars[j]);
+        let after = chars.get(i + 1).copied();
+        let breaks = c == ' '
+            && (after == Some('(')
+                || before == Some('…')
+                || (before == Some(',') && after.is_some_and(char::is_alphabetic)));
+        if breaks {
+            parts.push(String::new());
+        } else if let Some(part) = parts.last_mut() {
+            part.push(c);
+        }
+    }
+    parts
+        .iter()
+        .map(|p| unbroken(p))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// Prose as HTML whose numbers never break: each word holding a digit and
+/// a hyphen (`1.03e-21`, `[1e-7,`) is kept whole by a `nw` span.
+pub(crate) fn prose(text: &str) -> String {
+    text.split(' ')
+        .map(|word| {
+            if word.contains('-') && word.chars().any(|c| c.is_ascii_digit()) {
+                unbroken(word)
+            } else {
+                escape(word)
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// `text` escaped, in a `nw` span when a line could break inside it.
+fn unbroken(text: &str) -> String {
+    if text.contains([' ', '-']) {
+        format!("<span class=\"nw\">{}</span>", escape(text))
+    } else {
+        escape(text)
+    }
+}
+
 /// The SVG element of a written figure, without an XML prolog.
 fn inline_svg(path: &Path) -> std::io::Result<String> {
     let text = std::fs::read_to_string(path)
@@ -39,8 +93,9 @@ fn inline_svg(path: &Path) -> std::io::Result<String> {
     })
 }
 
+/// The page's style; a table wider than the window scrolls.
 pub(crate) const STYLE: &str = "body{font-family:sans-serif;max-width:1500px;margin:1em auto;padding:0 1em;color:#222;line-height:1.4}\
-table{border-collapse:collapse;margin:0.5em 0;font-size:0.9em}\
+table{border-collapse:collapse;margin:0.5em 0;font-size:0.9em;display:block;overflow-x:auto;max-width:100%}\
 td,th{border:1px solid #bbb;padding:2px 6px;text-align:right}\
 th:first-child,td:first-child{text-align:left}\
 tr.paper td{color:#555;font-style:italic}\
@@ -48,7 +103,8 @@ figure{margin:1.5em 0;border-top:1px solid #ddd;padding-top:0.5em}\
 figure svg{max-width:100%;height:auto}\
 figcaption{max-width:70em}\
 pre{background:#f6f6f6;padding:0.5em;overflow-x:auto;white-space:pre-wrap;word-break:break-all}\
-.missing{color:#a00}";
+.missing{color:#a00}\
+.nw{white-space:nowrap}";
 
 impl Page<'_> {
     /// The page's HTML.
@@ -169,7 +225,7 @@ fn table_html(h: &mut String, table: &Table, caption: &str) {
         h,
         "<section id=\"{stem}\">\n<h3>{}</h3>\n<p>{}</p>\n<p>Files: <a href=\"{stem}.md\">{stem}.md</a>, <a href=\"{stem}.csv\">{stem}.csv</a>, <a href=\"{stem}.json\">{stem}.json</a>.</p>",
         escape(&table.heading()),
-        escape(caption)
+        prose(caption)
     );
     h.push_str("<table>\n<tr><th>row</th>");
     for c in &table.columns {
@@ -182,15 +238,15 @@ fn table_html(h: &mut String, table: &Table, caption: &str) {
         } else {
             ""
         };
-        let _ = write!(h, "<tr{class}><td>{}</td>", escape(&row.label));
+        let _ = write!(h, "<tr{class}><td>{}</td>", cell_text(&row.label));
         for cell in &row.cells {
-            let _ = write!(h, "<td>{}</td>", escape(&cell.text()));
+            let _ = write!(h, "<td>{}</td>", cell_text(&cell.text()));
         }
         h.push_str("</tr>\n");
     }
     h.push_str("</table>\n<ul>\n");
     for note in table.notes() {
-        let _ = writeln!(h, "<li>{}</li>", escape(&note));
+        let _ = writeln!(h, "<li>{}</li>", prose(&note));
     }
     h.push_str("</ul>\n</section>\n");
 }
@@ -223,7 +279,7 @@ pub(crate) fn figure_html(h: &mut String, f: &PageFigure) -> std::io::Result<()>
         escape(&f.id),
         escape(&f.title),
         inline_svg(svg)?,
-        escape(&f.caption),
+        prose(&f.caption),
         escape(&relative(svg)),
         escape(&relative(&png))
     );
@@ -248,7 +304,7 @@ fn champion_html(h: &mut String, c: &Champion) -> std::io::Result<()> {
     let _ = writeln!(
         h,
         "<p>{}</p>\n<h4>Simplified form</h4>\n<pre>{}</pre>",
-        escape(&c.explanation),
+        prose(&c.explanation),
         escape(&c.simplified)
     );
     for f in &c.figures {
@@ -256,4 +312,39 @@ fn champion_html(h: &mut String, c: &Champion) -> std::io::Result<()> {
     }
     h.push_str("</section>\n");
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cells_break_between_parts_never_inside_a_number() {
+        let nw = |t: &str| format!("<span class=\"nw\">{t}</span>");
+        assert_eq!(cell_text("J ∈ [1e-7, 1e-6)"), nw("J ∈ [1e-7, 1e-6)"));
+        assert_eq!(cell_text("1e6 + 4.3e-9"), nw("1e6 + 4.3e-9"));
+        assert_eq!(cell_text("12"), "12");
+        assert_eq!(
+            cell_text("3.44e-14 (t_s 0.57 s)"),
+            format!("{} {}", nw("3.44e-14"), nw("(t_s 0.57 s)"))
+        );
+        assert_eq!(
+            cell_text("68 % (p 0.048, q 0.28, better)"),
+            format!(
+                "{} {} {} better)",
+                nw("68 %"),
+                nw("(p 0.048,"),
+                nw("q 0.28,")
+            )
+        );
+        assert_eq!(
+            cell_text("2.2e-8 … 1.7e-2"),
+            format!("{} {}", nw("2.2e-8 …"), nw("1.7e-2"))
+        );
+        assert_eq!(cell_text("a < b"), nw("a &lt; b"));
+        assert_eq!(
+            prose("best NA02 (3.94e-22) and F02 <x>"),
+            format!("best NA02 {} and F02 &lt;x&gt;", nw("(3.94e-22)"))
+        );
+    }
 }

@@ -24,6 +24,8 @@ use std::path::{Path, PathBuf};
 use crate::runs::atomic_file::{naming_path, write_atomic};
 use crate::runs::experiment::ExperimentError;
 
+pub use champions::CycleData;
+
 use champions::Champion;
 use data::{Loaded, PageFigure, Provenance, References, TableKind};
 use html::Page;
@@ -42,6 +44,8 @@ pub struct Options {
     pub learning: Vec<String>,
     /// Whether to write the champion section (a minute or two of simulation).
     pub champions: bool,
+    /// Whether the champions' per-cycle CSVs are kept.
+    pub cycle_data: CycleData,
 }
 
 /// Why a report could not be written.
@@ -102,11 +106,11 @@ pub fn write(root: &Path, options: &Options, step: &dyn Fn(&str)) -> Result<Writ
         table_files.push(table.write(out)?);
         let caption = captions::table(&table, &paper);
         tables.push((table, caption));
-        let strip = figures::strip(kind, &configs, &references, out)?;
+        let strip = figures::strip(kind, &configs, &references, paper.table(kind), out)?;
         page_figures.push(PageFigure {
             id: strip.stem.clone(),
             title: format!(
-                "Best-of-run J per configuration, {} sensors (paper Figure {})",
+                "Best-of-run J per configuration, {} sensors, beside the paper's values (cf. the paper's Figure {})",
                 kind.slug(),
                 kind.figure()
             ),
@@ -125,7 +129,7 @@ pub fn write(root: &Path, options: &Options, step: &dyn Fn(&str)) -> Result<Writ
         let [curves, bloat] = figures::learning(&learning, &references, out)?;
         page_figures.push(PageFigure {
             id: curves.stem,
-            title: "Best J per generation (paper Figure 8)".into(),
+            title: "Best J per generation, every run (cf. the paper's Figure 8)".into(),
             svg: curves.files.svg,
             data: Some(curves.csv),
             caption: captions::learning(&learning),
@@ -152,7 +156,13 @@ pub fn write(root: &Path, options: &Options, step: &dyn Fn(&str)) -> Result<Writ
         for (sensor, run) in champions::best_per_sensor(&experiment) {
             step(&format!("champion of the {} sensor", sensor.name()));
             let dir = out.join(format!("champion-{}", sensor.name()));
-            list.push(champions::write(sensor, run, &references, &dir)?);
+            list.push(champions::write(
+                sensor,
+                run,
+                &references,
+                &dir,
+                options.cycle_data,
+            )?);
         }
         Some(list)
     } else {

@@ -203,6 +203,9 @@ fn pid_sweep_plot_writes_the_sweep_and_the_responses() {
             "pid-response.svg has {class}"
         );
     }
+    // p_ref is drawn over the positions: the well-tuned one would hide it.
+    let first = |class: &str| classes.iter().position(|c| c == class).unwrap();
+    assert!(first("series-reference") > first("series-ts0_57"));
     assert_png(&d.join("p/pid-sweep.png"));
     assert_png(&d.join("p/pid-response.png"));
     let response = csv_rows(&d.join("p/pid-response.csv"));

@@ -33,11 +33,20 @@ fn tiny_experiment(dir: &Path, configs: &str, reps: &str) -> PathBuf {
     dir.join("e")
 }
 
-/// Sets the best-of-run J in a run's run.json (`None`: +∞, written as `null`).
+/// Sets the best-of-run J in a run's run.json, unpenalized (its MSE the
+/// same; `None`: +∞, written as `null`).
 fn set_best_j(run_dir: &Path, j: Option<f64>) {
+    edit_best(run_dir, |best| {
+        best["j"] = j.map_or(Value::Null, |j| serde_json::json!(j));
+        best["mse"] = best["j"].clone();
+    });
+}
+
+/// Edits the `best` record of a run's run.json.
+fn edit_best(run_dir: &Path, edit: impl FnOnce(&mut Value)) {
     let path = run_dir.join("run.json");
     let mut record: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
-    record["best"]["j"] = j.map_or(Value::Null, |j| serde_json::json!(j));
+    edit(&mut record["best"]);
     std::fs::write(&path, serde_json::to_string_pretty(&record).unwrap()).unwrap();
 }
 
@@ -58,17 +67,33 @@ fn column<'a>(table: &'a Value, name: &str) -> &'a Value {
 #[test]
 fn report_tables_count_edited_runs_exactly() {
     let tmp = tempfile::tempdir().unwrap();
-    let e = tiny_experiment(tmp.path(), "NA02,F02a,NA01", "4");
+    let e = tiny_experiment(tmp.path(), "NA02,F02a,NA01,F03a", "4");
     let runs = e.join("runs");
     let just_below_1e6 = f64::from_bits(1e-6f64.to_bits() - 1);
     for (rep, j) in [1e-6, just_below_1e6, 1e-22, 0.1].into_iter().enumerate() {
         set_best_j(&runs.join(format!("NA02-r{rep:03}")), Some(j));
     }
-    for (rep, j) in [Some(1e6 + 0.5), None, Some(1e-10), Some(5e-12)]
+    for (rep, j) in [None, None, Some(1e-10), Some(5e-12)]
         .into_iter()
         .enumerate()
     {
         set_best_j(&runs.join(format!("F02a-r{rep:03}")), j);
+    }
+    // Penalized: J is its MSE plus the penalty.
+    edit_best(&runs.join("F02a-r000"), |best| {
+        best["j"] = serde_json::json!(1e6 + 0.5);
+        best["mse"] = serde_json::json!(0.5);
+    });
+    // F03a: penalized by the record, not by J ≥ 1e6: a penalty of 5 set in
+    // the run's fitness, and an unpenalized J of 2e6 (J = MSE).
+    edit_best(&runs.join("F03a-r000"), |best| {
+        best["j"] = serde_json::json!(0.25 + 5.0);
+        best["mse"] = serde_json::json!(0.25);
+    });
+    set_best_j(&runs.join("F03a-r001"), Some(2e6));
+    // Its other two are missing (a real run of 2 generations may be penalized itself).
+    for rep in 2..4 {
+        std::fs::remove_file(runs.join(format!("F03a-r{rep:03}/run.json"))).unwrap();
     }
     // NA01 has no finished run: its four are missing.
     for rep in 0..4 {
@@ -80,8 +105,8 @@ fn report_tables_count_edited_runs_exactly() {
         tmp.path(),
     );
     let summary = json_stdout(&out);
-    assert_eq!(summary["runs_finished"], 8);
-    assert_eq!(summary["runs_missing"], 4);
+    assert_eq!(summary["runs_finished"], 10);
+    assert_eq!(summary["runs_missing"], 6);
     assert_eq!(summary["champions"], 0);
     let r = tmp.path().join("r");
     let read_json = |name: &str| -> Value {
@@ -147,6 +172,25 @@ fn report_tables_count_edited_runs_exactly() {
     assert_eq!(f02a["paper_better_than_j_min_pid"], 16);
     assert_eq!(f02a["min_j"], 5e-12);
     assert_eq!(f02a["paper_counts"][0]["runs"], 32, "F02a, [1e-2, 1e-1)");
+    // The paper's decade counts stand beside ours, row by row.
+    assert_eq!(f02a["paper_j_in_1e-2_1e-1"], 32);
+    assert_eq!(f02a["paper_j_in_1e-10_1e-9"], 0, "the paper's ninth row");
+    assert_eq!(
+        na02["paper_j_in_1e-3_1e-2"],
+        Value::Null,
+        "NA02's column is incomplete"
+    );
+    assert_eq!(column(&t4, "NA01")["paper_j_in_1e-22_1e-21"], Value::Null);
+    let f03a = column(&t5, "F03a");
+    assert_eq!(
+        f03a["penalized"], 1,
+        "J = MSE + 5: the record says penalized"
+    );
+    assert_eq!(
+        f03a["j_in_1e6_1e7"], 1,
+        "an unpenalized J of 2e6 has its decade"
+    );
+    assert_eq!(f03a["paper_mean_j"], 30.2e-4);
     assert_eq!(
         na02["paper_counts"],
         Value::Null,
@@ -156,23 +200,104 @@ fn report_tables_count_edited_runs_exactly() {
     let md4 = std::fs::read_to_string(r.join("table4.md")).unwrap();
     assert!(md4.contains("| J ∈ [1e-6, 1e-5) | 1 | 0 |"), "{md4}");
     assert!(
+        md4.contains("its table has no row for J ∈ [1e-1, 1e0), [1e-20, 1e-19)"),
+        "{md4}"
+    );
+    assert!(
         md4.contains("| runs missing (in flight or not started) | 0 | 4 |"),
         "{md4}"
     );
     let md5 = std::fs::read_to_string(r.join("table5.md")).unwrap();
-    assert!(md5.contains("| penalized, J ≥ 1e6 | 1 |"), "{md5}");
+    assert!(
+        md5.contains("| penalized (J includes the penalty) | 1 | 1 |"),
+        "{md5}"
+    );
+    assert!(
+        md5.contains("| paper: J ∈ [1e-2, 1e-1) | 32 | 43 |"),
+        "{md5}"
+    );
     assert!(md5.contains("| non-finite J | 1 |"), "{md5}");
     let csv4 = std::fs::read_to_string(r.join("table4.csv")).unwrap();
     assert!(csv4.starts_with("row,NA02,NA01\n"), "{csv4}");
+    assert!(
+        !csv4.contains("paper_j_in"),
+        "no column of this Table 4 has the paper's counts, so no paired row: {csv4}"
+    );
     assert!(csv4.contains("\nj_in_1e-22_1e-21,1,0\n"), "{csv4}");
     assert!(csv4.contains("\nruns_missing,0,4\n"), "{csv4}");
 
     let html = std::fs::read_to_string(r.join("report.html")).unwrap();
     assert!(
-        html.contains("8 of 12 runs have finished; 4 are missing"),
+        html.contains("10 of 16 runs have finished; 6 are missing"),
         "the partial experiment is said"
     );
     assert!(html.contains("Skipped (<code>--no-champions</code>)"));
+    // A decade label never breaks across lines (a no-break space after its comma).
+    assert!(
+        html.contains("<span class=\"nw\">J ∈ [1e-6, 1e-5)</span>"),
+        "decade labels hold together"
+    );
+
+    // Figure 15 draws the paper's Table 5 means beside ours, Figure 7 its Table 4 minima.
+    let classes = crate::common::svg_classes(&r.join("fig15-strip-real.svg"));
+    assert!(
+        classes.iter().any(|c| c == "series-paper-mean"),
+        "{classes:?}"
+    );
+    assert!(!classes.iter().any(|c| c == "series-paper-min"));
+    let classes = crate::common::svg_classes(&r.join("fig7-strip-ideal.svg"));
+    assert!(
+        classes.iter().any(|c| c == "series-paper-min"),
+        "{classes:?}"
+    );
+    // Our PID's sweep minimum, 1.8e-32, is marked at the edge, not drawn to scale.
+    let svg = std::fs::read_to_string(r.join("fig7-strip-ideal.svg")).unwrap();
+    assert!(
+        svg.contains("our PID, sweep minimum, right half: 1.76e-32")
+            && svg.contains("(off the scale: marks at the bottom)"),
+        "the legend says where the sweep minimum is"
+    );
+}
+
+/// Every local link (`href`) of the page at `html` names a file that exists.
+fn assert_links_resolve(html: &Path) {
+    let text = std::fs::read_to_string(html).unwrap();
+    let dir = html.parent().unwrap();
+    let mut checked = 0;
+    for part in text.split("href=\"").skip(1) {
+        let target = &part[..part.find('"').unwrap()];
+        if target.starts_with('#') || target.contains("://") {
+            continue;
+        }
+        assert!(
+            dir.join(target).is_file(),
+            "{}: the link {target} leads nowhere",
+            html.display()
+        );
+        checked += 1;
+    }
+    assert!(checked > 0, "the page links its files");
+}
+
+#[test]
+fn report_without_cycle_data_links_only_what_it_keeps_and_says_how_to_get_the_rest() {
+    let tmp = tempfile::tempdir().unwrap();
+    let e = tiny_experiment(tmp.path(), "NA02", "1");
+    servogp_ok(&["report", "e", "--no-cycle-data", "--json"], tmp.path());
+    let report = e.join("report");
+    let champion = report.join("champion-ideal");
+    for gone in ["track.csv", "composite-a.csv", "explain.csv"] {
+        assert!(!champion.join(gone).exists(), "{gone} not kept");
+    }
+    for kept in ["sensitivity.csv", "explain-coefficients.csv", "track.png"] {
+        assert!(champion.join(kept).is_file(), "{kept} kept");
+    }
+    let html = std::fs::read_to_string(report.join("report.html")).unwrap();
+    assert!(html.contains(
+        "Its per-cycle data (track.csv) are not kept with this report (--no-cycle-data)"
+    ));
+    assert!(html.contains("href=\"champion-ideal/explain-coefficients.csv\""));
+    assert_links_resolve(&report.join("report.html"));
 }
 
 #[test]
@@ -274,6 +399,7 @@ fn report_html_with_champions_holds_every_figure_and_renders_in_chromium() {
         );
     }
 
+    assert_links_resolve(&html_path);
     render_in_chromium(&html_path, &ids, tmp.path(), "report-screenshot.png");
 }
 

@@ -3,19 +3,22 @@
 //! two composite ones), J and the share of unpenalized runs across the
 //! slope grid, the cost (direction changes, tree sizes, wall time), and
 //! the search itself (best J and mean tree size per generation). One
-//! column per configuration, one colour per variant.
+//! column per configuration, one colour per variant. Every panel of J
+//! carries the paper's J_minPID; in a strip panel the PID has a column of
+//! its own, so that a penalized PID never lies on the penalized runs.
 
 use std::path::Path;
 
 use plotters::style::RGBColor;
 
 use crate::analysis::sensitivity::Simulated;
-use crate::figures::chart::{Axis, Chart, Panel, ReferenceLine, Series, Span};
+use crate::figures::chart::{Axis, Chart, Panel, Series, Span};
 use crate::figures::csv::{Cell, Table as CsvTable};
+use crate::figures::sensitivity::paper_pid_line;
 use crate::figures::{FigureError, PALETTE, save};
 use crate::median::median;
 
-use super::super::figures::{Written, categorical_width, column_bar, jittered, write_csv};
+use super::super::figures::{Written, column_bar, jittered, write_csv};
 use super::comparison::Comparison;
 use super::metric::Metric;
 use super::score::ScoredRun;
@@ -35,10 +38,14 @@ fn class(c: &Comparison, v: usize) -> String {
     format!("variant-{}", c.variants[v].name)
 }
 
+/// The name of the PID's column in a strip panel.
+const PID_COLUMN: &str = "PID 0.57 s";
+
 /// A strip panel of `metric` for `config`: every run as a dot in its
-/// variant's column, the median as a bar, the PID as a line where it has a value.
+/// variant's column, the median as a bar, the PID as a diamond in a column
+/// of its own where it has a value, and the paper's J_minPID on a panel of J.
 fn strip_panel(c: &Comparison, config: &str, metric: Metric) -> Panel {
-    let names: Vec<String> = c.variants.iter().map(|v| v.name.clone()).collect();
+    let mut names: Vec<String> = c.variants.iter().map(|v| v.name.clone()).collect();
     let y = if metric.log_scale() {
         Axis::log(metric.label())
     } else {
@@ -69,6 +76,21 @@ fn strip_panel(c: &Comparison, config: &str, metric: Metric) -> Panel {
     } else {
         String::new()
     };
+    let pid = c
+        .pid_of(config)
+        .and_then(|p| metric.of_cases(&p.cases, &c.slope_factors));
+    if let Some(j) = pid {
+        series.push(
+            Series::new(
+                "pid",
+                &format!("PID, t_s = 0.57 s: {}", metric.format(j)),
+                PID_COLOR,
+                vec![(names.len() as f64 + 1.0, j)],
+            )
+            .diamonds(),
+        );
+        names.push(PID_COLUMN.into());
+    }
     let mut panel = Panel::new(
         &format!("{config}: {}{hidden}", metric.label()),
         Axis::categories("variant", &names),
@@ -78,14 +100,8 @@ fn strip_panel(c: &Comparison, config: &str, metric: Metric) -> Panel {
     panel
         .series
         .push(Series::new("median", "median", MEDIAN_COLOR, medians));
-    if let Some(j) = c
-        .pid_of(config)
-        .and_then(|p| metric.of_cases(&p.cases, &c.slope_factors))
-    {
-        panel.references.push(ReferenceLine {
-            label: format!("PID, t_s = 0.57 s: {}", metric.format(j)),
-            y: j,
-        });
+    if metric.is_j() {
+        panel.references.push(paper_pid_line());
     }
     panel
 }
@@ -102,7 +118,8 @@ fn strips(c: &Comparison, title: &str, metrics: &[Metric]) -> Chart {
         .collect();
     let mut chart = Chart::new(title, panels);
     chart.columns = c.configs.len().max(1);
-    chart.panel_size = (categorical_width(c.variants.len()).min(760), 380);
+    // A column per variant and the PID's, each wide enough for its name.
+    chart.panel_size = ((300 + 100 * (c.variants.len() as u32 + 1)).max(760), 380);
     chart
 }
 
@@ -157,12 +174,12 @@ pub fn slopes(c: &Comparison, dir: &Path) -> Result<Written, FigureError> {
         let slope = |f: f64| f * nominal;
         let mut j_panel = Panel::new(
             &format!("{config}: median J of the champions across the slope"),
-            Axis::log("slope of the learning trajectory (unit/s)"),
+            Axis::log("slope of the learning trajectory (m/s)"),
             Axis::log("median J"),
         );
         let mut share_panel = Panel::new(
             &format!("{config}: share of the champions not penalized"),
-            Axis::log("slope of the learning trajectory (unit/s)"),
+            Axis::log("slope of the learning trajectory (m/s)"),
             Axis::linear("share of runs").over(-0.02, 1.02),
         );
         for v in 0..c.variants.len() {
@@ -232,6 +249,7 @@ pub fn slopes(c: &Comparison, dir: &Path) -> Result<Written, FigureError> {
                 .series
                 .push(Series::new("pid", "PID, t_s = 0.57 s", PID_COLOR, points).dashed());
         }
+        j_panel.references.push(paper_pid_line());
         // A thin band at the configured (training) slope.
         for panel in [&mut j_panel, &mut share_panel] {
             panel.spans.push(Span {
@@ -304,6 +322,7 @@ pub fn learning(c: &Comparison, dir: &Path) -> Result<Written, FigureError> {
             Axis::linear("generation"),
             Axis::linear("mean tree size (nodes)"),
         );
+        j_panel.references.push(paper_pid_line());
         for v in 0..c.variants.len() {
             let runs: Vec<&ScoredRun> = c.runs_of(config, v).collect();
             if runs.is_empty() {

@@ -90,6 +90,12 @@ impl Metric {
 
     /// Whether values spread over decades (J).
     pub fn log_scale(self) -> bool {
+        self.is_j()
+    }
+
+    /// Whether the value is a J under the paper's fitness (the paper's
+    /// J_minPID is drawn beside it).
+    pub fn is_j(self) -> bool {
         matches!(
             self,
             Metric::JLearning | Metric::JZoomWorst | Metric::JCompositeA | Metric::JCompositeB
