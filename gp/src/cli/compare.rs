@@ -76,10 +76,14 @@ pub fn run(a: CompareArgs) -> anyhow::Result<ExitCode> {
         return Ok(ExitCode::SUCCESS);
     }
     for config in &c.configs {
-        println!("{config}: medians (p against {})", c.variants[0].name);
+        println!(
+            "{config}: medians (p against {}; q: p corrected by Benjamini–Hochberg over all {} tests)",
+            c.variants[0].name,
+            c.tests_below(0.05)[0]
+        );
         print!("  {:<20}", "variant");
         for m in HEADLINE {
-            print!(" {:>26}", m.label());
+            print!(" {:>32}", m.label());
         }
         println!();
         for (v, variant) in c.variants.iter().enumerate() {
@@ -91,11 +95,15 @@ pub fn run(a: CompareArgs) -> anyhow::Result<ExitCode> {
                 let cell = c.summary(config, v, m).map_or(String::new(), |s| {
                     let median = s.spread.map_or("–".into(), |sp| m.format(sp.median));
                     match s.p_vs_baseline {
-                        Some(p) => format!("{median} (p {})", format_p(p)),
+                        Some(p) => format!(
+                            "{median} (p {}, q {})",
+                            format_p(p),
+                            s.q_bh.map_or("–".into(), format_p)
+                        ),
                         None => median,
                     }
                 });
-                print!(" {cell:>26}");
+                print!(" {cell:>32}");
             }
             println!();
         }

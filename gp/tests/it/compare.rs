@@ -241,6 +241,36 @@ fn compare_scores_every_champion_as_eval_does_under_the_paper_fitness() {
             "{s:?}"
         );
     }
+    // Beside each raw p, its corrections over the 2 × 11 tests: never below
+    // it, Holm never below Benjamini–Hochberg, and the smallest p times 22 for Holm.
+    let tested: Vec<[f64; 3]> = summary
+        .iter()
+        .filter(|s| !s["p_vs_baseline"].is_empty())
+        .map(|s| ["p_vs_baseline", "q_bh", "p_holm"].map(|k| s[k].parse::<f64>().unwrap()))
+        .collect();
+    assert_eq!(tested.len(), 22);
+    for [p, q, h] in &tested {
+        assert!(p <= q && q <= h && *h <= 1.0, "p {p}, q {q}, Holm {h}");
+    }
+    let smallest = tested.iter().min_by(|a, b| a[0].total_cmp(&b[0])).unwrap();
+    assert_eq!(smallest[2], (22.0 * smallest[0]).min(1.0));
+    // The PID has a column of its own in the strip figures, and every panel of J the paper's J_minPID.
+    let classes = crate::common::svg_classes(&c1.join("fitness.svg"));
+    for class in ["series-pid", "series-reference", "series-median"] {
+        assert!(
+            classes.iter().any(|c| c == class),
+            "fitness.svg has {class}"
+        );
+    }
+    for figure in ["slopes.svg", "learning.svg"] {
+        let text = std::fs::read_to_string(c1.join(figure)).unwrap();
+        assert!(text.contains("J_minPID (paper) 9.5e-6"), "{figure}");
+    }
+    let fitness = std::fs::read_to_string(c1.join("fitness.svg")).unwrap();
+    assert!(
+        fitness.lines().any(|l| l.trim() == "PID 0.57 s"),
+        "the PID's column is named"
+    );
 
     // Another thread count, the same bytes.
     servogp_ok(
@@ -309,4 +339,5 @@ fn compare_scores_every_champion_as_eval_does_under_the_paper_fitness() {
     let md = std::fs::read_to_string(c1.join("compare.md")).unwrap();
     assert!(md.contains("## NA02: medians"), "{md}");
     assert!(md.contains("| PID, t_s = 0.57 s |"), "{md}");
+    assert!(md.contains("corrected by Benjamini–Hochberg"), "{md}");
 }

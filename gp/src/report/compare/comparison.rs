@@ -2,7 +2,8 @@
 //! variant changes against the first (the baseline), every finished run
 //! scored on common cases ([`super::score`]), and per configuration,
 //! variant and metric the spread over the runs with the rank-sum p-value
-//! against the baseline's runs of the same configuration.
+//! against the baseline's runs of the same configuration, and that p
+//! corrected for every test the comparison makes.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -15,7 +16,7 @@ use crate::runs::experiment::ExperimentError;
 use super::super::data::Loaded;
 use super::metric::Metric;
 use super::score::{PidCases, ScoreError, ScoredRun, ToScore, score};
-use super::stats::{Spread, rank_sum_p};
+use super::stats::{Spread, benjamini_hochberg, holm, rank_sum_p};
 
 /// Why a comparison could not be made.
 #[derive(Debug, thiserror::Error)]
@@ -52,6 +53,10 @@ pub struct Summary {
     /// The two-sided rank-sum p against the baseline's runs (`None` for the
     /// baseline itself, or when either side has no value).
     pub p_vs_baseline: Option<f64>,
+    /// `p_vs_baseline` adjusted by Holm over every p of the comparison.
+    pub p_holm: Option<f64>,
+    /// `p_vs_baseline` adjusted by Benjamini–Hochberg over every p of the comparison (its q-value).
+    pub q_bh: Option<f64>,
 }
 
 /// Every variant's scored runs with their summaries.
@@ -321,11 +326,39 @@ impl Comparison {
                         metric,
                         spread: Spread::of(&values),
                         p_vs_baseline,
+                        p_holm: None,
+                        q_bh: None,
                     });
                 }
             }
         }
+        // The family is every test made: each metric of each variant and configuration.
+        let tested: Vec<usize> = (0..out.len())
+            .filter(|&i| out[i].p_vs_baseline.is_some())
+            .collect();
+        let p: Vec<f64> = tested
+            .iter()
+            .filter_map(|&i| out[i].p_vs_baseline)
+            .collect();
+        for ((&i, h), q) in tested.iter().zip(holm(&p)).zip(benjamini_hochberg(&p)) {
+            out[i].p_holm = Some(h);
+            out[i].q_bh = Some(q);
+        }
         out
+    }
+
+    /// How many tests the comparison made, and how many fall below `alpha`
+    /// raw, after Benjamini–Hochberg and after Holm.
+    pub fn tests_below(&self, alpha: f64) -> [usize; 4] {
+        let below = |v: Option<f64>| usize::from(v.is_some_and(|p| p < alpha));
+        self.summaries.iter().fold([0; 4], |[n, p, q, h], s| {
+            [
+                n + usize::from(s.p_vs_baseline.is_some()),
+                p + below(s.p_vs_baseline),
+                q + below(s.q_bh),
+                h + below(s.p_holm),
+            ]
+        })
     }
 }
 

@@ -82,6 +82,8 @@ fn summary_table(c: &Comparison) -> CsvTable {
         "min",
         "max",
         "p_vs_baseline",
+        "p_holm",
+        "q_bh",
     ]);
     for s in &c.summaries {
         let number = |v: Option<f64>| v.map_or(Cell::Text(String::new()), Cell::Number);
@@ -94,6 +96,8 @@ fn summary_table(c: &Comparison) -> CsvTable {
             number(s.spread.map(|sp| sp.min)),
             number(s.spread.map(|sp| sp.max)),
             number(s.p_vs_baseline),
+            number(s.p_holm),
+            number(s.q_bh),
         ]);
     }
     csv

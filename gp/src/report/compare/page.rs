@@ -1,19 +1,19 @@
 //! A comparison as text: per configuration, a table of the median of
-//! every metric per variant with its p-value against the baseline, and a
-//! table of the ranges; written as Markdown (`compare.md`) and as one
+//! every metric per variant with its p-value against the baseline, raw and
+//! corrected for the number of tests, and a table of the ranges; written as Markdown (`compare.md`) and as one
 //! self-contained HTML page with the figures inline (`compare.html`).
 
 use std::fmt::Write as _;
 
 use super::super::data::{PageFigure, Provenance};
-use super::super::html::{STYLE, escape, figure_html};
+use super::super::html::{STYLE, cell_text, escape, figure_html, prose};
 use super::comparison::{Comparison, Summary};
 use super::metric::Metric;
 
 /// Left-aligned cells for the table of words (directories, settings).
 const TEXT_TABLE: &str = "table.text td{text-align:left}";
 
-/// A p-value below this is called a difference in the tables.
+/// A corrected p-value (q) below this is called a difference in the tables.
 pub const SIGNIFICANT: f64 = 0.05;
 
 /// One cell of a text table: its text, and whether it stands out.
@@ -68,13 +68,21 @@ impl TextTable {
             let _ = write!(out, "<th>{}</th>", escape(h));
         }
         out.push_str("</tr>\n");
+        // A table of numbers keeps each number on one line; one of words wraps freely.
+        let text = |t: &str| {
+            if class == "text" {
+                escape(t)
+            } else {
+                cell_text(t)
+            }
+        };
         for row in &self.rows {
             out.push_str("<tr>");
             for c in row {
                 if c.strong {
-                    let _ = write!(out, "<td><strong>{}</strong></td>", escape(&c.text));
+                    let _ = write!(out, "<td><strong>{}</strong></td>", text(&c.text));
                 } else {
-                    let _ = write!(out, "<td>{}</td>", escape(&c.text));
+                    let _ = write!(out, "<td>{}</td>", text(&c.text));
                 }
             }
             out.push_str("</tr>\n");
@@ -104,8 +112,9 @@ fn direction(metric: Metric, median: f64, baseline: f64) -> &'static str {
     }
 }
 
-/// The median cell of one summary: bold when the rank-sum test says the
-/// variant differs from the baseline, with the p-value and the direction.
+/// The median cell of one summary with its raw p; where that is below
+/// [`SIGNIFICANT`], the corrected q and the direction too, and bold only
+/// when q is below it as well (a difference that survives the number of tests).
 fn median_cell(s: &Summary, baseline: Option<&Summary>) -> Cell {
     let Some(spread) = s.spread else {
         return Cell::plain("–");
@@ -114,11 +123,12 @@ fn median_cell(s: &Summary, baseline: Option<&Summary>) -> Cell {
     match (s.p_vs_baseline, baseline.and_then(|b| b.spread)) {
         (Some(p), Some(b)) if p < SIGNIFICANT && spread.median != b.median => Cell {
             text: format!(
-                "{text} (p {}, {})",
+                "{text} (p {}, q {}, {})",
                 format_p(p),
+                s.q_bh.map_or("–".into(), format_p),
                 direction(s.metric, spread.median, b.median)
             ),
-            strong: true,
+            strong: s.q_bh.is_some_and(|q| q < SIGNIFICANT),
         },
         (Some(p), _) => Cell::plain(format!("{text} (p {})", format_p(p))),
         (None, _) => Cell::plain(text),
@@ -169,8 +179,25 @@ fn config_tables(c: &Comparison, config: &str) -> [TextTable; 2] {
     [medians, ranges]
 }
 
+/// The smallest two-sided p of an exact rank-sum test between the smallest
+/// variant cell and its baseline cell (complete separation), if any test was made.
+fn smallest_p(c: &Comparison) -> Option<f64> {
+    c.summaries
+        .iter()
+        .filter(|s| s.p_vs_baseline.is_some())
+        .filter_map(|s| {
+            let n = c.runs_of(&s.config, s.variant).count();
+            let m = c.runs_of(&s.config, 0).count();
+            let a: Vec<f64> = (0..n).map(|i| i as f64).collect();
+            let b: Vec<f64> = (0..m).map(|i| (n + i) as f64).collect();
+            super::stats::rank_sum_p(&a, &b)
+        })
+        .min_by(f64::total_cmp)
+}
+
 /// What every number means, for the Markdown and the page alike.
 fn method(c: &Comparison) -> Vec<String> {
+    let [tests, raw, q, h] = c.tests_below(SIGNIFICANT);
     let (lo, hi) = (
         c.slope_factors.first().copied().unwrap_or(f64::NAN),
         c.slope_factors.last().copied().unwrap_or(f64::NAN),
@@ -186,7 +213,12 @@ fn method(c: &Comparison) -> Vec<String> {
         ),
         "D (direction changes of u, hysteresis band 0.1) and Z (zero crossings) are counted on the learning trajectory. \"nodes\" is the champion's size as applied (an odd-symmetric champion holds its evolved tree twice), \"simplified nodes\" the size of its simplified form, which is what is simulated. The wall time is the run's own, on the machine and threads that ran it.".into(),
         format!(
-            "Each cell is the median over the runs. p is the two-sided Wilcoxon–Mann–Whitney rank-sum test against the baseline's runs of the same configuration, exact with ties; a bold cell has p < {SIGNIFICANT} and says whether its median is better or worse. With several metrics and variants, about one cell in twenty is bold by chance alone when nothing differs."
+            "Each cell is the median over the runs. p is the two-sided Wilcoxon–Mann–Whitney rank-sum test against the baseline's runs of the same configuration, exact with ties. Where p < {SIGNIFICANT} the cell also gives q, p corrected by Benjamini–Hochberg for the false discovery rate over all {tests} tests of this comparison (summary.csv has Holm's family-wise correction beside it), and whether its median is better or worse; it is bold only when q < {SIGNIFICANT} too. {raw} of the {tests} tests have p < {SIGNIFICANT}, about {chance:.0} would by chance alone when nothing differs; {q} have q < {SIGNIFICANT} and {h} survive Holm's correction.{smallest}",
+            smallest = smallest_p(c).map_or(String::new(), |p| format!(
+                " The smallest p any of these tests can give (every run of a variant beyond every run of the baseline) is {}.",
+                format_p(p)
+            )),
+            chance = tests as f64 * SIGNIFICANT,
         ),
     ]
 }
@@ -276,7 +308,7 @@ pub fn html(
     h.push_str(&variants_table(c).html("variants-table", "text"));
     h.push_str("<ul>\n");
     for line in method(c) {
-        let _ = writeln!(h, "<li>{}</li>", escape(&line));
+        let _ = writeln!(h, "<li>{}</li>", prose(&line));
     }
     let unknown = || "unknown".to_string();
     let _ = writeln!(
@@ -361,7 +393,7 @@ mod tests {
         assert_eq!(t.markdown(), "| a | b< |\n|---|---:|\n| x | **1 & 2** |\n");
         assert_eq!(
             t.html("t", "numbers"),
-            "<table id=\"t\" class=\"numbers\">\n<tr><th>a</th><th>b&lt;</th></tr>\n<tr><td>x</td><td><strong>1 &amp; 2</strong></td></tr>\n</table>\n"
+            "<table id=\"t\" class=\"numbers\">\n<tr><th>a</th><th>b&lt;</th></tr>\n<tr><td>x</td><td><strong><span class=\"nw\">1 &amp; 2</span></strong></td></tr>\n</table>\n"
         );
     }
 }

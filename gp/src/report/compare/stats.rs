@@ -7,6 +7,11 @@
 //! are common here (D = 0, equal node counts, the same penalized J), are
 //! handled without the normal approximation. With the few runs a cell has,
 //! an exact p is the only honest one.
+//!
+//! A comparison makes many tests at once (metrics × variants ×
+//! configurations), so some raw p fall below 0.05 by chance alone:
+//! [`holm`] (family-wise error) and [`benjamini_hochberg`] (false
+//! discovery rate) adjust a family of p-values for that.
 
 use crate::median::median;
 
@@ -75,6 +80,43 @@ pub fn rank_sum_p(a: &[f64], b: &[f64]) -> Option<f64> {
         .map(|(_, w)| w)
         .sum();
     Some((far / all).min(1.0))
+}
+
+/// The order of `p` from the smallest (ties in their given order).
+fn ascending(p: &[f64]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..p.len()).collect();
+    order.sort_by(|&a, &b| p[a].total_cmp(&p[b]));
+    order
+}
+
+/// Holm's step-down adjusted p-values, in the order of `p`: the k-th
+/// smallest p times (m − k + 1), kept non-decreasing, at most 1. Rejecting
+/// where the adjusted p is below α holds the chance of any false
+/// rejection in the family at α.
+pub fn holm(p: &[f64]) -> Vec<f64> {
+    let m = p.len();
+    let mut adjusted = vec![0.0; m];
+    let mut running = 0f64;
+    for (k, &i) in ascending(p).iter().enumerate() {
+        running = running.max(((m - k) as f64 * p[i]).min(1.0));
+        adjusted[i] = running;
+    }
+    adjusted
+}
+
+/// Benjamini–Hochberg adjusted p-values (q-values), in the order of `p`:
+/// the k-th smallest p times m / k, kept non-decreasing from the largest
+/// down, at most 1. Rejecting where q is below α holds the expected share
+/// of false discoveries among the rejections at α.
+pub fn benjamini_hochberg(p: &[f64]) -> Vec<f64> {
+    let m = p.len();
+    let mut adjusted = vec![0.0; m];
+    let mut running = 1f64;
+    for (k, &i) in ascending(p).iter().enumerate().rev() {
+        running = running.min((p[i] * m as f64 / (k + 1) as f64).min(1.0));
+        adjusted[i] = running;
+    }
+    adjusted
 }
 
 /// Twice the mid-rank (from 1) of every value of `a` then `b` in the pooled
@@ -173,6 +215,42 @@ mod tests {
         assert_eq!(Spread::of(&[f64::NAN]), None);
         let s = Spread::of(&[3.0, f64::NAN, 1.0, 2.0]).unwrap();
         assert_eq!((s.n, s.median, s.min, s.max), (3, 2.0, 1.0, 3.0));
+    }
+
+    #[test]
+    fn corrections_agree_with_their_definitions() {
+        // R: p.adjust(c(0.01, 0.04, 0.03, 0.005), "holm") and "BH".
+        let p = [0.01, 0.04, 0.03, 0.005];
+        let close = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-15);
+        assert!(
+            close(&holm(&p), &[0.03, 0.06, 0.06, 0.02]),
+            "{:?}",
+            holm(&p)
+        );
+        assert!(
+            close(&benjamini_hochberg(&p), &[0.02, 0.04, 0.04, 0.02]),
+            "{:?}",
+            benjamini_hochberg(&p)
+        );
+        // Capped at 1, never below the raw p, Holm never below BH.
+        let p = [0.9, 0.008, 0.5, 0.008, 1.0, 0.2];
+        let (h, q) = (holm(&p), benjamini_hochberg(&p));
+        for i in 0..p.len() {
+            assert!(
+                p[i] <= q[i] && q[i] <= h[i] && h[i] <= 1.0,
+                "{i}: {} {} {}",
+                p[i],
+                q[i],
+                h[i]
+            );
+        }
+        assert_eq!(h[4], 1.0);
+        // 88 tests of 5 runs against 5: the smallest p, 2/252, survives neither.
+        let mut p = vec![0.5; 88];
+        p[..6].fill(2.0 / 252.0);
+        assert!(benjamini_hochberg(&p)[0] > 0.05 && holm(&p)[0] > 0.05);
+        assert!(holm(&[]).is_empty() && benjamini_hochberg(&[]).is_empty());
+        assert_eq!(holm(&[0.03]), vec![0.03]);
     }
 
     #[test]
