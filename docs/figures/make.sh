@@ -1,13 +1,26 @@
 #!/usr/bin/env bash
-# Writes the README's figures, "$figures"/*.png, for the NA02 champion
+# Writes the README's figures, docs/figures/*.png, for the NA02 champion
 # committed in generated/ (generated/src/na02_seed1.rs): one figure of each
-# kind servogp draws. Run from anywhere: "$figures"/make.sh
+# kind servogp draws. Run from anywhere: docs/figures/make.sh
+#
+# make.sh OUT writes them into OUT instead, and SERVOGP=path/to/servogp uses
+# that binary instead of building one: the freshness test
+# (gp/tests/it/docs_figures.rs) does both and compares the bytes.
 set -euo pipefail
+out=""
+if [ $# -gt 0 ]; then
+    mkdir -p "$1"
+    out=$(cd "$1" && pwd)
+fi
 cd "$(dirname "$0")/../.."
 
-cargo build --release --locked --bin servogp
-servogp=$PWD/target/release/servogp
-figures=$PWD/docs/figures
+if [ -n "${SERVOGP:-}" ]; then
+    servogp=$SERVOGP
+else
+    cargo build --release --locked --bin servogp
+    servogp=$PWD/target/release/servogp
+fi
+figures=${out:-$PWD/docs/figures}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
@@ -35,4 +48,4 @@ install -m 644 "$work/tree/tree-simplified.png" "$figures"/tree-simplified.png
 install -m 644 "$work/explain/explain.png" "$figures"/explain.png
 install -m 644 "$work/pid/pid-sweep.png" "$figures"/pid-sweep.png
 install -m 644 "$work/pid/pid-response.png" "$figures"/pid-response.png
-echo "wrote docs/figures/*.png" >&2
+echo "wrote $figures/*.png" >&2

@@ -11,6 +11,7 @@ mod common;
 mod compare;
 mod crash_safety;
 mod diff;
+mod docs_figures;
 mod engine_run;
 mod experiment;
 mod explain;
