@@ -109,13 +109,29 @@ impl Parameter {
     }
 }
 
-/// Why a grid was refused.
+/// Why a grid was refused. The messages name no flag: the command that
+/// parsed the range and the count knows which flags they were
+/// ([`GridError::for_flags`]).
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum GridError {
-    #[error("--range: need 0 < FROM < TO, both finite, got {from}:{to}")]
+    /// The range is empty, reversed, not positive or not finite.
+    #[error("need 0 < FROM < TO, both finite, got {from}:{to}")]
     Range { from: f64, to: f64 },
-    #[error("--points: need 2 to 10001 points, got {0}")]
+    /// Fewer than 2 or more than 10001 points.
+    #[error("need 2 to 10001 points, got {0}")]
     Points(usize),
+}
+
+impl GridError {
+    /// The message prefixed by the flag at fault: `range` for the range,
+    /// `points` for the count (e.g. `--zoom` and `--points`).
+    pub fn for_flags(&self, range: &str, points: &str) -> String {
+        let flag = match self {
+            GridError::Range { .. } => range,
+            GridError::Points(_) => points,
+        };
+        format!("{flag}: {self}")
+    }
 }
 
 /// `points` factors from `from` to `to`, evenly spaced in log scale; when

@@ -26,21 +26,24 @@ fn trajectory_name(scn: &Scenario) -> String {
 }
 
 #[derive(Debug, Args)]
+// One group, so that a missing controller names all three ways to give it.
+#[command(group(
+    clap::ArgGroup::new("controller")
+        .args(["expr", "expr_file", "run"])
+        .required(true)
+        .multiple(false)
+))]
 pub struct EvalArgs {
     /// The controller as an s-expression, e.g. "(- (* 600 (- R P)) (* 40 V))".
-    #[arg(
-        long,
-        value_name = "SEXP",
-        required_unless_present_any = ["expr_file", "run"]
-    )]
+    #[arg(long, value_name = "SEXP")]
     expr: Option<String>,
     /// Read the controller from FILE: an s-expression, or an emitted `.rs` module
     /// (for trees too long for a command line).
-    #[arg(long, value_name = "FILE", conflicts_with_all = ["expr", "run"])]
+    #[arg(long, value_name = "FILE")]
     expr_file: Option<PathBuf>,
     /// A run directory: its best of run (or a member of its Pareto front), on
     /// the run's own servo settings unless --config or --config-file says otherwise.
-    #[arg(long, value_name = "DIR", conflicts_with = "expr")]
+    #[arg(long, value_name = "DIR")]
     run: Option<PathBuf>,
     #[command(flatten)]
     member: MemberArgs,

@@ -84,6 +84,7 @@ fn plan(a: &EvolveArgs) -> anyhow::Result<Plan> {
             .load(a.config.as_deref(), &flag_overrides(a.sensor, None)?)?;
         return Ok(Plan::Start(Box::new(config)));
     };
+    gp::runs::run::check_is_directory(dir)?;
     match (dir_state(dir), a.settings.gens) {
         (DirState::Finished, Some(generations)) => Ok(Plan::Extend {
             source: dir.clone(),

@@ -14,18 +14,20 @@ use super::controller_args::{MemberArgs, load_run};
 use super::report::print_json;
 
 #[derive(Debug, Args)]
+// One group, so that a missing controller names all three ways to give it.
+#[command(group(
+    clap::ArgGroup::new("controller")
+        .args(["expr", "expr_file", "run"])
+        .required(true)
+        .multiple(false)
+))]
 pub struct ExportArgs {
     /// The controller as an s-expression.
-    #[arg(
-        long,
-        value_name = "SEXP",
-        conflicts_with = "run",
-        required_unless_present_any = ["run", "expr_file"]
-    )]
+    #[arg(long, value_name = "SEXP")]
     expr: Option<String>,
     /// Read the controller from FILE: an s-expression, or an emitted `.rs` module
     /// (for trees too long for a command line).
-    #[arg(long, value_name = "FILE", conflicts_with_all = ["expr", "run"])]
+    #[arg(long, value_name = "FILE")]
     expr_file: Option<PathBuf>,
     /// A run directory: exports its champion (or a member of its Pareto front)
     /// with the run's provenance and control limits.

@@ -38,6 +38,8 @@ pub fn expr_or_file(expr: Option<&str>, file: Option<&Path>) -> anyhow::Result<T
     match (expr, file) {
         (Some(text), _) => codegen::parse(text).context("--expr"),
         (None, Some(path)) => tree_from_file(path).map_err(anyhow::Error::msg),
-        (None, None) => anyhow::bail!("give the controller with --expr SEXP or --expr-file FILE"),
+        (None, None) => {
+            anyhow::bail!("give the controller with --expr SEXP, --expr-file FILE or --run DIR")
+        }
     }
 }

@@ -15,7 +15,7 @@ use std::collections::VecDeque;
 use std::io::IsTerminal;
 use std::time::{Duration, Instant};
 
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use gp::engine::{GenerationStats, Individual, Observer};
 
@@ -37,6 +37,9 @@ pub struct ExperimentPosition {
 pub struct RunProgress {
     label: String,
     bar: Option<ProgressBar>,
+    /// Where the bar draws once the run has started: until its length is
+    /// known it is hidden, or it would show a full `0/0`.
+    target: Option<ProgressDrawTarget>,
     plain_every: Duration,
     last_line: Instant,
     done: usize,
@@ -54,8 +57,20 @@ impl RunProgress {
     /// Progress for the run called `label` (e.g. `NA02 seed 1`); on a terminal
     /// a bar, otherwise a plain line at most every `plain_every`.
     pub fn new(label: String, plain_every: Duration) -> RunProgress {
-        let bar = std::io::stderr().is_terminal().then(|| {
-            let bar = ProgressBar::new(0);
+        let target = std::io::stderr()
+            .is_terminal()
+            .then(ProgressDrawTarget::stderr);
+        RunProgress::drawing_to(label, plain_every, target)
+    }
+
+    /// [`RunProgress::new`] with the bar drawn on `target` (`None`: plain lines).
+    fn drawing_to(
+        label: String,
+        plain_every: Duration,
+        target: Option<ProgressDrawTarget>,
+    ) -> RunProgress {
+        let bar = target.as_ref().map(|_| {
+            let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::hidden());
             bar.set_style(
                 ProgressStyle::with_template(
                     "{elapsed_precise} {prefix} [{bar:25}] {pos}/{len} generations {msg}",
@@ -69,6 +84,7 @@ impl RunProgress {
         RunProgress {
             label,
             bar,
+            target,
             plain_every,
             last_line: now,
             done: 0,
@@ -145,9 +161,12 @@ impl Observer for RunProgress {
         self.done = done;
         self.total = total;
         if let Some(bar) = &self.bar {
-            bar.set_prefix(self.label.clone());
             bar.set_length(total as u64);
             bar.set_position(done as u64);
+            bar.set_prefix(self.label.clone());
+            if let Some(target) = self.target.take() {
+                bar.set_draw_target(target);
+            }
         }
         let line = if done > 0 {
             format!(
@@ -226,10 +245,8 @@ impl StepProgress {
     /// A bar for `total` steps of `what` (e.g. "simulations").
     pub fn new(what: &str, total: usize) -> StepProgress {
         let bar = std::io::stderr().is_terminal().then(|| {
-            let bar = ProgressBar::with_draw_target(
-                Some(total as u64),
-                indicatif::ProgressDrawTarget::hidden(),
-            );
+            let bar =
+                ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::hidden());
             bar.set_style(
                 ProgressStyle::with_template(&format!(
                     "{{elapsed_precise}} [{{bar:30}}] {{pos}}/{{len}} {what} ETA {{eta}}"
@@ -269,6 +286,6 @@ impl StepProgress {
 /// Shows a hidden bar once its work has taken [`STEPS_BAR_AFTER`].
 fn reveal_late(bar: &ProgressBar) {
     if bar.is_hidden() && bar.elapsed() >= STEPS_BAR_AFTER {
-        bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+        bar.set_draw_target(ProgressDrawTarget::stderr());
     }
 }

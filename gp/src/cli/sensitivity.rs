@@ -54,7 +54,7 @@ pub fn run(a: SensitivityArgs) -> anyhow::Result<ExitCode> {
     let config = a.servo.run_config_for(&chosen)?;
     let grid = |flag: &str, text: &str| -> anyhow::Result<Vec<f64>> {
         let (from, to) = parse_range(flag, text)?;
-        log_grid(from, to, a.points).map_err(|e| anyhow::anyhow!("{flag}: {e}"))
+        log_grid(from, to, a.points).map_err(|e| anyhow::anyhow!(e.for_flags(flag, "--points")))
     };
     let (whole_grid, zoom_grid) = (grid("--range", &a.range)?, grid("--zoom", &a.zoom)?);
     // The nominal servo must run: a failure here is the user's settings, not a factor.

@@ -14,20 +14,23 @@ use super::controller_args::{MemberArgs, load_controller};
 use super::report::print_json;
 
 #[derive(Debug, Args)]
+// One group, so that a missing controller names all three ways to give it.
+#[command(group(
+    clap::ArgGroup::new("controller")
+        .args(["expr", "expr_file", "run"])
+        .required(true)
+        .multiple(false)
+))]
 pub struct SimplifyArgs {
     /// The controller as an s-expression.
-    #[arg(
-        long,
-        value_name = "SEXP",
-        required_unless_present_any = ["expr_file", "run"]
-    )]
+    #[arg(long, value_name = "SEXP")]
     expr: Option<String>,
     /// Read the controller from FILE: an s-expression, or an emitted `.rs` module
     /// (for trees too long for a command line).
-    #[arg(long, value_name = "FILE", conflicts_with_all = ["expr", "run"])]
+    #[arg(long, value_name = "FILE")]
     expr_file: Option<PathBuf>,
     /// A run directory: its best of run, or a member of its Pareto front.
-    #[arg(long, value_name = "DIR", conflicts_with = "expr")]
+    #[arg(long, value_name = "DIR")]
     run: Option<PathBuf>,
     #[command(flatten)]
     member: MemberArgs,

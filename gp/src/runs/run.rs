@@ -182,6 +182,12 @@ pub enum RunError {
     /// `--resume` was asked for a run that has already finished.
     #[error("{} holds a finished run (run.json exists); there is nothing to resume", .0.display())]
     AlreadyFinished(PathBuf),
+    /// `--resume` was asked for a path where nothing exists.
+    #[error("{}: no such directory, so no run to resume (give the run directory that holds {})", .0.display(), checkpoint::CHECKPOINT_FILE)]
+    NoSuchDirectory(PathBuf),
+    /// `--resume` was asked for a file, not a run directory.
+    #[error("{} is a file, not a run directory (give the directory that holds {})", .0.display(), checkpoint::CHECKPOINT_FILE)]
+    NotADirectory(PathBuf),
     /// `--resume` was asked for a directory without a checkpoint.
     #[error("{} has no checkpoint ({}) to resume from", .0.display(), checkpoint::CHECKPOINT_FILE)]
     NoCheckpoint(PathBuf),
@@ -268,6 +274,19 @@ pub fn dir_state(dir: &Path) -> DirState {
     }
 }
 
+/// Refuses a path to resume from that does not exist or is a file, before
+/// its contents are looked at (a missing directory has no checkpoint, but
+/// saying so would hide the typo).
+pub fn check_is_directory(dir: &Path) -> Result<(), RunError> {
+    if !dir.exists() {
+        Err(RunError::NoSuchDirectory(dir.to_path_buf()))
+    } else if !dir.is_dir() {
+        Err(RunError::NotADirectory(dir.to_path_buf()))
+    } else {
+        Ok(())
+    }
+}
+
 /// Reads the checkpoint in `options.out_dir` and continues its run to the end.
 /// `expected`, when given, is the configuration and seed the checkpoint must
 /// belong to. The record equals that of an uninterrupted run except `timing`.
@@ -277,6 +296,7 @@ pub fn resume(
     observer: &mut dyn Observer,
 ) -> Result<RunRecord, RunError> {
     let dir = &options.out_dir;
+    check_is_directory(dir)?;
     match dir_state(dir) {
         DirState::Finished => return Err(RunError::AlreadyFinished(dir.clone())),
         DirState::Empty => return Err(RunError::NoCheckpoint(dir.clone())),

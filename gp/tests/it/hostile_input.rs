@@ -597,6 +597,72 @@ fn cases() -> Vec<Case> {
         )
         .file("r/notes.txt", PREVIOUS),
         case(
+            "resume a directory that does not exist",
+            &["evolve", "--resume", "nothere"],
+            &["nothere: no such directory"],
+        ),
+        case(
+            "continue a directory that does not exist",
+            &["evolve", "--resume", "nothere", "--gens", "9"],
+            &["nothere: no such directory"],
+        ),
+        case(
+            "resume a file",
+            &["evolve", "--resume", "notes.txt"],
+            &["notes.txt is a file, not a run directory"],
+        )
+        .file("notes.txt", PREVIOUS),
+        // Each grid names its own flag, once.
+        case(
+            "sensitivity with one point",
+            &["sensitivity", "--expr", "R", "--out", "s", "--points", "1"],
+            &["error: --points: need 2 to 10001 points, got 1"],
+        ),
+        case(
+            "sensitivity over a reversed range",
+            &[
+                "sensitivity",
+                "--expr",
+                "R",
+                "--out",
+                "s",
+                "--range",
+                "10:0.1",
+            ],
+            &["error: --range: need 0 < FROM < TO"],
+        ),
+        case(
+            "sensitivity over a reversed zoom",
+            &["sensitivity", "--expr", "R", "--out", "s", "--zoom", "2:1"],
+            &["error: --zoom: need 0 < FROM < TO"],
+        ),
+        case(
+            "compare with one slope point",
+            &["compare", "x", "--out", "c", "--slope-points", "1"],
+            &["error: --slope-points: need 2 to 10001 points"],
+        ),
+        // A command given no controller names every way to give one.
+        case(
+            "eval without a controller",
+            &["eval"],
+            &["--expr <SEXP>|--expr-file <FILE>|--run <DIR>"],
+        ),
+        case(
+            "simplify without a controller",
+            &["simplify"],
+            &["--expr <SEXP>|--expr-file <FILE>|--run <DIR>"],
+        ),
+        case(
+            "export without a controller",
+            &["export", "--name", "x", "-o", "x.rs"],
+            &["--expr <SEXP>|--expr-file <FILE>|--run <DIR>"],
+        ),
+        case(
+            "eval with two controllers",
+            &["eval", "--expr", "R", "--run", "r"],
+            &["cannot be used with"],
+        ),
+        case(
             "checkpoint of another configuration",
             &with(&EXPERIMENT, &["--out", "ex"]),
             &[

@@ -228,3 +228,51 @@ fn without_a_terminal_progress_is_printed_as_lines() {
     assert_eq!(err.lines().count(), 2, "{err}");
     assert!(err.contains("3/3 generations"), "{err}");
 }
+
+/// On a terminal (a pseudo-terminal here) the bar appears once the run's
+/// length is known: it never shows a full bar over `0/0` generations first.
+#[cfg(target_os = "linux")]
+#[test]
+fn the_terminal_bar_starts_at_zero_of_the_run() {
+    use std::io::Read;
+    use std::os::fd::{FromRawFd, OwnedFd};
+
+    let dir = tempfile::tempdir().unwrap();
+    let (mut master, mut slave) = (0, 0);
+    // SAFETY: openpty writes two new descriptors into the integers given;
+    // null name, termios and window size are allowed.
+    let rc = unsafe {
+        libc::openpty(
+            &mut master,
+            &mut slave,
+            std::ptr::null_mut(),
+            std::ptr::null(),
+            std::ptr::null(),
+        )
+    };
+    assert_eq!(rc, 0, "openpty: {}", std::io::Error::last_os_error());
+    // SAFETY: both descriptors were just opened and nothing else owns them.
+    let (master, slave) = unsafe { (OwnedFd::from_raw_fd(master), OwnedFd::from_raw_fd(slave)) };
+    let mut child = crate::common::servogp_command()
+        .args([
+            "evolve", "--pop", "60", "--gens", "12", "--seed", "2", "--out", "r",
+        ])
+        .current_dir(dir.path())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::from(slave))
+        .spawn()
+        .expect("servogp starts");
+    // Reads until the child's end closes the terminal (EIO, whose bytes are kept).
+    let reader = std::thread::spawn(move || {
+        let mut bytes = Vec::new();
+        let _ = std::fs::File::from(master).read_to_end(&mut bytes);
+        bytes
+    });
+    assert!(child.wait().unwrap().success());
+    let text = String::from_utf8_lossy(&reader.join().unwrap()).into_owned();
+    assert!(
+        text.contains("/12 generations"),
+        "the bar was drawn: {text:?}"
+    );
+    assert!(!text.contains("0/0 generations"), "{text:?}");
+}

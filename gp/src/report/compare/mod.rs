@@ -52,7 +52,8 @@ impl Options {
 pub enum WriteError {
     #[error(transparent)]
     Compare(#[from] CompareError),
-    #[error("--slopes: {0}")]
+    /// The slope grid of `--slopes` and `--slope-points` is refused.
+    #[error("{}", .0.for_flags("--slopes", "--slope-points"))]
     Grid(#[from] crate::analysis::sensitivity::GridError),
     #[error(transparent)]
     Figure(#[from] crate::figures::FigureError),
