@@ -20,9 +20,9 @@ test -s "$work/$champion" || { echo "make.sh: na02_seed1 not found in generated/
 cd "$work"
 
 run() { echo "+ servogp $*" >&2; "$servogp" "$@" > /dev/null; }
-run track --expr-file "$champion" --out "$work/track"
+run track --expr-file "$champion" --pid-ts best --out "$work/track"
 run track --expr-file "$champion" --trajectory composite-a --switch-pid 0:3,11:14 --pid-ts 0.57 --out "$work/switch"
-run sensitivity --expr-file "$champion" --out "$work/sensitivity"
+run sensitivity --expr-file "$champion" --pid-ts best --out "$work/sensitivity"
 run tree --expr-file "$champion" --out "$work/tree"
 run explain --expr-file "$champion" --out "$work/explain"
 run pid --sweep --plot "$work/pid" --ts 0.57,2.0

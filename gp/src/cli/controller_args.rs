@@ -16,7 +16,7 @@ use gp::runs::pareto::{self, ParetoMember, Pick};
 use gp::runs::run::{BestRecord, RunRecord};
 use gp::sim::Scenario;
 
-use gp::sim::pid::{default_sweep_best, default_sweep_len};
+use gp::sim::pid::{PAPER_TS, default_sweep_best, default_sweep_len};
 
 use super::progress::StepProgress;
 use super::servo_args::{ServoArgs, flag_overrides};
@@ -284,41 +284,117 @@ impl OutputArgs {
     }
 }
 
-/// The PID's settling time: given, or the sweep's best on the tuning scenario.
-pub struct PidChoice {
-    pub ts: f64,
-    /// Whether it came from the sweep (else from the command line).
-    pub swept: bool,
+/// `--pid-ts`: a settling time in seconds, or `best` for the best of the
+/// PID sweep (docs/model.md §7). Without it every command sets the PID at
+/// the paper's t_s = 0.57 s beside a controller, the PID of Tables 4 and 5.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PidTs {
+    Seconds(f64),
+    Best,
 }
 
-/// `--pid-ts` checked, or the best of the default sweep on the servo of
-/// `servo` and `chosen` (the configuration's own trajectory: the PID is
-/// tuned where the controller was evolved).
+impl std::str::FromStr for PidTs {
+    type Err = String;
+
+    fn from_str(text: &str) -> Result<PidTs, String> {
+        if text == "best" {
+            return Ok(PidTs::Best);
+        }
+        match text.parse::<f64>() {
+            Ok(ts) if ts > 0.0 && ts.is_finite() => Ok(PidTs::Seconds(ts)),
+            _ => Err(format!(
+                "`{text}` is neither a positive number of seconds nor `best` (the PID sweep's best)"
+            )),
+        }
+    }
+}
+
+/// The help of every `--pid-ts`, written once.
+pub const PID_TS_HELP: &str = "The PID's settling time: SECONDS, or `best` for the best of the \
+     PID sweep (t_s from 0.05 to 3 s) on the same servo and sensor, on the configuration's own \
+     trajectory [default: the paper's 0.57 s, the PID of Tables 4 and 5]";
+
+/// The PID set beside a controller, and why that one.
+pub struct PidChoice {
+    pub ts: f64,
+    /// Whether it came from the sweep (`--pid-ts best`).
+    pub swept: bool,
+    /// Whether it is the default (no `--pid-ts`).
+    pub default: bool,
+}
+
+impl PidChoice {
+    /// Why this t_s, for reports: "the default", "--pid-ts", "the sweep's best".
+    pub fn why(&self) -> &'static str {
+        match (self.default, self.swept) {
+            (true, _) => "the default: the paper's t_s, as in Tables 4 and 5",
+            (false, true) => "--pid-ts best: the sweep's best on this servo and sensor",
+            (false, false) => "--pid-ts",
+        }
+    }
+
+    /// The choice as JSON: `ts`, `from_sweep`, `default` and `why`.
+    pub fn json(&self) -> serde_json::Value {
+        self.json_with(serde_json::json!({}))
+    }
+
+    /// [`PidChoice::json`] with the fields of the object `extra` added (gains, J).
+    pub fn json_with(&self, extra: serde_json::Value) -> serde_json::Value {
+        let mut value = serde_json::json!({
+            "ts": self.ts,
+            "from_sweep": self.swept,
+            "default": self.default,
+            "why": self.why(),
+        });
+        if let (Some(object), serde_json::Value::Object(extra)) = (value.as_object_mut(), extra) {
+            object.extend(extra);
+        }
+        value
+    }
+}
+
+/// The PID of `--pid-ts` (`given`): the paper's t_s when not given, the
+/// given seconds, or the best of the default sweep on the servo of `servo`
+/// and `chosen` (the configuration's own trajectory: the PID is tuned where
+/// the controller was evolved).
 pub fn pid_choice(
-    given: Option<f64>,
+    given: Option<PidTs>,
     servo: &ServoArgs,
     chosen: &Chosen,
 ) -> anyhow::Result<PidChoice> {
-    if let Some(ts) = given {
-        anyhow::ensure!(
-            ts > 0.0 && ts.is_finite(),
-            "--pid-ts must be a positive number of seconds, got {ts}"
-        );
-        return Ok(PidChoice { ts, swept: false });
-    }
-    let tuning_args = ServoArgs {
-        config: servo.config.clone(),
-        config_file: servo.config_file.clone(),
-        overrides: servo.overrides.clone(),
-        sensor: servo.sensor,
-        trajectory: None,
+    let ts = match given {
+        None => {
+            return Ok(PidChoice {
+                ts: PAPER_TS,
+                swept: false,
+                default: true,
+            });
+        }
+        Some(PidTs::Seconds(ts)) => {
+            return Ok(PidChoice {
+                ts,
+                swept: false,
+                default: false,
+            });
+        }
+        Some(PidTs::Best) => {
+            let tuning_args = ServoArgs {
+                config: servo.config.clone(),
+                config_file: servo.config_file.clone(),
+                overrides: servo.overrides.clone(),
+                sensor: servo.sensor,
+                trajectory: None,
+            };
+            let tuning = tuning_args.scenario_for(chosen)?;
+            let progress = StepProgress::new("PID sweep simulations", default_sweep_len());
+            let best = default_sweep_best(&tuning, &|| progress.step());
+            progress.finish();
+            best.ts
+        }
     };
-    let tuning = tuning_args.scenario_for(chosen)?;
-    let progress = StepProgress::new("PID sweep simulations", default_sweep_len());
-    let best = default_sweep_best(&tuning, &|| progress.step());
-    progress.finish();
     Ok(PidChoice {
-        ts: best.ts,
+        ts,
         swept: true,
+        default: false,
     })
 }

@@ -15,7 +15,7 @@ use gp::runs::pareto::ParetoMember;
 use gp::sim::Scenario;
 use gp::sim::pid::{PAPER_J, PAPER_TS, at_ts_training};
 
-use super::controller_args::{MemberArgs, load_run, pid_choice, read_front_of};
+use super::controller_args::{MemberArgs, PID_TS_HELP, PidTs, load_run, pid_choice, read_front_of};
 use super::report::print_json;
 use super::servo_args::ServoArgs;
 
@@ -31,10 +31,8 @@ pub struct ParetoArgs {
     /// (pareto-front.csv); created if missing (default: the run directory).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
-    /// The PID's settling time in seconds (default: the best of the PID sweep
-    /// on the run's servo and sensor, on its own trajectory).
-    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
-    pid_ts: Option<f64>,
+    #[arg(long, value_name = "SECONDS|best", allow_negative_numbers = true, help = PID_TS_HELP)]
+    pid_ts: Option<PidTs>,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     json: bool,
@@ -70,7 +68,7 @@ pub fn run(a: ParetoArgs) -> anyhow::Result<ExitCode> {
         print_json(&json!({
             "run": a.run,
             "members": members,
-            "pid": {"ts": pid.ts, "from_sweep": pid.swept, "j": number_or_null(pid_line.j)},
+            "pid": pid.json_with(json!({"j": number_or_null(pid_line.j)})),
             "paper_pid": {"ts": PAPER_TS, "j": PAPER_J},
             "files": files,
         }));
@@ -79,11 +77,7 @@ pub fn run(a: ParetoArgs) -> anyhow::Result<ExitCode> {
         println!(
             "PID            t_s = {} s ({}): J = {:.6e}",
             pid.ts,
-            if pid.swept {
-                "the sweep's best on the run's servo and sensor"
-            } else {
-                "--pid-ts"
-            },
+            pid.why(),
             pid_line.j
         );
         println!("paper          J_minPID = {PAPER_J:e} at t_s = {PAPER_TS} s (reference only)");

@@ -13,7 +13,7 @@ use gp::figures;
 use gp::json_float::number_or_null;
 use gp::sim::pid::PidGains;
 
-use super::controller_args::{ControllerArgs, OutputArgs, pid_choice};
+use super::controller_args::{ControllerArgs, OutputArgs, PID_TS_HELP, PidTs, pid_choice};
 use super::progress::StepProgress;
 use super::report::{outcome_json, print_json};
 use super::servo_args::ServoArgs;
@@ -33,10 +33,9 @@ pub struct SensitivityArgs {
     /// Points per grid.
     #[arg(long, value_name = "N", default_value_t = 41)]
     points: usize,
-    /// The PID's settling time in seconds; its gains stay those of the nominal plant
-    /// (default: the best of the PID sweep on the nominal servo and sensor).
-    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
-    pid_ts: Option<f64>,
+    /// (The PID's gains stay those of the nominal plant at every factor.)
+    #[arg(long, value_name = "SECONDS|best", allow_negative_numbers = true, help = PID_TS_HELP)]
+    pid_ts: Option<PidTs>,
     #[command(flatten)]
     output: OutputArgs,
 }
@@ -102,7 +101,7 @@ pub fn run(a: SensitivityArgs) -> anyhow::Result<ExitCode> {
         print_json(&json!({
             "controller": chosen.label,
             "sensor": config.servo.sensor.kind.name(),
-            "pid": {"ts": pid.ts, "from_sweep": pid.swept},
+            "pid": pid.json(),
             "parameters": parameters.iter().map(|p| json!({"symbol": p.symbol(), "key": p.key()})).collect::<Vec<_>>(),
             "nominal": nominal.map(|p| json!({"controller_j": number_or_null(p.controller.j()), "pid_j": number_or_null(p.pid.j())})),
             "whole": points_json(&whole),
@@ -116,9 +115,9 @@ pub fn run(a: SensitivityArgs) -> anyhow::Result<ExitCode> {
     }
     println!("controller     {}", chosen.label);
     println!(
-        "PID            t_s = {} s{}, gains kept for every factor",
+        "PID            t_s = {} s ({}), gains kept for every factor",
         pid.ts,
-        if pid.swept { " (the sweep's best)" } else { "" }
+        pid.why()
     );
     if let Some(p) = nominal {
         println!(

@@ -13,7 +13,9 @@ use gp::figures;
 use gp::sim::Scenario;
 use gp::sim::pid::PidGains;
 
-use super::controller_args::{Chosen, ControllerArgs, OutputArgs, PidChoice, pid_choice};
+use super::controller_args::{
+    Chosen, ControllerArgs, OutputArgs, PID_TS_HELP, PidChoice, PidTs, pid_choice,
+};
 use super::report::{outcome_json, print_json, windows_json};
 use super::servo_args::ServoArgs;
 
@@ -23,10 +25,8 @@ pub struct TrackArgs {
     controller: ControllerArgs,
     #[command(flatten)]
     servo: ServoArgs,
-    /// The PID's settling time in seconds (default: the best of the PID sweep
-    /// on the same servo and sensor, on the configuration's own trajectory).
-    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
-    pid_ts: Option<f64>,
+    #[arg(long, value_name = "SECONDS|best", allow_negative_numbers = true, help = PID_TS_HELP)]
+    pid_ts: Option<PidTs>,
     /// Let the PID drive in these intervals [FROM, TO) s, the controller elsewhere,
     /// e.g. 0:3,11:14 (both are stepped every cycle; each sees the applied control as C).
     #[arg(long, value_name = "FROM:TO,...", allow_hyphen_values = true)]
@@ -70,7 +70,7 @@ pub fn run(a: TrackArgs) -> anyhow::Result<ExitCode> {
             "trajectory": scenario.params().trajectory.kind.name(),
             "sensor": scenario.params().sensor.kind.name(),
             "windows": windows_json(&scenario),
-            "pid": {"ts": pid.ts, "from_sweep": pid.swept, "kp": gains.kp, "ki": gains.ki, "kd": gains.kd},
+            "pid": pid.json_with(json!({"kp": gains.kp, "ki": gains.ki, "kd": gains.kd})),
             "switch_pid": switch.as_ref().map(|s| s.as_slice().to_vec()),
             "runs": runs.iter().map(run_json).collect::<Vec<_>>(),
             "files": {"svg": files.svg, "png": files.png, "csv": csv},
@@ -92,15 +92,7 @@ fn run_json(r: &Tracked) -> serde_json::Value {
 fn print_report(chosen: &Chosen, scenario: &Scenario, pid: &PidChoice, runs: &[Tracked]) {
     println!("controller     {}", chosen.label);
     super::report::print_windows(scenario);
-    println!(
-        "PID            t_s = {} s ({})",
-        pid.ts,
-        if pid.swept {
-            "the sweep's best on this servo and sensor"
-        } else {
-            "--pid-ts"
-        }
-    );
+    println!("PID            t_s = {} s ({})", pid.ts, pid.why());
     println!("{:<8} {:>13} {:>6} {:>6}", "", "J", "Z", "D");
     for r in runs {
         let mark = match (r.outcome.valid, r.outcome.penalized) {

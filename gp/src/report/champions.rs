@@ -24,7 +24,7 @@ use crate::sim::Scenario;
 use crate::sim::params::{SensorKind, TrajectoryKind};
 use crate::sim::pid::{PAPER_TS, PidGains};
 
-use super::data::{FinishedRun, Loaded, PageFigure, References};
+use super::data::{FinishedRun, Loaded, PageFigure};
 use super::tables::format_j;
 
 /// The PID's intervals on the composite trajectory, as in the paper's Figure 12.
@@ -89,12 +89,7 @@ pub fn best_per_sensor(experiment: &Loaded) -> Vec<(SensorKind, &FinishedRun)> {
 }
 
 /// Writes the champion section of `run` into `dir` (created).
-pub fn write(
-    sensor: SensorKind,
-    run: &FinishedRun,
-    references: &[References],
-    dir: &Path,
-) -> Result<Champion, ChampionError> {
+pub fn write(sensor: SensorKind, run: &FinishedRun, dir: &Path) -> Result<Champion, ChampionError> {
     std::fs::create_dir_all(dir)
         .map_err(|e| ChampionError::Other(format!("cannot create {}: {e}", dir.display())))?;
     let record = &run.record;
@@ -111,12 +106,8 @@ pub fn write(
     let scenario = Scenario::new(servo).map_err(scenario_err)?;
     // Short: it heads every figure (the run's seed and directory are in the HTML).
     let label = format!("{} r{:03}", record.config.name, run.rep);
-    // The PID beside it is the sweep's best on the same servo, as `servogp track` picks it.
-    let pid_ts = references
-        .iter()
-        .find(|r| r.servo == *servo)
-        .and_then(References::sweep_ts)
-        .unwrap_or(PAPER_TS);
+    // The PID beside it is the one every command sets beside a controller by default.
+    let pid_ts = PAPER_TS;
     let plant = &scenario.params().plant;
     let mut figures = Vec::new();
     let mut figure = |stem: &str, svg: PathBuf, data: Option<PathBuf>, caption: String| {
@@ -146,7 +137,7 @@ pub fn write(
         files.svg,
         Some(csv),
         format!(
-            "Paper (Figures 10 and 16): the best controllers' position error and control, whole run and fitness windows; with ideal sensors the error settles at about ±2e-11 and the control is constant during ramp tracking, with real sensors the control oscillates without changing sign. Here, on the learning trajectory: GP J = {}, PID (t_s = {pid_ts} s, our sweep minimum) J = {}.",
+            "Paper (Figures 10 and 16): the best controllers' position error and control, whole run and fitness windows; with ideal sensors the error settles at about ±2e-11 and the control is constant during ramp tracking, with real sensors the control oscillates without changing sign. Here, on the learning trajectory: GP J = {}, PID (t_s = {pid_ts} s, the paper's) J = {}.",
             format_j(tracking[0].outcome.j),
             format_j(tracking[1].outcome.j)
         ),

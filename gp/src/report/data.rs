@@ -162,15 +162,6 @@ impl References {
             list,
         })
     }
-
-    /// The sweep minimum with the penalty as configured (the PID the
-    /// champions are set beside), if the sweep ran.
-    pub fn sweep_ts(&self) -> Option<f64> {
-        self.list
-            .iter()
-            .find(|r| r.key == "pid_sweep")
-            .and_then(|r| r.ts)
-    }
 }
 
 /// One figure on the page.

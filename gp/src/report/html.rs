@@ -233,7 +233,7 @@ pub(crate) fn figure_html(h: &mut String, f: &PageFigure) -> std::io::Result<()>
 fn champion_html(h: &mut String, c: &Champion) -> std::io::Result<()> {
     let _ = writeln!(
         h,
-        "<section id=\"champion-{}\">\n<h3>Best run with the {} sensor: {} r{:03}</h3>\n<p>Seed {}, J = {}, found in generation {}, {} nodes; run directory <code>{}</code>. The PID beside it on the learning trajectory has t_s = {} s (our sweep minimum on the same servo).</p>",
+        "<section id=\"champion-{}\">\n<h3>Best run with the {} sensor: {} r{:03}</h3>\n<p>Seed {}, J = {}, found in generation {}, {} nodes; run directory <code>{}</code>. The PID beside it on the learning trajectory has t_s = {} s (the paper's, the PID of Tables 4 and 5).</p>",
         escape(&c.sensor),
         escape(&c.sensor),
         escape(&c.config),

@@ -152,7 +152,7 @@ pub fn write(root: &Path, options: &Options, step: &dyn Fn(&str)) -> Result<Writ
         for (sensor, run) in champions::best_per_sensor(&experiment) {
             step(&format!("champion of the {} sensor", sensor.name()));
             let dir = out.join(format!("champion-{}", sensor.name()));
-            list.push(champions::write(sensor, run, &references, &dir)?);
+            list.push(champions::write(sensor, run, &dir)?);
         }
         Some(list)
     } else {

@@ -268,7 +268,7 @@ fn bad_figure_options_are_refused_by_name() {
 }
 
 #[test]
-fn a_run_directory_or_an_emitted_module_names_the_controller_and_the_sweep_picks_the_pid() {
+fn a_run_directory_or_an_emitted_module_names_the_controller_and_best_picks_the_sweeps_pid() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     servogp_ok(
@@ -279,13 +279,19 @@ fn a_run_directory_or_an_emitted_module_names_the_controller_and_the_sweep_picks
     );
     let run: Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("r/run.json")).unwrap()).unwrap();
-    let v = json(&["track", "--run", "r", "--out", "t", "--json"], d);
+    let v = json(
+        &[
+            "track", "--run", "r", "--pid-ts", "best", "--out", "t", "--json",
+        ],
+        d,
+    );
     assert!(v["controller"].as_str().unwrap().contains("seed 3"), "{v}");
     // The champion's J on its own run's servo is the run's best J.
     assert_eq!(j_of(&v["runs"][0]), run["best"]["j"].as_f64().unwrap());
-    // Without --pid-ts the PID is the sweep's best on the same servo.
+    // With --pid-ts best the PID is the sweep's best on the same servo.
     let sweep = json(&["pid", "--sweep", "--json"], d);
     assert_eq!(v["pid"]["from_sweep"], true);
+    assert_eq!(v["pid"]["default"], false);
     assert_eq!(v["pid"]["ts"], sweep["best"]["ts"]);
     assert_eq!(j_of(&v["runs"][1]), j_of(&sweep["best"]));
 

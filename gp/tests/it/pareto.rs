@@ -335,10 +335,10 @@ fn the_pareto_command_lists_the_front_and_draws_it_beside_the_pid() {
     assert_eq!(rows[members.len() + 1]["j"], "9.5e-6");
 
     // Without --out the figure goes into the run directory, beside its
-    // own pareto.csv; without --pid-ts the PID is the sweep's best.
+    // own pareto.csv; without --pid-ts the PID is the default, the paper's.
     let out = servogp_ok(&["pareto", "--run", "r"], d);
     let text = String::from_utf8_lossy(&out.stdout);
-    assert!(text.contains("the sweep's best"), "{text}");
+    assert!(text.contains("t_s = 0.57 s (the default"), "{text}");
     assert!(text.lines().any(|l| l.contains("(- R P)")), "{text}");
     for name in ["pareto-front.svg", "pareto-front.png", "pareto-front.csv"] {
         assert!(d.join("r").join(name).exists(), "{name}");
