@@ -9,13 +9,17 @@
 //! non-positive ones on a log axis, break a line instead of ending the
 //! chart. Long series are drawn through a min/max envelope per pixel
 //! column, which keeps every spike; the CSV beside the figure holds every point.
+//! Titles that do not fit the canvas wrap onto a second line and are then
+//! shortened ([`super::title`]), never cut off at the edges.
 
 use std::ops::Range;
 
 use plotters::coord::Shift;
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
+use super::title::fit_lines;
 use super::{Figure, FigureError, SANS};
 
 /// How an axis maps values.
@@ -165,8 +169,17 @@ pub struct Chart {
 const REFERENCE_COLOR: RGBColor = RGBColor(0x40, 0x40, 0x40);
 /// The colour of shaded spans.
 const SPAN_COLOR: RGBColor = RGBColor(0xEE, 0xEE, 0xB0);
-/// The height of the chart's title strip.
+/// The height of the chart's title strip of one line.
 const TITLE_HEIGHT: u32 = 36;
+/// The title's font size, and the height each further line of it adds.
+const TITLE_PX: u32 = 22;
+const TITLE_LINE: u32 = 27;
+/// Lines a chart's title may take; a longer one is shortened at the end.
+const TITLE_LINES: usize = 2;
+/// Pixels kept free at each end of a title line.
+const TITLE_MARGIN: f64 = 12.0;
+/// The panels' title size.
+const PANEL_TITLE_PX: u32 = 17;
 /// The radius of a marker dot in pixels.
 pub const MARKER_RADIUS: u32 = 3;
 
@@ -184,22 +197,50 @@ impl Chart {
     fn rows(&self) -> usize {
         self.panels.len().div_ceil(self.columns.max(1))
     }
+
+    fn width(&self) -> u32 {
+        let columns = self.columns.clamp(1, self.panels.len().max(1)) as u32;
+        self.panel_size.0 * columns
+    }
+
+    /// The title as drawn: one line if it fits the canvas, else wrapped and shortened.
+    fn title_lines(&self) -> Vec<String> {
+        let room = f64::from(self.width()) - 2.0 * TITLE_MARGIN;
+        fit_lines(&self.title, SANS, f64::from(TITLE_PX), room, TITLE_LINES)
+    }
+
+    fn title_height(&self, lines: usize) -> u32 {
+        TITLE_HEIGHT + TITLE_LINE * (lines.max(1) as u32 - 1)
+    }
 }
 
 impl Figure for Chart {
     fn size(&self) -> (u32, u32) {
-        let columns = self.columns.clamp(1, self.panels.len().max(1)) as u32;
         (
-            self.panel_size.0 * columns,
-            self.panel_size.1 * self.rows() as u32 + TITLE_HEIGHT,
+            self.width(),
+            self.panel_size.1 * self.rows() as u32 + self.title_height(self.title_lines().len()),
         )
     }
 
     fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), FigureError> {
-        let (title, body) = area.split_vertically(TITLE_HEIGHT);
-        title
-            .titled(&self.title, (SANS, 22))
-            .map_err(|e| FigureError::draw("title", e))?;
+        let lines = self.title_lines();
+        let (title, body) = area.split_vertically(self.title_height(lines.len()));
+        if let [line] = &lines[..] {
+            title
+                .titled(line, (SANS, TITLE_PX))
+                .map_err(|e| FigureError::draw("title", e))?;
+        } else {
+            // As `titled` places one line, the others below it.
+            let centre = (self.width() / 2) as i32;
+            let style = TextStyle::from((SANS, TITLE_PX).into_font())
+                .pos(Pos::new(HPos::Center, VPos::Top));
+            for (i, line) in lines.iter().enumerate() {
+                let y = 5 + (TITLE_LINE * i as u32) as i32;
+                title
+                    .draw(&Text::new(line.as_str(), (centre, y), style.clone()))
+                    .map_err(|e| FigureError::draw("title", e))?;
+            }
+        }
         let columns = self.columns.clamp(1, self.panels.len().max(1));
         let cells = body.split_evenly((self.rows(), columns));
         // One legend width for all panels, so that their plots line up.
@@ -410,8 +451,11 @@ where
         move |e: DrawingAreaErrorKind<DB::ErrorType>| FigureError::draw(&what, e)
     };
     let legend = legend_entries(panel);
+    // One line: shortened when the panel is too narrow for it.
+    let room = f64::from(area.dim_in_pixel().0) - 2.0 * TITLE_MARGIN;
+    let caption = fit_lines(&panel.title, SANS, f64::from(PANEL_TITLE_PX), room, 1).remove(0);
     let mut chart = ChartBuilder::on(area)
-        .caption(&panel.title, (SANS, 17))
+        .caption(&caption, (SANS, PANEL_TITLE_PX))
         .margin(12)
         .margin_right(24 + legend_width)
         .margin_top(6)

@@ -12,7 +12,7 @@
 //! [`chart`] holds line charts (log axes with decade ticks, legends,
 //! labelled reference lines, shaded spans); [`tree`] the figures of an
 //! expression tree and its simplified form (with their Graphviz DOT text);
-//! [`pareto`] a run's hall of fame.
+//! [`pareto`] a run's hall of fame; [`title`] fits titles to their canvas.
 
 pub mod chart;
 pub mod csv;
@@ -21,6 +21,7 @@ mod fonts;
 pub mod pareto;
 pub mod pid;
 pub mod sensitivity;
+pub mod title;
 pub mod track;
 pub mod tree;
 

@@ -313,3 +313,67 @@ fn a_run_directory_or_an_emitted_module_names_the_controller_and_best_picks_the_
     let eval = json(&["eval", "--expr-file", module, "--json"], d);
     assert_eq!(j_of(&v["runs"][0]), j_of(&eval));
 }
+
+/// The RGB pixels of a PNG written by servogp, with its width and height.
+fn rgb_of(path: &Path) -> (Vec<u8>, usize, usize) {
+    let decoder = png::Decoder::new(std::fs::File::open(path).unwrap());
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!(info.color_type, png::ColorType::Rgb, "{}", path.display());
+    buf.truncate(info.buffer_size());
+    (buf, info.width as usize, info.height as usize)
+}
+
+/// A controller named by a 120-character path: the title of every figure
+/// that names it (two lines at most, shortened in the middle of the path)
+/// stays inside its canvas. The title strip is the top 60 rows; a title
+/// that ran off would leave ink in the outermost columns.
+#[test]
+fn a_long_name_never_pushes_a_title_off_its_canvas() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let name = format!("{}/champion.sexp", "n".repeat(106));
+    assert_eq!(name.len(), 120);
+    std::fs::create_dir_all(d.join("n".repeat(106))).unwrap();
+    std::fs::write(d.join(&name), "(+ (* 600 (- R P)) (I V (U (S V)) 3))").unwrap();
+    let figures: [(&[&str], &str); 4] = [
+        (&["explain"], "explain.png"),
+        (
+            &[
+                "track",
+                "--trajectory",
+                "composite-a",
+                "--switch-pid",
+                "0:3,11:14",
+            ],
+            "track.png",
+        ),
+        (
+            &["sensitivity", "--points", "2", "--zoom", "0.9:1.1"],
+            "sensitivity.png",
+        ),
+        (&["tree"], "tree-raw.png"),
+    ];
+    for (i, (command, png)) in figures.iter().enumerate() {
+        let out = format!("f{i}");
+        let mut args = command.to_vec();
+        args.extend(["--expr-file", &name, "--out", &out]);
+        servogp_ok(&args, d);
+        let (rgb, width, height) = rgb_of(&d.join(&out).join(png));
+        let ink = |x: usize, y: usize| rgb[3 * (y * width + x)..][..3].iter().any(|&c| c < 200);
+        let strip = 0..60.min(height);
+        let inked: Vec<usize> = (0..width)
+            .filter(|&x| strip.clone().any(|y| ink(x, y)))
+            .collect();
+        let (first, last) = (inked[0], inked[inked.len() - 1]);
+        assert!(
+            first >= 4 && last + 4 < width,
+            "{png}: the title spans columns {first} to {last} of {width}"
+        );
+        assert!(
+            last - first > width / 3,
+            "{png}: a title is drawn ({first} to {last})"
+        );
+    }
+}

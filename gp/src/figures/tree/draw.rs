@@ -17,12 +17,11 @@ use codegen::{Canonical, LinearTerm, Tree};
 use super::fold::{Folded, Shown};
 use super::kind::{Kind, TreeOptions, compact_constant};
 use super::layout::tidy;
-use crate::figures::{Figure, FigureError, MONO, SANS, fonts};
+use crate::figures::title::{fit_lines, text_width};
+use crate::figures::{Figure, FigureError, MONO, SANS};
 
 /// Size of the node labels (monospace).
 const LABEL_PX: f64 = 14.0;
-/// Room added to measured text for the font an SVG viewer substitutes.
-const TEXT_SLACK: f64 = 1.08;
 /// Size of captions (the linear part, the definitions' names).
 const CAPTION_PX: f64 = 15.0;
 const BOX_HEIGHT: f64 = 24.0;
@@ -111,18 +110,6 @@ struct Block {
     marks: Vec<Mark>,
     width: f64,
     height: f64,
-}
-
-/// The width of `text` in the bundled font `family` at `px` pixels, as
-/// the PNG draws it, with [`TEXT_SLACK`] to spare.
-fn text_width(text: &str, family: &str, px: f64) -> f64 {
-    fonts::register();
-    let measured = (family, px)
-        .into_font()
-        .box_size(text)
-        .map(|(w, _)| f64::from(w));
-    // The bundled fonts always measure; an estimate of wide glyphs otherwise.
-    measured.unwrap_or(text.chars().count() as f64 * px * 0.6) * TEXT_SLACK
 }
 
 fn box_width(label: &str) -> f64 {
@@ -231,6 +218,8 @@ impl Block {
 pub struct TreeFigure {
     /// The figure's title, also the DOT graph's label.
     pub title: String,
+    /// The title as drawn: on one line, shortened if the canvas is too narrow.
+    title_line: String,
     summary: String,
     body: Block,
     /// Pixels per nominal pixel (below 1 when the drawing had to shrink).
@@ -301,14 +290,18 @@ impl TreeFigure {
             body = compose(gap);
         }
         let scale = (room.0 / body.width).min(room.1 / body.height).min(1.0);
+        // One line each, shortened if even the widest canvas cannot hold it.
+        let one_line = |text: &str, px| fit_lines(text, SANS, px, room.0, 1).remove(0);
+        let (title_line, summary) = (one_line(&title, TITLE_PX), one_line(&summary, SUMMARY_PX));
         let width = (body.width * scale)
-            .max(text_width(&title, SANS, TITLE_PX))
+            .max(text_width(&title_line, SANS, TITLE_PX))
             .max(text_width(&summary, SANS, SUMMARY_PX))
             .min(room.0)
             + 2.0 * MARGIN;
         let height = HEADER + body.height * scale + MARGIN;
         TreeFigure {
             title,
+            title_line,
             summary,
             body,
             scale,
@@ -434,7 +427,10 @@ impl Figure for TreeFigure {
     fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), FigureError> {
         let left_top = Pos::new(HPos::Left, VPos::Top);
         let margin = MARGIN as i32;
-        for (text, y, px) in [(&self.title, 14, TITLE_PX), (&self.summary, 46, SUMMARY_PX)] {
+        for (text, y, px) in [
+            (&self.title_line, 14, TITLE_PX),
+            (&self.summary, 46, SUMMARY_PX),
+        ] {
             let style = (SANS, px).into_font().color(&TEXT_COLOR).pos(left_top);
             area.draw(&Text::new(text.as_str(), (margin, y), style))
                 .map_err(|e| FigureError::draw("title", e))?;
