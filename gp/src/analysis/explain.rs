@@ -29,6 +29,21 @@
 //! dropped, named with the regressors it is aliased with; the kept ones are
 //! solved by SVD (nalgebra). R² = 1 − SS_res/SS_tot, undefined (`None`)
 //! when u does not vary.
+//!
+//! Conditioning: a kept column can still lie close to the span of the
+//! others (e, e[k−2] and Δ*·D differ by little when e moves slowly), and
+//! then the fit splits u between them in large coefficients that cancel
+//! (k_p = −53275 against e[k−2] = +53277): R² and the fitted curve hold, but
+//! no coefficient means anything alone. Each fit reports the condition
+//! number κ of its kept unit-norm columns (σ_max/σ_min) and each kept
+//! regressor's variance inflation factor VIF_j = [(XᵀX)⁻¹]_jj (the
+//! uncentred one, on the same columns), and a fit with κ above
+//! [`CONDITION_LIMIT`] is ill-conditioned, unless it is exact (a residual
+//! below [`EXACT_RESIDUAL`] of u): a control that is a combination of the
+//! regressors gets its coefficients back to within κ times the rounding,
+//! whatever κ. [`Explanation::reading`] says which fit's coefficients to
+//! read: the all-regressor fit if it is well conditioned, else the
+//! PID-only fit if it is, else none.
 
 use codegen::{Controller, Signals, Tree};
 use nalgebra::{DMatrix, DVector};
@@ -38,6 +53,16 @@ use crate::sim::{Outcome, Scenario, simulate_traced};
 
 /// Singular values below this share of the largest (on unit-norm columns) count as zero.
 pub const RANK_TOLERANCE: f64 = 1e-9;
+
+/// Above this condition number (of the kept unit-norm columns) a fit's
+/// coefficients are not read one by one. Belsley, Kuh and Welsch (1980)
+/// call condition indices of 30 to 100 moderate to strong dependence; at
+/// 100 a relative change of 1 % in u can move a coefficient by 100 %.
+pub const CONDITION_LIMIT: f64 = 100.0;
+
+/// A fit whose residual's norm is at most this share of u's is exact, and
+/// its coefficients hold whatever its condition number.
+pub const EXACT_RESIDUAL: f64 = 1e-9;
 
 /// A dropped column's representation: kept regressors with a larger
 /// coefficient (on unit-norm columns) are the ones it is aliased with.
@@ -202,6 +227,9 @@ pub struct Coefficient {
     /// `None` if the regressor was dropped.
     #[serde(serialize_with = "option_finite_or_null")]
     pub value: Option<f64>,
+    /// Its variance inflation factor in the fit (`None` if dropped).
+    #[serde(serialize_with = "option_finite_or_null")]
+    pub vif: Option<f64>,
 }
 
 /// The PID gains a fit's coefficients amount to (`None` where the regressor was dropped).
@@ -229,6 +257,13 @@ pub struct Fit {
     pub coefficients: Vec<Coefficient>,
     pub dropped: Vec<Dropped>,
     pub gains: EquivalentGains,
+    /// κ = σ_max/σ_min of the kept unit-norm columns (1 for one column).
+    #[serde(serialize_with = "crate::json_float::finite_or_null")]
+    pub condition_number: f64,
+    /// The residual is at most [`EXACT_RESIDUAL`] of u (both as norms).
+    pub exact: bool,
+    /// κ > [`CONDITION_LIMIT`] and not exact: the coefficients are not to be read one by one.
+    pub ill_conditioned: bool,
     /// The fitted control per cycle of the run, NaN on cycles not fitted.
     #[serde(skip)]
     pub fitted: Vec<f64>,
@@ -237,11 +272,42 @@ pub struct Fit {
 impl Fit {
     /// The coefficient of `r`, if it took part and was kept.
     pub fn coefficient(&self, r: Regressor) -> Option<f64> {
-        self.coefficients
-            .iter()
-            .find(|c| c.regressor == r.name())
-            .and_then(|c| c.value)
+        self.of(r).and_then(|c| c.value)
     }
+
+    /// The variance inflation of `r`'s coefficient, if it took part and was kept.
+    pub fn vif(&self, r: Regressor) -> Option<f64> {
+        self.of(r).and_then(|c| c.vif)
+    }
+
+    fn of(&self, r: Regressor) -> Option<&Coefficient> {
+        self.coefficients.iter().find(|c| c.regressor == r.name())
+    }
+
+    /// The two kept coefficients of the largest variance inflation, the
+    /// pair an ill-conditioned fit trades against each other, largest first.
+    pub fn most_inflated(&self) -> Vec<&Coefficient> {
+        let mut kept: Vec<&Coefficient> = self
+            .coefficients
+            .iter()
+            .filter(|c| c.value.is_some() && c.vif.is_some())
+            .collect();
+        kept.sort_by(|a, b| b.vif.unwrap_or(0.0).total_cmp(&a.vif.unwrap_or(0.0)));
+        kept.truncate(2);
+        kept
+    }
+}
+
+/// Which fit's coefficients mean something one by one ([`Explanation::reading`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Reading {
+    /// The all-regressor fit is well conditioned.
+    All,
+    /// The all-regressor fit is ill-conditioned, the PID-only fit is not.
+    PidOnly,
+    /// Both are ill-conditioned: only R² and the fitted curves hold.
+    None,
 }
 
 /// The control inside one fitness window (overlapping windows merged).
@@ -282,6 +348,19 @@ pub struct Explanation {
     /// Whether cycle k is in a fitness window.
     #[serde(skip)]
     pub in_window: Vec<bool>,
+}
+
+impl Explanation {
+    /// The fit whose coefficients to read (see the module docs).
+    pub fn reading(&self) -> Reading {
+        if !self.all.ill_conditioned {
+            Reading::All
+        } else if !self.pid_only.ill_conditioned {
+            Reading::PidOnly
+        } else {
+            Reading::None
+        }
+    }
 }
 
 /// Why a controller cannot be explained.
@@ -461,11 +540,20 @@ pub fn fit(
             .find(|((k, _, _), _)| *k == r)
             .map(|((_, norm, _), b)| b / norm)
     };
+    let (condition_number, vifs) = conditioning(&x);
+    let exact = ss_res.sqrt() <= EXACT_RESIDUAL * y.norm();
+    let vif_of = |r: Regressor| {
+        kept.iter()
+            .zip(&vifs)
+            .find(|((k, _, _), _)| *k == r)
+            .map(|(_, v)| *v)
+    };
     let coefficients: Vec<Coefficient> = regressors
         .iter()
         .map(|&r| Coefficient {
             regressor: r.name(),
             value: value_of(r),
+            vif: vif_of(r),
         })
         .collect();
     let mut fitted = vec![f64::NAN; design.cycles()];
@@ -487,8 +575,40 @@ pub fn fit(
         },
         coefficients,
         dropped,
+        condition_number,
+        exact,
+        // A NaN κ (no finite singular value) counts as ill-conditioned.
+        ill_conditioned: !exact
+            && !matches!(
+                condition_number.partial_cmp(&CONDITION_LIMIT),
+                Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal)
+            ),
         fitted,
     })
+}
+
+/// κ = σ_max/σ_min of `x` (unit-norm columns) and each column's variance
+/// inflation [(XᵀX)⁻¹]_jj = Σ_k V_jk²/σ_k² (+∞ where a σ is 0); κ = 1 and
+/// no factors for no columns.
+fn conditioning(x: &DMatrix<f64>) -> (f64, Vec<f64>) {
+    if x.ncols() == 0 {
+        return (1.0, Vec::new());
+    }
+    let svd = x.clone().svd(false, true);
+    let sigma = &svd.singular_values;
+    let condition = sigma.max() / sigma.min();
+    // Both factors were asked for; `v_t` is there.
+    let Some(v_t) = svd.v_t else {
+        return (condition, vec![f64::INFINITY; x.ncols()]);
+    };
+    let vifs = (0..x.ncols())
+        .map(|j| {
+            (0..sigma.len())
+                .map(|k| v_t[(k, j)] * v_t[(k, j)] / (sigma[k] * sigma[k]))
+                .sum()
+        })
+        .collect();
+    (condition, vifs)
 }
 
 /// The matrix whose columns are `columns` (all of one length; none gives a 0-column matrix).
@@ -567,6 +687,7 @@ mod tests {
         assert!((f.coefficient(Regressor::Constant).unwrap() - 7.0).abs() < 1e-12);
         assert!((f.r_squared.unwrap() - 1.0).abs() < 1e-12);
         assert!(f.dropped.is_empty());
+        assert!(!f.ill_conditioned && f.condition_number < 10.0, "{f:?}");
         assert_eq!(f.gains.kp, f.coefficient(Regressor::Error));
         assert_eq!(f.gains.ki, None);
         assert!((f.fitted[17] - u[17]).abs() < 1e-12);
@@ -610,6 +731,55 @@ mod tests {
     }
 
     #[test]
+    fn nearly_collinear_columns_make_an_ill_conditioned_fit() {
+        let n = 400;
+        // e moves slowly: e[k-2] is e to within 1e-4 of its size, as in a
+        // closed loop sampled at 1 ms.
+        let e: Vec<f64> = (0..n).map(|k| (k as f64 * 1e-3).sin()).collect();
+        let e2: Vec<f64> = (0..n).map(|k| if k < 2 { 0.0 } else { e[k - 2] }).collect();
+        let v = wiggle(n, 1.7, -0.2);
+        // u also holds a part no regressor spans, so the fit is not exact.
+        let rest = wiggle(n, 2.9, 0.7);
+        let u: Vec<f64> = (0..n).map(|k| 3.0 * e[k] + v[k] + 0.5 * rest[k]).collect();
+        let exact: Vec<f64> = (0..n).map(|k| 3.0 * e[k] + v[k] + 0.5 * e2[k]).collect();
+        let design = design_of(&[
+            (Regressor::Error, e),
+            (Regressor::Velocity, v),
+            (Regressor::ErrorTwoBack, e2),
+        ]);
+        let both = [
+            Regressor::Error,
+            Regressor::Velocity,
+            Regressor::ErrorTwoBack,
+        ];
+        let f = fit(&design, &u, &vec![true; n], &both, "test").expect("fits");
+        assert!(f.dropped.is_empty(), "close, but not aliased: {f:?}");
+        assert!(
+            f.condition_number > CONDITION_LIMIT && f.ill_conditioned,
+            "{f:?}"
+        );
+        let inflated: Vec<&str> = f.most_inflated().iter().map(|c| c.regressor).collect();
+        assert_eq!(inflated.len(), 2);
+        assert!(
+            inflated.contains(&"e") && inflated.contains(&"e[k-2]"),
+            "{inflated:?}"
+        );
+        let v_vif = f.coefficients[1].vif.unwrap();
+        assert!(v_vif < 2.0 && f.coefficients[0].vif.unwrap() > 1e3, "{f:?}");
+        // The same columns fitting u exactly: the coefficients come back, κ or not.
+        let x = fit(&design, &exact, &vec![true; n], &both, "test").expect("fits");
+        assert!(x.exact && !x.ill_conditioned && x.condition_number > CONDITION_LIMIT);
+        assert!(
+            (x.coefficient(Regressor::ErrorTwoBack).unwrap() - 0.5).abs() < 1e-6,
+            "{x:?}"
+        );
+        // Without the near copy the same data fit well conditioned.
+        let one = [Regressor::Error, Regressor::Velocity];
+        let g = fit(&design, &u, &vec![true; n], &one, "test").expect("fits");
+        assert!(!g.ill_conditioned, "{g:?}");
+    }
+
+    #[test]
     fn degenerate_inputs_are_errors_or_undefined() {
         let design = design_of(&[(Regressor::Error, vec![1.0, 2.0, 3.0])]);
         let few = fit(&design, &[1.0; 3], &[true; 3], &Regressor::ALL, "test");
@@ -634,6 +804,11 @@ mod tests {
         let pid = Pid::new(gains, scenario.params().clock.control_period);
         let x = explain(&scenario, pid).expect("explains");
         assert_eq!(x.saturated_cycles, 0);
+        assert!(
+            !x.pid_only.ill_conditioned,
+            "{:?}",
+            x.pid_only.condition_number
+        );
         for f in [&x.pid_only, &x.all] {
             let g = f.gains;
             assert!((g.kp.unwrap() / gains.kp - 1.0).abs() < 1e-6, "{g:?}");

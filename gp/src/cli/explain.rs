@@ -14,11 +14,11 @@ use serde_json::json;
 
 use gp::analysis::explain::{Regressor, explain_tree};
 use gp::figures;
-use gp::figures::explain::{fits, optional, r_squared, significant, summary};
+use gp::figures::explain::{conditioning, fits, optional, r_squared, significant, summary};
 use gp::json_float::number_or_null;
-use gp::sim::pid::{PAPER_TS, PidGains};
+use gp::sim::pid::PidGains;
 
-use super::controller_args::{ControllerArgs, OutputArgs};
+use super::controller_args::{ControllerArgs, OutputArgs, PID_TS_HELP, PidTs, pid_choice};
 use super::report::{print_json, print_outcome, print_windows, windows_json};
 use super::servo_args::ServoArgs;
 
@@ -28,27 +28,23 @@ pub struct ExplainArgs {
     controller: ControllerArgs,
     #[command(flatten)]
     servo: ServoArgs,
-    /// Settling time (s) of the PID whose gains (eq. 5) the equivalent gains are set beside.
-    #[arg(long, value_name = "SECONDS", default_value_t = PAPER_TS, allow_negative_numbers = true)]
-    pid_ts: f64,
+    /// (The equivalent gains are set beside this PID's, eq. 5.)
+    #[arg(long, value_name = "SECONDS|best", allow_negative_numbers = true, help = PID_TS_HELP)]
+    pid_ts: Option<PidTs>,
     #[command(flatten)]
     output: OutputArgs,
 }
 
 pub fn run(a: ExplainArgs) -> anyhow::Result<ExitCode> {
-    anyhow::ensure!(
-        a.pid_ts.is_finite() && a.pid_ts > 0.0,
-        "--pid-ts must be a positive number of seconds, got {}",
-        a.pid_ts
-    );
     let chosen = a.controller.load()?;
     let scenario = a.servo.scenario_for(&chosen)?;
-    let pid = PidGains::from_settling_time(a.pid_ts, &scenario.params().plant);
+    let choice = pid_choice(a.pid_ts, &a.servo, &chosen)?;
+    let pid = PidGains::from_settling_time(choice.ts, &scenario.params().plant);
     let x = explain_tree(&scenario, &chosen.tree)
         .with_context(|| format!("cannot explain {}", chosen.label))?;
     let dir = a.output.create()?;
     let written = figures::explain::write(&x, &scenario, &chosen.label, dir)?;
-    let summary = summary(&x, &pid, a.pid_ts);
+    let summary = summary(&x, &pid, choice.ts);
 
     if a.output.json {
         let fits = json!({
@@ -71,8 +67,10 @@ pub fn run(a: ExplainArgs) -> anyhow::Result<ExitCode> {
             "cycles": x.cycles,
             "saturated_cycles": x.saturated_cycles,
             "regressors": Regressor::ALL.map(Regressor::name),
-            "pid": { "ts": a.pid_ts, "kp": pid.kp, "ki": pid.ki, "kd": pid.kd },
+            "pid": choice.json_with(json!({ "kp": pid.kp, "ki": pid.ki, "kd": pid.kd })),
             "fits": fits,
+            "condition_limit": gp::analysis::explain::CONDITION_LIMIT,
+            "reading": x.reading(),
             "window_control": x.window_control,
             "summary": summary,
             "files": {
@@ -97,37 +95,44 @@ pub fn run(a: ExplainArgs) -> anyhow::Result<ExitCode> {
         "cycles fitted  {} ({} saturated at the control range)",
         x.cycles, x.saturated_cycles
     );
+    println!("PID            t_s = {} s ({})", choice.ts, choice.why());
     println!();
     println!(
-        "{:<26}{:>12}{:>12}{:>12}{:>12}",
+        "{:<26}{:>12}{:>12}{:>12}{:>12}  condition",
         "", "k_p", "k_i (1/s)", "k_d (s)", "R²"
     );
     println!(
         "{:<26}{:>12}{:>12}{:>12}{:>12}",
-        format!("PID at t_s = {} s", a.pid_ts),
+        format!("PID at t_s = {} s", choice.ts),
         significant(pid.kp),
         significant(pid.ki),
         significant(pid.kd),
         ""
     );
     for (name, fit) in fits(&x) {
+        let mark = if fit.ill_conditioned {
+            ": ill-conditioned"
+        } else {
+            ""
+        };
         println!(
-            "{:<26}{:>12}{:>12}{:>12}{:>12}",
+            "{:<26}{:>12}{:>12}{:>12}{:>12}  {}{mark}",
             name,
             optional(fit.gains.kp),
             optional(fit.gains.ki),
             optional(fit.gains.kd),
-            r_squared(fit)
+            r_squared(fit),
+            conditioning(fit)
         );
     }
     println!();
     println!(
-        "{:<14}{:>14}{:>14}{:>14}",
-        "coefficient", "all cycles", "windows", "PID only"
+        "{:<14}{:>14}{:>14}{:>14}{:>12}",
+        "coefficient", "all cycles", "windows", "PID only", "VIF (all)"
     );
     for r in Regressor::ALL {
         println!(
-            "{:<14}{:>14}{:>14}{:>14}",
+            "{:<14}{:>14}{:>14}{:>14}{:>12}",
             r.name(),
             optional(x.all.coefficient(r)),
             optional(x.windows.coefficient(r)),
@@ -135,7 +140,8 @@ pub fn run(a: ExplainArgs) -> anyhow::Result<ExitCode> {
                 optional(x.pid_only.coefficient(r))
             } else {
                 String::new()
-            }
+            },
+            x.all.vif(r).map_or(String::new(), significant)
         );
     }
     for (name, fit) in fits(&x) {

@@ -5,7 +5,9 @@
 
 use std::path::Path;
 
-use crate::analysis::explain::{Explanation, Fit, Regressor, WindowControl};
+use crate::analysis::explain::{
+    CONDITION_LIMIT, Explanation, Fit, Reading, Regressor, WindowControl,
+};
 use crate::sim::pid::PidGains;
 use crate::sim::scenario::Scenario;
 
@@ -58,25 +60,23 @@ pub fn write(
             cell(x.pid_only.coefficient(r)),
         ]);
     }
-    let [all, windows, pid] = [&x.all, &x.windows, &x.pid_only];
-    table.push(vec![
-        Cell::from("r_squared"),
-        cell(all.r_squared),
-        cell(windows.r_squared),
-        cell(pid.r_squared),
-    ]);
-    table.push(vec![
-        Cell::from("rms_residual"),
-        Cell::from(all.rms_residual),
-        Cell::from(windows.rms_residual),
-        Cell::from(pid.rms_residual),
-    ]);
-    table.push(vec![
-        Cell::from("rows"),
-        Cell::from(all.rows),
-        Cell::from(windows.rows),
-        Cell::from(pid.rows),
-    ]);
+    // One row per figure of a fit, a column per fit.
+    let fits = [&x.all, &x.windows, &x.pid_only];
+    type Figure = fn(&Fit) -> Cell;
+    let rows: [(&str, Figure); 5] = [
+        ("r_squared", |f| {
+            f.r_squared.map_or(Cell::from(""), Cell::from)
+        }),
+        ("rms_residual", |f| Cell::from(f.rms_residual)),
+        ("rows", |f| Cell::from(f.rows)),
+        ("condition_number", |f| Cell::from(f.condition_number)),
+        ("ill_conditioned", |f| Cell::from(f.ill_conditioned)),
+    ];
+    for (name, value) in rows {
+        let mut row = vec![Cell::from(name)];
+        row.extend(fits.map(value));
+        table.push(row);
+    }
     let coefficients = dir.join("explain-coefficients.csv");
     table
         .write(&coefficients)
@@ -125,9 +125,10 @@ pub fn chart(x: &Explanation, scenario: &Scenario, label: &str) -> Chart {
 
     let mut whole = shaded(Panel::new(
         &format!(
-            "u and its fits over the whole run (R² all regressors {}, PID only {})",
+            "u and its fits, whole run (R² all {}, PID only {}): {}",
             r_squared(&x.all),
-            r_squared(&x.pid_only)
+            r_squared(&x.pid_only),
+            reading_advice(x.reading())
         ),
         Axis::linear("t (s)"),
         Axis::linear("u"),
@@ -136,14 +137,14 @@ pub fn chart(x: &Explanation, scenario: &Scenario, label: &str) -> Chart {
         control.clone(),
         Series::new(
             "fit",
-            "fit, all regressors",
+            &format!("fit, all regressors ({})", conditioning(&x.all)),
             PALETTE[1],
             curve(&x.all.fitted),
         )
         .dashed(),
         Series::new(
             "fit-pid",
-            "fit, PID only",
+            &format!("fit, PID only ({})", conditioning(&x.pid_only)),
             PALETTE[2],
             curve(&x.pid_only.fitted),
         )
@@ -172,7 +173,7 @@ pub fn chart(x: &Explanation, scenario: &Scenario, label: &str) -> Chart {
         ),
         Series::new(
             "fit-windows",
-            "window fit",
+            &format!("window fit ({})", conditioning(&x.windows)),
             PALETTE[3],
             curve(&x.windows.fitted),
         )
@@ -212,6 +213,87 @@ pub fn chart(x: &Explanation, scenario: &Scenario, label: &str) -> Chart {
         &format!("servogp explain: the control u and its least-squares fits ({label})"),
         vec![whole, zoom, residuals],
     )
+}
+
+/// A fit's condition number for a legend: `κ 12`, or `κ 3.1e7 > 100` when ill-conditioned.
+pub fn conditioning(fit: &Fit) -> String {
+    let kappa = format!("κ {}", Sig2(fit.condition_number));
+    if fit.ill_conditioned {
+        format!("{kappa} > {CONDITION_LIMIT}")
+    } else if fit.condition_number > CONDITION_LIMIT {
+        format!("{kappa}, an exact fit")
+    } else {
+        kappa
+    }
+}
+
+/// Two significant digits, scientific outside 0.01 … 1000.
+struct Sig2(f64);
+
+impl std::fmt::Display for Sig2 {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let x = self.0;
+        if !x.is_finite() || x == 0.0 {
+            write!(f, "{x}")
+        } else if (0.01..1000.0).contains(&x.abs()) {
+            let decimals = (1 - x.abs().log10().floor() as i32).max(0) as usize;
+            write!(f, "{x:.decimals$}")
+        } else {
+            write!(f, "{x:.1e}")
+        }
+    }
+}
+
+/// Which fit to read, in a few words for the figure.
+fn reading_advice(reading: Reading) -> &'static str {
+    match reading {
+        Reading::All => "read the all-regressor fit's gains",
+        Reading::PidOnly => "read the PID-only fit's gains",
+        Reading::None => "no fit's gains can be read one by one",
+    }
+}
+
+/// Which fit's coefficients to read, and why, as a sentence.
+pub fn reading_sentence(x: &Explanation) -> String {
+    let trade = |f: &Fit| {
+        let pair: Vec<String> = f
+            .most_inflated()
+            .iter()
+            .map(|c| format!("{} = {}", c.regressor, optional(c.value)))
+            .collect();
+        if pair.len() == 2 {
+            format!(", trading {} against {}", pair[0], pair[1])
+        } else {
+            String::new()
+        }
+    };
+    let ill = |name: &str, f: &Fit| {
+        format!(
+            "the {name} fit is ill-conditioned (κ = {} > {CONDITION_LIMIT}){}",
+            Sig2(f.condition_number),
+            trade(f)
+        )
+    };
+    match x.reading() {
+        Reading::All if x.all.condition_number > CONDITION_LIMIT => format!(
+            "Read the all-regressor fit's coefficients: it fits u exactly, so they hold although κ = {} > {CONDITION_LIMIT}.",
+            Sig2(x.all.condition_number)
+        ),
+        Reading::All => format!(
+            "Read the all-regressor fit's coefficients: it is well conditioned (κ = {} ≤ {CONDITION_LIMIT}).",
+            Sig2(x.all.condition_number)
+        ),
+        Reading::PidOnly => format!(
+            "Read the PID-only fit's gains (κ = {}): {}, so its coefficients mean nothing one by one (its R² and fitted curve hold).",
+            Sig2(x.pid_only.condition_number),
+            ill("all-regressor", &x.all)
+        ),
+        Reading::None => format!(
+            "No fit's coefficients can be read one by one: {} and {} (their R² and fitted curves hold).",
+            ill("all-regressor", &x.all),
+            ill("PID-only", &x.pid_only)
+        ),
+    }
 }
 
 /// A number with four significant digits (scientific outside 1e-3 … 1e6).
@@ -292,7 +374,8 @@ pub fn summary(x: &Explanation, pid: &PidGains, ts: f64) -> String {
         String::new()
     };
     format!(
-        "{pid_part}{all_part}{pid_reference}. {}{saturation}",
+        "{pid_part}{all_part}{pid_reference}. {} {}{saturation}",
+        reading_sentence(x),
         windows_sentence(&x.window_control, &x.windows)
     )
 }
@@ -304,7 +387,15 @@ fn windows_sentence(windows: &[WindowControl], fit: &Fit) -> String {
     // "Nearly constant": its spread is under 5 % of its level in every window.
     let steady = windows.iter().all(|w| w.std <= 0.05 * w.mean.abs());
     let fitted = fit.r_squared.map_or(String::new(), |_| {
-        format!("; the window fit explains {}", percent_of(fit))
+        let caveat = if fit.ill_conditioned {
+            format!(
+                " (ill-conditioned, κ = {}: its coefficients mean nothing one by one)",
+                Sig2(fit.condition_number)
+            )
+        } else {
+            String::new()
+        };
+        format!("; the window fit explains {}{caveat}", percent_of(fit))
     });
     if steady {
         format!(

@@ -314,6 +314,49 @@ fn a_run_directory_or_an_emitted_module_names_the_controller_and_best_picks_the_
     assert_eq!(j_of(&v["runs"][0]), j_of(&eval));
 }
 
+/// One PID beside a controller in every command: without --pid-ts, the
+/// paper's t_s = 0.57 s, said to be the default in each JSON report and
+/// in each figure's title; `--pid-ts x` is refused with the flag's name.
+#[test]
+fn every_command_sets_the_same_default_pid_beside_a_controller() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let commands: [&[&str]; 3] = [
+        &["track"],
+        &["sensitivity", "--points", "2", "--zoom", "0.9:1.1"],
+        &["explain"],
+    ];
+    for (i, command) in commands.iter().enumerate() {
+        let out = format!("o{i}");
+        let mut args = command.to_vec();
+        args.extend(["--expr", EXPR, "--out", &out, "--json"]);
+        let v = json(&args, d);
+        assert_eq!(v["pid"]["ts"], 0.57, "{command:?}: {v}");
+        assert_eq!(v["pid"]["default"], true, "{command:?}");
+        assert_eq!(v["pid"]["from_sweep"], false, "{command:?}");
+        assert!(
+            v["pid"]["why"].as_str().unwrap().contains("default"),
+            "{command:?}: {v}"
+        );
+        let svg = std::fs::read_to_string(d.join(v["files"]["svg"].as_str().unwrap())).unwrap();
+        if command[0] != "explain" {
+            assert!(
+                svg.contains("t_s = 0.57 s"),
+                "{command:?}: the title names the t_s"
+            );
+        }
+        let mut bad = command.to_vec();
+        bad.extend(["--expr", EXPR, "--out", &out, "--pid-ts", "fast"]);
+        let refused = servogp(&bad, d);
+        let stderr = String::from_utf8_lossy(&refused.stderr);
+        assert_eq!(refused.status.code(), Some(2), "{command:?}");
+        assert!(
+            stderr.contains("--pid-ts") && stderr.contains("`best`"),
+            "{command:?}: {stderr}"
+        );
+    }
+}
+
 /// The RGB pixels of a PNG written by servogp, with its width and height.
 fn rgb_of(path: &Path) -> (Vec<u8>, usize, usize) {
     let decoder = png::Decoder::new(std::fs::File::open(path).unwrap());
