@@ -2,6 +2,18 @@
 //!
 //! Controller `na02_seed1`, written by servogp 0.1.0 from the expression below; regenerate it instead of editing it.
 //!
+//! # What it was made for
+//!
+//! - **Control period**: call `step` once every 0.001 s (`CONTROL_PERIOD_S`) and apply its output until the next call (a zero-order hold); each `U` delays by one period.
+//! - **Inputs** of `step(r, p, v, a)`: `r` the reference position, `p` the measured position (both in the paper's length unit, the metre), `v` the measured velocity (unit/s), `a` the measured acceleration (unit/s²), as the sensor below gives them; `C`, its previous output, the controller keeps itself.
+//! - **Output**: u, the force command divided by the plant gain K (F = K·u), clamped to [`CONTROL_MIN`, `CONTROL_MAX`] = [-10, 10].
+//! - **Sensor** (docs/model.md §4): ideal: P, V and A are the true position, velocity and acceleration.
+//! - **Plant** (docs/model.md §2): K = 1, I = 1, F_s = 3, F_c = 0.5, F_v = 1, v_s = 0.1, α = 0.01, 10 sub-steps per period.
+//! - **Fitness** (docs/model.md §6): J, the mean squared error p_ref − p on the learning trajectory (slope 0.1) over (2, 5] ∪ (7, 10] s; a control with more than 20 sign changes scores 1e6. Every setting: the preset NA02 with the overrides above (`servogp config --show NA02` prints the preset).
+//! - **J = 3.855e-2** there (`J`); the PID at t_s = 0.57 s (docs/model.md §7), the reference of Tables 4 and 5, has J = 3.441e-14 on the same servo (`PID_J`).
+//!
+//! # Where it came from
+//!
 //! - configuration: NA02 with gp.generations=30, gp.population=200
 //! - seed: 1
 //! - generation: 29
@@ -13,23 +25,17 @@
 //! (U (U (I (U (* V (S (U (I (U (+ R (S (I (U (U V)) (+ R (I (U (U V)) (U (U V)) (+ 35 (* 2 V)))) (+ 35 (* 2 V)))))) (+ (/ (+ R (I (U (U V)) (U (U V)) (+ 35 (* 2 V)))) (I (- C (U V)) (/ 94 (U 28)) C)) (I (+ 35 (* 2 V)) (U R) (+ (+ 35 (* 2 V)) (I (U (U (* C V))) (+ (* P P) (U P)) (+ V (U R)))))) (+ P (U (+ R (S (I (U (U V)) (+ R (U P)) (+ 35 (* 2 V)))))))))))) V (+ 35 (* 2 V)))))
 //! ```
 //!
-//! Original expression:
+//! Original expression (before simplification):
 //!
 //! ```text
 //! (U (U (I (U (* (S (U (I (U (+ (S (I (U (U V)) (+ (I (U (U V)) (U (U V)) (+ (I C V V) (+ V 35))) R) (+ (I C V V) (+ V 35)))) R)) (+ (I (+ (I C V V) (+ V 35)) (U R) (+ (+ (I C V V) (I (U (U (* C V))) (+ (* P P) (U P)) (+ (I C V V) (U R)))) (+ (I C V V) 35))) (/ (+ (I (U (U V)) (U (U V)) (+ (I C V V) (+ V 35))) R) (I (- C (U V)) (/ 94 (U 28)) C))) (+ P (U (+ (S (I (U (U V)) (+ (U P) R) (+ (I C V V) (+ V 35)))) R)))))) V)) V (+ (I C V V) (+ V 35)))))
-//! ```
-//!
-//! Simplified:
-//!
-//! ```text
-//! (U (U (I (U (* V (S (U (I (U (+ R (S (I (U (U V)) (+ R (I (U (U V)) (U (U V)) (+ 35 (* 2 V)))) (+ 35 (* 2 V)))))) (+ (/ (+ R (I (U (U V)) (U (U V)) (+ 35 (* 2 V)))) (I (- C (U V)) (/ 94 (U 28)) C)) (I (+ 35 (* 2 V)) (U R) (+ (+ 35 (* 2 V)) (I (U (U (* C V))) (+ (* P P) (U P)) (+ V (U R)))))) (+ P (U (+ R (S (I (U (U V)) (+ R (U P)) (+ 35 (* 2 V)))))))))))) V (+ 35 (* 2 V)))))
 //! ```
 //!
 //! Linear part, as a difference equation:
 //!
 //! ```text
 //! u[k] = N[k]
-//! N[k] = (U (U (I (U (* V (S (U (I (U (+ R (S (I (U (U V)) (+ R (I (U (U V)) (U (U V)) (+ 35 (* 2 V)))) (+ 35 (* 2 V)))))) (+ (/ (+ R (I (U (U V)) (U (U V)) (+ 35 (* 2 V)))) (I (- C (U V)) (/ 94 (U 28)) C)) (I (+ 35 (* 2 V)) (U R) (+ (+ 35 (* 2 V)) (I (U (U (* C V))) (+ (* P P) (U P)) (+ V (U R)))))) (+ P (U (+ R (S (I (U (U V)) (+ R (U P)) (+ 35 (* 2 V)))))))))))) V (+ 35 (* 2 V)))))
+//! N[k]: the whole expression above (there is no linear part)
 //! ```
 //!
 //! # Semantics
@@ -43,6 +49,8 @@
 //! (`codegen::interp::Interpreter`), protected division (0 when the divisor is 0),
 //! both branches of `I` computed, and delay slot `j` belonging to the `j`-th `U`
 //! node in prefix order; the results are bit-identical to the interpreter's.
+//! `dead_code` is allowed, so a crate that calls only `new` and `step` is not
+//! warned of the constants and the accessors it leaves unused.
 //!
 //! # `sin`
 //!
@@ -52,6 +60,7 @@
 //! last bit depends on the platform's libm, and a controller's J can depend on it.
 
 #![allow(
+    dead_code,
     clippy::approx_constant,
     clippy::eq_op,
     clippy::erasing_op,
@@ -72,6 +81,18 @@ pub const CONTROL_MIN: f64 = -10.0;
 
 /// Upper limit of the applied control.
 pub const CONTROL_MAX: f64 = 10.0;
+
+/// The control period Δ* in seconds: `step` is called once per period.
+pub const CONTROL_PERIOD_S: f64 = 0.001;
+
+/// Its fitness J on the servo it was tuned on (docs/model.md §6).
+pub const J: f64 = 0.03855078414821878;
+
+/// The J of the PID at t_s = `PID_SETTLING_TIME_S` on the same servo.
+pub const PID_J: f64 = 3.4406532731984364e-14;
+
+/// The settling time of that PID (the paper's), in seconds.
+pub const PID_SETTLING_TIME_S: f64 = 0.57;
 
 /// The controller's state between control cycles.
 #[derive(Clone, Debug)]

@@ -2,6 +2,18 @@
 //!
 //! Controller `na02b_seed1`, written by servogp 0.1.0 from the expression below; regenerate it instead of editing it.
 //!
+//! # What it was made for
+//!
+//! - **Control period**: call `step` once every 0.001 s (`CONTROL_PERIOD_S`) and apply its output until the next call (a zero-order hold); each `U` delays by one period.
+//! - **Inputs** of `step(r, p, v, a)`: `r` the reference position, `p` the measured position (both in the paper's length unit, the metre), `v` the measured velocity (unit/s), `a` the measured acceleration (unit/s²), as the sensor below gives them; `C`, its previous output, the controller keeps itself.
+//! - **Output**: u, the force command divided by the plant gain K (F = K·u), clamped to [`CONTROL_MIN`, `CONTROL_MAX`] = [-10, 10].
+//! - **Sensor** (docs/model.md §4): real-b: an encoder of 10000 counts per unit (P = floor(n·p)/n), V and A by the filtered derivative with T_f = 0.002 s.
+//! - **Plant** (docs/model.md §2): K = 1, I = 1, F_s = 3, F_c = 0.5, F_v = 1, v_s = 0.1, α = 0.01, 10 sub-steps per period.
+//! - **Fitness** (docs/model.md §6): J, the mean squared error p_ref − p on the learning trajectory (slope 0.1) over (2, 5] ∪ (7, 10] s; a control with more than 20 sign changes scores 1e6. Every setting: the preset NA02b with the overrides above (`servogp config --show NA02b` prints the preset).
+//! - **J = 1.751e-2** there (`J`); the PID at t_s = 0.57 s (docs/model.md §7), the reference of Tables 4 and 5, has J = 1.000e6 on the same servo (`PID_J`).
+//!
+//! # Where it came from
+//!
 //! - configuration: NA02b with gp.generations=30, gp.population=200
 //! - seed: 1
 //! - generation: 25
@@ -13,23 +25,17 @@
 //! (I (I (* (* V (S P)) (* (U (+ 47 R)) (U (* C V)))) (I V (- (* (* V (S P)) (+ 47 (U (* C V)))) V) R) C) (I V P C) 57)
 //! ```
 //!
-//! Original expression:
+//! Original expression (before simplification):
 //!
 //! ```text
 //! (I (I (* (* (U (* C V)) (U (+ R 47))) (* (S P) V)) (I V (- (* (+ (U (* C V)) 47) (* (S P) V)) V) R) C) (I (* 64 V) P C) 57)
-//! ```
-//!
-//! Simplified:
-//!
-//! ```text
-//! (I (I (* (* V (S P)) (* (U (+ 47 R)) (U (* C V)))) (I V (- (* (* V (S P)) (+ 47 (U (* C V)))) V) R) C) (I V P C) 57)
 //! ```
 //!
 //! Linear part, as a difference equation:
 //!
 //! ```text
 //! u[k] = N[k]
-//! N[k] = (I (I (* (* V (S P)) (* (U (+ 47 R)) (U (* C V)))) (I V (- (* (* V (S P)) (+ 47 (U (* C V)))) V) R) C) (I V P C) 57)
+//! N[k]: the whole expression above (there is no linear part)
 //! ```
 //!
 //! # Semantics
@@ -43,6 +49,8 @@
 //! (`codegen::interp::Interpreter`), protected division (0 when the divisor is 0),
 //! both branches of `I` computed, and delay slot `j` belonging to the `j`-th `U`
 //! node in prefix order; the results are bit-identical to the interpreter's.
+//! `dead_code` is allowed, so a crate that calls only `new` and `step` is not
+//! warned of the constants and the accessors it leaves unused.
 //!
 //! # `sin`
 //!
@@ -52,6 +60,7 @@
 //! last bit depends on the platform's libm, and a controller's J can depend on it.
 
 #![allow(
+    dead_code,
     clippy::approx_constant,
     clippy::eq_op,
     clippy::erasing_op,
@@ -72,6 +81,18 @@ pub const CONTROL_MIN: f64 = -10.0;
 
 /// Upper limit of the applied control.
 pub const CONTROL_MAX: f64 = 10.0;
+
+/// The control period Δ* in seconds: `step` is called once per period.
+pub const CONTROL_PERIOD_S: f64 = 0.001;
+
+/// Its fitness J on the servo it was tuned on (docs/model.md §6).
+pub const J: f64 = 0.01751000167278877;
+
+/// The J of the PID at t_s = `PID_SETTLING_TIME_S` on the same servo.
+pub const PID_J: f64 = 1000000.0000000043;
+
+/// The settling time of that PID (the paper's), in seconds.
+pub const PID_SETTLING_TIME_S: f64 = 0.57;
 
 /// The controller's state between control cycles.
 #[derive(Clone, Debug)]

@@ -11,7 +11,7 @@
 
 //! there is no anti-windup. `v` and `a` are unused.
 
-#![allow(clippy::excessive_precision, clippy::unreadable_literal)]
+#![allow(dead_code, clippy::excessive_precision, clippy::unreadable_literal)]
 /// The controller's name.
 pub const NAME: &str = "pid_ts0_57";
 

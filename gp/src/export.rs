@@ -10,14 +10,15 @@
 use serde::{Deserialize, Serialize};
 
 use codegen::Tree;
-use codegen::rust::emit::{EmitOptions, Provenance, emit};
+use codegen::rust::emit::{EmitOptions, NamedConstant, Provenance, emit};
 use codegen::rust::emit_pid::{PidModule, emit_pid};
 
 use crate::runs::config::RunConfig;
 use crate::runs::run::RunRecord;
 use crate::runs::tool_version;
-use crate::sim::params::PlantParams;
-use crate::sim::pid::PidGains;
+use crate::sim::Scenario;
+use crate::sim::params::{Oscillation, SensorKind, ServoParams, TrajectoryKind};
+use crate::sim::pid::{PAPER_TS, PidGains, at_paper_ts_training};
 
 /// Why a module or the crate could not be rendered.
 #[derive(Debug, thiserror::Error)]
@@ -33,6 +34,13 @@ pub enum ExportError {
     Config {
         name: String,
         source: crate::runs::config::ConfigError,
+    },
+    /// The servo settings a champion was tuned on cannot be simulated
+    /// (for its PID's J), e.g. a trajectory file that is gone.
+    #[error("controller `{name}`: {source}")]
+    Scenario {
+        name: String,
+        source: crate::sim::SimError,
     },
     /// The emitter rejected a name or limit.
     #[error("controller `{name}`: {source}")]
@@ -57,37 +65,48 @@ pub struct ChampionModule {
     pub simplified_nodes: usize,
 }
 
-/// The module of `tree`'s canonical form, with the provenance of `record` if it came from a run.
+/// The module of `tree`'s canonical form, with the provenance of `record`
+/// if it came from a run (its servo settings, J and the PID's J there), on
+/// the default servo's control limits and period otherwise.
 pub fn champion_module(
     tree: &Tree,
     name: &str,
-    plant: &PlantParams,
     record: Option<&RunRecord>,
-) -> Result<ChampionModule, codegen::rust::emit::EmitError> {
-    let provenance = record.map(|r| Origin {
+) -> Result<ChampionModule, ExportError> {
+    let origin = record.map(|r| Origin {
         configuration: r.config.name.clone(),
         seed: r.seed,
         generation: r.best.generation,
         j: r.best.j,
+        servo: r.config.servo.clone(),
+        recorded: "`config.servo` in the run's `run.json`".to_string(),
     });
-    module_with_origin(tree, name, plant, provenance.as_ref())
+    module_with_origin(tree, name, origin.as_ref())
 }
 
-/// Where a champion came from.
+/// Where a champion came from, and the servo it was tuned on.
 struct Origin {
     configuration: String,
     seed: u64,
     generation: usize,
     j: f64,
+    servo: ServoParams,
+    /// Where every setting of `servo` is written down.
+    recorded: String,
 }
 
 fn module_with_origin(
     tree: &Tree,
     name: &str,
-    plant: &PlantParams,
     origin: Option<&Origin>,
-) -> Result<ChampionModule, codegen::rust::emit::EmitError> {
+) -> Result<ChampionModule, ExportError> {
     let canon = codegen::simplify(tree);
+    let default_servo = ServoParams::default();
+    let servo = origin.map_or(&default_servo, |o| &o.servo);
+    let (purpose, constants) = purpose(servo, origin).map_err(|source| ExportError::Scenario {
+        name: name.to_string(),
+        source,
+    })?;
     let provenance = Provenance {
         configuration: origin.map(|o| o.configuration.clone()),
         seed: origin.map(|o| o.seed),
@@ -95,20 +114,198 @@ fn module_with_origin(
         j: origin.map(|o| o.j),
         original: Some(tree.to_string()),
         simplified: Some(canon.to_string()),
-        linear: Some(canon.difference_equation()),
+        linear: Some(linear_part(&canon)),
         tool: tool_version(),
+        purpose,
+        constants,
     };
     let options = EmitOptions {
         name: name.to_string(),
-        control_min: plant.control_min,
-        control_max: plant.control_max,
+        control_min: servo.plant.control_min,
+        control_max: servo.plant.control_max,
         provenance,
     };
     let simplified = canon.to_tree();
+    let text = emit(&simplified, &options).map_err(|source| ExportError::Emit {
+        name: name.to_string(),
+        source,
+    })?;
     Ok(ChampionModule {
-        text: emit(&simplified, &options)?,
+        text,
         simplified_nodes: simplified.len(),
     })
+}
+
+/// The difference equation with the nonlinear remainder named, not
+/// written out again: it is part of the expression the preamble shows.
+fn linear_part(canon: &codegen::Canonical) -> String {
+    let equation = canon.linear_equation();
+    match &canon.nonlinear {
+        None => equation,
+        Some(_) if canon.linear.is_empty() && canon.constant == 0.0 => {
+            format!("{equation}\nN[k]: the whole expression above (there is no linear part)")
+        }
+        Some(n) => format!(
+            "{equation}\nN[k]: the nonlinear remainder, the {}-node subtree of the expression above \
+             that is no linear term",
+            n.len()
+        ),
+    }
+}
+
+/// What the module says it was made for: Markdown lines and the constants
+/// code can use. Without an origin, only what holds for any servo of the
+/// default's period and limits.
+fn purpose(
+    servo: &ServoParams,
+    origin: Option<&Origin>,
+) -> Result<(Vec<String>, Vec<NamedConstant>), crate::sim::SimError> {
+    let period = servo.clock.control_period;
+    let plant = &servo.plant;
+    let mut lines = vec![
+        format!(
+            "- **Control period**: call `step` once every {period} s (`CONTROL_PERIOD_S`) and \
+             apply its output until the next call (a zero-order hold); each `U` delays by one period."
+        ),
+        "- **Inputs** of `step(r, p, v, a)`: `r` the reference position, `p` the measured \
+         position (both in the paper's length unit, the metre), `v` the measured velocity \
+         (unit/s), `a` the measured acceleration (unit/s²), as the sensor below gives them; \
+         `C`, its previous output, the controller keeps itself."
+            .to_string(),
+        format!(
+            "- **Output**: u, the force command divided by the plant gain K (F = K·u), clamped \
+             to [`CONTROL_MIN`, `CONTROL_MAX`] = [{}, {}].",
+            plant.control_min, plant.control_max
+        ),
+    ];
+    let mut constants = vec![NamedConstant {
+        name: "CONTROL_PERIOD_S".into(),
+        doc: "The control period Δ* in seconds: `step` is called once per period.".into(),
+        value: period,
+    }];
+    let Some(origin) = origin else {
+        lines.push(
+            "- **Tuned on**: not recorded (exported from an expression, not a run); the \
+             period and the limits above are the default servo's (docs/model.md §1, §2)."
+                .to_string(),
+        );
+        return Ok((lines, constants));
+    };
+    let sensor = &servo.sensor;
+    lines.push(format!(
+        "- **Sensor** (docs/model.md §4): {}.",
+        match sensor.kind {
+            SensorKind::Ideal => {
+                "ideal: P, V and A are the true position, velocity and acceleration".to_string()
+            }
+            SensorKind::RealA => format!(
+                "real-a: an encoder of {} counts per unit (P = floor(n·p)/n), V and A by \
+                 differences of P over the period",
+                sensor.counts_per_unit
+            ),
+            SensorKind::RealB => format!(
+                "real-b: an encoder of {} counts per unit (P = floor(n·p)/n), V and A by the \
+                 filtered derivative with T_f = {} s",
+                sensor.counts_per_unit, sensor.filter_time_constant
+            ),
+        }
+    ));
+    lines.push(format!(
+        "- **Plant** (docs/model.md §2): K = {}, I = {}, F_s = {}, F_c = {}, F_v = {}, \
+         v_s = {}, α = {}, {} sub-steps per period.",
+        plant.gain,
+        plant.inertia,
+        plant.static_friction,
+        plant.coulomb_friction,
+        plant.viscous_friction,
+        plant.stribeck_velocity,
+        plant.stick_band,
+        servo.clock.substeps
+    ));
+    let training = Scenario::training(servo)?;
+    let trajectories: Vec<String> = training
+        .iter()
+        .map(|scn| {
+            let t = &scn.params().trajectory;
+            let windows: Vec<String> = scn
+                .window_seconds()
+                .iter()
+                .map(|[a, b]| format!("({a}, {b}]"))
+                .collect();
+            let name = match (t.kind, &t.csv) {
+                (TrajectoryKind::Learning, _) => {
+                    format!("the learning trajectory (slope {})", t.slope)
+                }
+                (_, Some(csv)) => format!("the trajectory of {}", csv.display()),
+                (kind, None) => format!("the {} trajectory", kind.name()),
+            };
+            format!("{name} over {} s", windows.join(" ∪ "))
+        })
+        .collect();
+    let fitness = &servo.fitness;
+    let penalty = if fitness.penalty_enabled {
+        format!(
+            "; a control with more than {} {} scores {:e}",
+            fitness.zero_crossing_limit,
+            match fitness.oscillation {
+                Oscillation::ZeroCrossings => "sign changes".to_string(),
+                Oscillation::DirectionChanges => format!(
+                    "sign changes, or more than {} direction changes,",
+                    fitness.direction_change_limit
+                ),
+            },
+            fitness.penalty
+        )
+    } else {
+        "; no oscillation penalty".to_string()
+    };
+    lines.push(format!(
+        "- **Fitness** (docs/model.md §6): J, the mean squared error p_ref − p on {}{}{penalty}. \
+         Every setting: {}.",
+        trajectories.join(", and on "),
+        if training.len() > 1 {
+            " (J the mean over them)"
+        } else {
+            ""
+        },
+        origin.recorded
+    ));
+    let pid = at_paper_ts_training(&training);
+    lines.push(format!(
+        "- **J = {}** there (`J`); the PID at t_s = {PAPER_TS} s (docs/model.md §7), the \
+         reference of Tables 4 and 5, has J = {} on the same servo (`PID_J`).",
+        format_j(origin.j),
+        format_j(pid.outcome.j)
+    ));
+    constants.extend([
+        NamedConstant {
+            name: "J".into(),
+            doc: "Its fitness J on the servo it was tuned on (docs/model.md §6).".into(),
+            value: origin.j,
+        },
+        NamedConstant {
+            name: "PID_J".into(),
+            doc: "The J of the PID at t_s = `PID_SETTLING_TIME_S` on the same servo.".into(),
+            value: pid.outcome.j,
+        },
+        NamedConstant {
+            name: "PID_SETTLING_TIME_S".into(),
+            doc: "The settling time of that PID (the paper's), in seconds.".into(),
+            value: PAPER_TS,
+        },
+    ]);
+    // A non-finite J (an invalid or penalized run) has no constant to hold it.
+    constants.retain(|c| c.value.is_finite());
+    Ok((lines, constants))
+}
+
+/// J with four significant digits.
+fn format_j(j: f64) -> String {
+    if j.is_finite() {
+        format!("{j:.3e}")
+    } else {
+        format!("{j}")
+    }
 }
 
 /// One champion of the `generated/` crate.
@@ -210,12 +407,13 @@ pub fn render_crate(manifest: &Manifest) -> Result<Vec<(String, String)>, Export
             seed: c.seed,
             generation: c.generation,
             j: c.j,
+            recorded: format!(
+                "the preset {} with the overrides above (`servogp config --show {}` prints the preset)",
+                c.config, c.config
+            ),
+            servo: config.servo,
         };
-        let module = module_with_origin(&tree, &c.name, &config.servo.plant, Some(&origin))
-            .map_err(|source| ExportError::Emit {
-                name: err_name(),
-                source,
-            })?;
+        let module = module_with_origin(&tree, &c.name, Some(&origin))?;
         files.push((format!("{}.rs", c.name), module.text));
     }
     for p in &manifest.pid {

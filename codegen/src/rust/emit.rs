@@ -44,6 +44,39 @@ pub struct Provenance {
     pub linear: Option<String>,
     /// The tool and version that wrote the file, e.g. `servogp 0.1.0`.
     pub tool: String,
+    /// What the controller was made for, as Markdown lines under a heading
+    /// of their own (its control period, the units of its inputs and
+    /// output, the plant and fitness it was tuned on): the caller's words,
+    /// since this crate knows no servo. Empty: no such section.
+    pub purpose: Vec<String>,
+    /// Numbers of what it was made for, emitted as `pub const NAME: f64`
+    /// after the control limits, so that code can use them.
+    pub constants: Vec<NamedConstant>,
+}
+
+/// One `pub const NAME: f64 = value;` of [`Provenance::constants`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct NamedConstant {
+    /// An upper-case Rust identifier other than the module's own constants
+    /// (`NAME`, `CONTROL_MIN`, `CONTROL_MAX`).
+    pub name: String,
+    /// Its doc comment, one line.
+    pub doc: String,
+    /// Its value (finite).
+    pub value: f64,
+}
+
+/// The constants every emitted module has, which no [`NamedConstant`] may be called.
+pub const OWN_CONSTANTS: [&str; 3] = ["NAME", "CONTROL_MIN", "CONTROL_MAX"];
+
+/// Whether `name` may name a [`NamedConstant`]: `A`–`Z`, digits and `_`,
+/// starting with a letter, and none of [`OWN_CONSTANTS`].
+pub fn is_constant_name(name: &str) -> bool {
+    name.starts_with(|c: char| c.is_ascii_uppercase())
+        && name
+            .chars()
+            .all(|c| c.is_ascii_uppercase() || c.is_ascii_digit() || c == '_')
+        && !OWN_CONSTANTS.contains(&name)
 }
 
 /// What to emit besides the tree itself.
@@ -88,6 +121,16 @@ pub enum EmitError {
         /// The upper limit.
         max: f64,
     },
+    /// A [`NamedConstant`] has a name that is not an upper-case identifier,
+    /// is one of [`OWN_CONSTANTS`] or another constant's, or a value that
+    /// is not finite.
+    #[error("invalid constant `{name}`: {reason}")]
+    InvalidConstant {
+        /// The constant's name.
+        name: String,
+        /// What is wrong with it.
+        reason: String,
+    },
     /// The emitter produced tokens that do not parse as a Rust file (a bug in
     /// the emitter, reported instead of panicking).
     #[error("internal emitter error: {0}")]
@@ -119,6 +162,7 @@ pub fn emit(tree: &Tree, opts: &EmitOptions) -> Result<String, EmitError> {
 fn module(tree: &Tree, opts: &EmitOptions, body: &TokenStream) -> Result<String, EmitError> {
     check_name(&opts.name)?;
     check_limits(opts.control_min, opts.control_max)?;
+    let constants = constant_items(&opts.provenance.constants)?;
 
     let uses_sin = tree.nodes().iter().any(|n| matches!(n, Node::Sin));
     let slots = tree.delay_count();
@@ -148,6 +192,7 @@ fn module(tree: &Tree, opts: &EmitOptions, body: &TokenStream) -> Result<String,
         pub const CONTROL_MIN: f64 = #min;
         /// Upper limit of the applied control.
         pub const CONTROL_MAX: f64 = #max;
+        #(#constants)*
 
         #controller_struct
 
@@ -165,6 +210,38 @@ fn module(tree: &Tree, opts: &EmitOptions, body: &TokenStream) -> Result<String,
     let file: syn::File =
         syn::parse2(tokens).map_err(|e| EmitError::Internal(format!("generated tokens: {e}")))?;
     Ok(separate_items(&prettyplease::unparse(&file)))
+}
+
+/// The items of `constants`, checked: distinct upper-case names, none of
+/// the module's own, finite values.
+fn constant_items(constants: &[NamedConstant]) -> Result<Vec<TokenStream>, EmitError> {
+    let mut items = Vec::with_capacity(constants.len());
+    for (i, c) in constants.iter().enumerate() {
+        let invalid = |reason: &str| EmitError::InvalidConstant {
+            name: c.name.clone(),
+            reason: reason.to_string(),
+        };
+        if !is_constant_name(&c.name) {
+            return Err(invalid(
+                "a name is upper-case letters, digits and `_`, starting with a letter, \
+                 and not NAME, CONTROL_MIN or CONTROL_MAX",
+            ));
+        }
+        if constants[..i].iter().any(|other| other.name == c.name) {
+            return Err(invalid("two constants have this name"));
+        }
+        if !c.value.is_finite() {
+            return Err(invalid("its value is not finite"));
+        }
+        let name = Ident::new(&c.name, Span::call_site());
+        let doc = doc_line(&c.doc);
+        let value = constant_tokens(c.value)?;
+        items.push(quote! {
+            #[doc = #doc]
+            pub const #name: f64 = #value;
+        });
+    }
+    Ok(items)
 }
 
 /// Puts a blank line between top-level items and between methods, which
@@ -672,10 +749,13 @@ pub(crate) fn sin_hook() -> TokenStream {
 }
 
 /// Lints that generated arithmetic trips on purpose (`R - R`, exact float
-/// comparisons, constants close to π, ...).
+/// comparisons, constants close to π, ...), and `dead_code`: a crate that
+/// includes the module privately and calls only `new` and `step` would
+/// otherwise be warned of `NAME`, the constants and the accessors.
 fn lint_allows() -> TokenStream {
     quote! {
         #![allow(
+            dead_code,
             clippy::approx_constant,
             clippy::eq_op,
             clippy::erasing_op,
@@ -706,6 +786,14 @@ fn preamble(tree: &Tree, opts: &EmitOptions, uses_sin: bool) -> Vec<String> {
             &prov.tool
         }
     ));
+    if !prov.purpose.is_empty() {
+        push("");
+        push("# What it was made for");
+        push("");
+        for line in &prov.purpose {
+            push(line);
+        }
+    }
     let facts: Vec<String> = [
         prov.configuration
             .as_ref()
@@ -718,6 +806,8 @@ fn preamble(tree: &Tree, opts: &EmitOptions, uses_sin: bool) -> Vec<String> {
     .flatten()
     .collect();
     if !facts.is_empty() {
+        push("");
+        push("# Where it came from");
         push("");
         for fact in &facts {
             push(fact);
@@ -734,13 +824,17 @@ fn preamble(tree: &Tree, opts: &EmitOptions, uses_sin: bool) -> Vec<String> {
         }
         push("```");
     };
+    // Each expression once: what `step` evaluates is the simplified form,
+    // and the others are written out only where they differ from it.
     block("Expression (what `step` evaluates):", &expression);
     if let Some(original) = prov.original.as_deref()
         && original.trim() != expression
     {
-        block("Original expression:", original);
+        block("Original expression (before simplification):", original);
     }
-    if let Some(simplified) = prov.simplified.as_deref() {
+    if let Some(simplified) = prov.simplified.as_deref()
+        && simplified.trim() != expression
+    {
         block("Simplified:", simplified);
     }
     if let Some(linear) = prov.linear.as_deref() {
@@ -759,6 +853,8 @@ fn preamble(tree: &Tree, opts: &EmitOptions, uses_sin: bool) -> Vec<String> {
     push("(`codegen::interp::Interpreter`), protected division (0 when the divisor is 0),");
     push("both branches of `I` computed, and delay slot `j` belonging to the `j`-th `U`");
     push("node in prefix order; the results are bit-identical to the interpreter's.");
+    push("`dead_code` is allowed, so a crate that calls only `new` and `step` is not");
+    push("warned of the constants and the accessors it leaves unused.");
     push("");
     if uses_sin {
         push("# `sin`");

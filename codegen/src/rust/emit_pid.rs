@@ -93,7 +93,7 @@ pub fn emit_pid(
     let (kp, ki, kd, dt, min, max) = (kp?, ki?, kd?, dt?, min?, max?);
     let tokens = quote! {
         #(#doc)*
-        #![allow(clippy::excessive_precision, clippy::unreadable_literal)]
+        #![allow(dead_code, clippy::excessive_precision, clippy::unreadable_literal)]
 
         /// The controller's name.
         pub const NAME: &str = #name;

@@ -66,6 +66,16 @@ impl Canonical {
     /// `u[k] = 3 + 600·R[k] - 600·P[k] - 40·V[k-1] + N[k]`, followed by a
     /// second line `N[k] = <s-expression>` when there is a nonlinear part.
     pub fn difference_equation(&self) -> String {
+        let mut out = self.linear_equation();
+        if let Some(n) = &self.nonlinear {
+            let _ = write!(out, "\nN[k] = {}", print(n));
+        }
+        out
+    }
+
+    /// The first line of [`Canonical::difference_equation`] alone: the
+    /// linear part, with `N[k]` standing for the nonlinear remainder.
+    pub fn linear_equation(&self) -> String {
         let mut out = String::from("u[k] =");
         let mut first = true;
         let mut push = |out: &mut String, negative: bool, text: &str| {
@@ -101,9 +111,8 @@ impl Canonical {
             };
             push(&mut out, t.coef < 0.0, &text);
         }
-        if let Some(n) = &self.nonlinear {
+        if self.nonlinear.is_some() {
             push(&mut out, false, "N[k]");
-            let _ = write!(out, "\nN[k] = {}", print(n));
         }
         out
     }

@@ -6,7 +6,7 @@
 //! The modules are also the emitter's snapshots: a change in the emitter
 //! shows up in review as a diff of these files.
 
-use codegen::rust::emit::{EmitOptions, Provenance, emit};
+use codegen::rust::emit::{EmitOptions, NamedConstant, Provenance, emit};
 use codegen::{Interpreter, Signals, Tree, parse};
 use expect_test::{ExpectFile, expect_file};
 use rand::SeedableRng;
@@ -90,6 +90,12 @@ fn fixtures() -> Vec<Fixture> {
                 simplified: Some("(+ (* 27 R) (* -27 P) (* -3 A) (U (S V)))".to_string()),
                 linear: Some("u[k] = 27·R[k] − 27·P[k] − 3·A[k] + N[k]".to_string()),
                 tool: tool(),
+                purpose: vec!["- **Control period**: 0.001 s (`CONTROL_PERIOD_S`).".to_string()],
+                constants: vec![NamedConstant {
+                    name: "CONTROL_PERIOD_S".to_string(),
+                    doc: "The control period in seconds.".to_string(),
+                    value: 0.001,
+                }],
             },
         },
     ]

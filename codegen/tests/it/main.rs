@@ -8,6 +8,7 @@
 
 mod diff_canonical;
 mod diff_structure;
+mod emit_in_a_crate;
 mod emit_runs;
 mod emit_snapshots;
 mod jit_cases;

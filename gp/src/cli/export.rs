@@ -115,11 +115,7 @@ pub fn run(a: ExportArgs) -> anyhow::Result<ExitCode> {
         return Ok(ExitCode::SUCCESS);
     }
     let output = a.output.as_ref().context("give -o FILE.rs")?;
-    let plant = record
-        .as_ref()
-        .map(|r| r.config.servo.plant.clone())
-        .unwrap_or_default();
-    let module = champion_module(&tree, &a.name, &plant, record.as_ref())?;
+    let module = champion_module(&tree, &a.name, record.as_ref())?;
     let report = |state: &str| {
         print_json(&json!({
             "path": output.display().to_string(),

@@ -244,3 +244,58 @@ fn generate_reports_json_and_names_missing_files() {
         ]
     );
 }
+
+/// A module exported from a run says what it was made for: its period,
+/// inputs, output and the servo it was tuned on, with its J and the PID's
+/// beside it, in the preamble and as constants code can use; the
+/// expression is written out once.
+#[test]
+fn an_exported_run_says_what_it_was_made_for() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    servogp_ok(
+        &[
+            "evolve", "--config", "NA02b", "--pop", "30", "--gens", "3", "--seed", "5", "--out",
+            "r",
+        ],
+        d,
+    );
+    servogp_ok(&["export", "--run", "r", "--name", "x", "-o", "x.rs"], d);
+    let text = std::fs::read_to_string(d.join("x.rs")).unwrap();
+    let run: Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("r/run.json")).unwrap()).unwrap();
+    let pid: Value =
+        serde_json::from_slice(&servogp_ok(&["pid", "--config", "NA02b", "--json"], d).stdout)
+            .unwrap();
+    for said in [
+        "# What it was made for",
+        "call `step` once every 0.001 s (`CONTROL_PERIOD_S`)",
+        "u, the force command divided by the plant gain K (F = K·u), clamped",
+        "= [-10, 10]",
+        "real-b: an encoder of 10000 counts per unit",
+        "F_s = 3",
+        "on the learning trajectory (slope 0.1) over (2, 5] ∪ (7, 10] s",
+        "`config.servo` in the run's `run.json`",
+        "the PID at t_s = 0.57 s",
+    ] {
+        assert!(text.contains(said), "{said}: {text}");
+    }
+    let module = codegen::rust::read::read_module(&text).unwrap();
+    let constant = |name: &str| {
+        module
+            .constants
+            .iter()
+            .find(|(n, _)| n == name)
+            .unwrap_or_else(|| panic!("{name}: {:?}", module.constants))
+            .1
+    };
+    assert_eq!(constant("CONTROL_PERIOD_S"), 0.001);
+    assert_eq!(
+        constant("J").to_bits(),
+        run["best"]["j"].as_f64().unwrap().to_bits()
+    );
+    assert_eq!(constant("PID_J"), pid["j"].as_f64().unwrap());
+    assert_eq!(constant("PID_SETTLING_TIME_S"), 0.57);
+    let simplified = module.tree.to_string();
+    assert_eq!(text.matches(&simplified).count(), 1, "once: {text}");
+}

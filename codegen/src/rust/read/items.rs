@@ -46,6 +46,9 @@ pub(super) struct ItemsSeen<'f> {
     pub(super) name: Option<usize>,
     pub(super) control_min: Option<AtLine<f64>>,
     pub(super) control_max: Option<AtLine<f64>>,
+    /// The constants of what the controller was made for
+    /// ([`emit::NamedConstant`]), in order.
+    pub(super) constants: Vec<(String, AtLine<f64>)>,
     pub(super) slots: Option<AtLine<usize>>,
     pub(super) inherent_impl_line: Option<usize>,
     pub(super) new: Option<ItemTokens>,
@@ -104,21 +107,25 @@ impl<'f> ItemsSeen<'f> {
                             &mut self.control_max
                         };
                         once(slot.map(|s| s.line), line, &format!("`{name}`"))?;
-                        let value = constant_value(&c.expr, line)?;
-                        if !value.is_finite() {
-                            return Err(unsupported(
-                                line,
-                                format!("`{name}` = {value}"),
-                                "the control limits are finite",
-                            ));
-                        }
+                        let value = finite_value(c, &name, line)?;
                         *slot = Some(AtLine { value, line });
+                    }
+                    _ if public && ty == "f64" && emit::is_constant_name(&name) => {
+                        let first = self
+                            .constants
+                            .iter()
+                            .find(|(other, _)| *other == name)
+                            .map(|(_, at)| at.line);
+                        once(first, line, &format!("`{name}`"))?;
+                        let value = finite_value(c, &name, line)?;
+                        self.constants.push((name, AtLine { value, line }));
                     }
                     _ => {
                         return Err(unsupported(
                             line,
                             format!("constant `{name}: {ty}`"),
-                            "the emitted constants are `pub NAME: &str` and `pub CONTROL_MIN`/`CONTROL_MAX: f64`",
+                            "the emitted constants are `pub NAME: &str` and upper-case `pub …: f64` \
+                             (`CONTROL_MIN`, `CONTROL_MAX` and those of what the controller was made for)",
                         ));
                     }
                 }
@@ -260,6 +267,21 @@ impl<'f> ItemsSeen<'f> {
             }
         }
         Ok(())
+    }
+}
+
+/// The value of the `f64` constant `c` called `name`, which the emitter
+/// writes only finite.
+fn finite_value(c: &syn::ItemConst, name: &str, line: usize) -> Result<f64, ReadError> {
+    let value = constant_value(&c.expr, line)?;
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(unsupported(
+            line,
+            format!("`{name}` = {value}"),
+            "the emitted constants, the control limits among them, are finite",
+        ))
     }
 }
 

@@ -44,6 +44,9 @@ pub struct ReadModule {
     pub control_min: f64,
     /// `CONTROL_MAX`.
     pub control_max: f64,
+    /// The other `pub const …: f64` (what the controller was made for,
+    /// e.g. its control period), by name, in the module's order.
+    pub constants: Vec<(String, f64)>,
     /// The module's `//!` lines (provenance and documentation), one per line,
     /// without the leading space.
     pub provenance_text: String,
@@ -165,6 +168,11 @@ pub fn read_module(src: &str) -> Result<ReadModule, ReadError> {
         tree,
         control_min: control_min.value,
         control_max: control_max.value,
+        constants: items
+            .constants
+            .into_iter()
+            .map(|(name, at)| (name, at.value))
+            .collect(),
         provenance_text: provenance.join("\n"),
     })
 }

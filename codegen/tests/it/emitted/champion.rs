@@ -2,6 +2,12 @@
 //!
 //! Controller `champion`, written by servogp 0.1.0 from the expression below; regenerate it instead of editing it.
 //!
+//! # What it was made for
+//!
+//! - **Control period**: 0.001 s (`CONTROL_PERIOD_S`).
+//!
+//! # Where it came from
+//!
 //! - configuration: F02
 //! - seed: 1234567
 //! - generation: 311
@@ -36,6 +42,8 @@
 //! (`codegen::interp::Interpreter`), protected division (0 when the divisor is 0),
 //! both branches of `I` computed, and delay slot `j` belonging to the `j`-th `U`
 //! node in prefix order; the results are bit-identical to the interpreter's.
+//! `dead_code` is allowed, so a crate that calls only `new` and `step` is not
+//! warned of the constants and the accessors it leaves unused.
 //!
 //! # `sin`
 //!
@@ -45,6 +53,7 @@
 //! last bit depends on the platform's libm, and a controller's J can depend on it.
 
 #![allow(
+    dead_code,
     clippy::approx_constant,
     clippy::eq_op,
     clippy::erasing_op,
@@ -65,6 +74,9 @@ pub const CONTROL_MIN: f64 = -10.0;
 
 /// Upper limit of the applied control.
 pub const CONTROL_MAX: f64 = 10.0;
+
+/// The control period in seconds.
+pub const CONTROL_PERIOD_S: f64 = 0.001;
 
 /// The controller's state between control cycles.
 #[derive(Clone, Debug)]

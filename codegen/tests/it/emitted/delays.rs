@@ -2,6 +2,8 @@
 //!
 //! Controller `delays`, written by servogp 0.1.0 from the expression below; regenerate it instead of editing it.
 //!
+//! # Where it came from
+//!
 //! - configuration: NA01
 //! - seed: 7
 //! - generation: 42
@@ -24,10 +26,13 @@
 //! (`codegen::interp::Interpreter`), protected division (0 when the divisor is 0),
 //! both branches of `I` computed, and delay slot `j` belonging to the `j`-th `U`
 //! node in prefix order; the results are bit-identical to the interpreter's.
+//! `dead_code` is allowed, so a crate that calls only `new` and `step` is not
+//! warned of the constants and the accessors it leaves unused.
 //!
 //! The module uses only `core`, so it also builds in `#![no_std]` crates.
 
 #![allow(
+    dead_code,
     clippy::approx_constant,
     clippy::eq_op,
     clippy::erasing_op,

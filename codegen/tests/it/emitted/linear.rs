@@ -19,10 +19,13 @@
 //! (`codegen::interp::Interpreter`), protected division (0 when the divisor is 0),
 //! both branches of `I` computed, and delay slot `j` belonging to the `j`-th `U`
 //! node in prefix order; the results are bit-identical to the interpreter's.
+//! `dead_code` is allowed, so a crate that calls only `new` and `step` is not
+//! warned of the constants and the accessors it leaves unused.
 //!
 //! The module uses only `core`, so it also builds in `#![no_std]` crates.
 
 #![allow(
+    dead_code,
     clippy::approx_constant,
     clippy::eq_op,
     clippy::erasing_op,

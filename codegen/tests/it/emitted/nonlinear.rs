@@ -19,6 +19,8 @@
 //! (`codegen::interp::Interpreter`), protected division (0 when the divisor is 0),
 //! both branches of `I` computed, and delay slot `j` belonging to the `j`-th `U`
 //! node in prefix order; the results are bit-identical to the interpreter's.
+//! `dead_code` is allowed, so a crate that calls only `new` and `step` is not
+//! warned of the constants and the accessors it leaves unused.
 //!
 //! # `sin`
 //!
@@ -28,6 +30,7 @@
 //! last bit depends on the platform's libm, and a controller's J can depend on it.
 
 #![allow(
+    dead_code,
     clippy::approx_constant,
     clippy::eq_op,
     clippy::erasing_op,
