@@ -177,12 +177,68 @@ pub struct PageFigure {
     pub caption: String,
 }
 
+/// The commits the runs were written at (`timing.commit` of each
+/// `run.json`), each with its number of runs, and the runs that record none.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct RunCommits {
+    /// Commit and runs, in the order first met.
+    pub commits: Vec<(String, usize)>,
+    /// Runs written before commits were recorded, or by a binary built outside git.
+    pub unrecorded: usize,
+}
+
+impl RunCommits {
+    /// The commits of `records`.
+    pub fn of<'a>(records: impl IntoIterator<Item = &'a RunRecord>) -> RunCommits {
+        let mut out = RunCommits::default();
+        for r in records {
+            match &r.timing.commit {
+                None => out.unrecorded += 1,
+                Some(c) => match out.commits.iter_mut().find(|(k, _)| k == c) {
+                    Some((_, n)) => *n += 1,
+                    None => out.commits.push((c.clone(), 1)),
+                },
+            }
+        }
+        out
+    }
+
+    /// In words: `abc123 (54 runs)`, every commit if they differ, and the runs that record none.
+    pub fn describe(&self) -> String {
+        let runs = |n: usize| {
+            if n == 1 {
+                "1 run".to_string()
+            } else {
+                format!("{n} runs")
+            }
+        };
+        let mut parts: Vec<String> = self
+            .commits
+            .iter()
+            .map(|(c, n)| format!("{c} ({})", runs(*n)))
+            .collect();
+        if self.unrecorded > 0 {
+            parts.push(format!(
+                "not recorded for {} (written before servogp recorded it, or built outside git)",
+                runs(self.unrecorded)
+            ));
+        }
+        if parts.is_empty() {
+            "no finished run".to_string()
+        } else {
+            parts.join(", ")
+        }
+    }
+}
+
 /// Where and with what the report was made.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Provenance {
     /// The commit of the git checkout holding the experiment, if any.
     pub commit: Option<String>,
-    /// The CPU model, from /proc/cpuinfo.
+    /// The commits the runs were written at.
+    pub run_commits: RunCommits,
+    /// This machine's CPU, as `lscpu` names it.
     pub cpu: Option<String>,
     /// Threads available to this process.
     pub threads: Option<usize>,
@@ -193,16 +249,19 @@ pub struct Provenance {
 impl Provenance {
     /// Probes the machine and the checkout around `root`; what cannot be found stays `None`.
     pub fn probe(root: &Path, experiment: &Loaded) -> Provenance {
-        let tools = experiment
-            .configs
-            .iter()
-            .flat_map(|c| c.finished.iter().map(|r| r.record.tool.clone()))
-            .collect();
-        Provenance::probe_with_tools(root, tools)
+        let records = || {
+            experiment
+                .configs
+                .iter()
+                .flat_map(|c| c.finished.iter().map(|r| &r.record))
+        };
+        let tools = records().map(|r| r.tool.clone()).collect();
+        Provenance::probe_with(root, tools, RunCommits::of(records()))
     }
 
-    /// [`Provenance::probe`] with the tool versions given (sorted and deduplicated here).
-    pub fn probe_with_tools(root: &Path, mut tools: Vec<String>) -> Provenance {
+    /// [`Provenance::probe`] with the runs' tool versions (sorted and
+    /// deduplicated here) and commits given.
+    pub fn probe_with(root: &Path, mut tools: Vec<String>, run_commits: RunCommits) -> Provenance {
         let commit = std::process::Command::new("git")
             .args(["rev-parse", "HEAD"])
             .current_dir(root)
@@ -212,17 +271,13 @@ impl Provenance {
             .and_then(|o| String::from_utf8(o.stdout).ok())
             .map(|s| s.trim().to_string())
             .filter(|s| !s.is_empty());
-        let cpu = std::fs::read_to_string("/proc/cpuinfo").ok().and_then(|t| {
-            t.lines()
-                .find(|l| l.starts_with("model name"))
-                .and_then(|l| l.split_once(':'))
-                .map(|(_, v)| v.trim().to_string())
-        });
+        let cpu = crate::runs::provenance::cpu();
         let threads = std::thread::available_parallelism().ok().map(usize::from);
         tools.sort();
         tools.dedup();
         Provenance {
             commit,
+            run_commits,
             cpu,
             threads,
             tools,

@@ -116,8 +116,9 @@ impl Page<'_> {
         let unknown = || "unknown".to_string();
         let _ = writeln!(
             h,
-            "<li>Commit: {} (of the git checkout holding the experiment, when there is one). Written by: {}.</li>",
+            "<li>Commit of the git checkout holding the experiment (when there is one): {}. The runs were written at: {}. Written by: {}.</li>",
             escape(&p.commit.clone().unwrap_or_else(unknown)),
+            escape(&p.run_commits.describe()),
             escape(&if p.tools.is_empty() {
                 unknown()
             } else {

@@ -6,8 +6,9 @@
 //! checkpoint of a run in flight ([`checkpoint`]), configurations ×
 //! repetitions in one directory ([`experiment`]), its division among the
 //! tasks of a job array ([`shards`]), the locks those tasks share ([`lock`]),
-//! the atomic writes all of them use ([`atomic_file`]) and the reading of a
-//! controller from an expression, a file or a run ([`controller`]).
+//! the atomic writes all of them use ([`atomic_file`]), the reading of a
+//! controller from an expression, a file or a run ([`controller`]) and
+//! what produced a result, the commit and the CPU ([`provenance`]).
 //! It drives the engine and the evaluator as a user would; it must not know
 //! how either works inside (no simulation, no compilation, no breeding here).
 
@@ -19,6 +20,7 @@ pub mod experiment;
 pub mod lock;
 pub mod pareto;
 pub mod profile;
+pub mod provenance;
 pub mod run;
 pub mod shards;
 

@@ -114,7 +114,8 @@ pub struct BestRecord {
     pub depth: usize,
 }
 
-/// Figures that depend on the machine, not on the seed: excluded when runs are compared.
+/// Figures that depend on the machine and the binary, not on the seed:
+/// excluded when runs are compared.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Timing {
     /// The back end that evaluated fitness.
@@ -131,6 +132,15 @@ pub struct Timing {
     /// The share of evaluations not simulated: found in the cache or duplicated within a generation.
     #[serde(default)]
     pub cache_hit_rate: f64,
+    /// The commit the binary that wrote the record was built from
+    /// ([`crate::runs::provenance::build_commit`]); absent in records
+    /// written before it was recorded, or by a binary built outside git.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub commit: Option<String>,
+    /// The CPU of the machine that wrote the record, as `lscpu` names it
+    /// ([`crate::runs::provenance::cpu`]); absent as `commit` is.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cpu: Option<String>,
 }
 
 /// Everything `run.json` holds.
@@ -453,6 +463,8 @@ fn drive(
             evals_per_s: (summary.evaluations - evaluations_before) as f64 / session_s.max(1e-9),
             cache,
             cache_hit_rate: cache.hit_rate(),
+            commit: crate::runs::provenance::build_commit().map(str::to_string),
+            cpu: crate::runs::provenance::cpu(),
         },
     };
     let final_state = options.out_dir.join(FINAL_STATE_FILE);

@@ -403,3 +403,66 @@ pub(crate) fn render_in_chromium(page: &Path, figure_ids: &[String], tmp: &Path,
         assert!(base.join(src).exists(), "<img> of a missing file {src}");
     }
 }
+
+/// Each run records the commit its binary was built from and the CPU it
+/// ran on; the report sets the runs' commits (every one, with its count,
+/// and the runs that record none) beside the checkout's, and a record
+/// written before they were recorded still loads.
+#[test]
+fn the_report_names_the_commits_the_runs_were_written_at() {
+    let tmp = tempfile::tempdir().unwrap();
+    let e = tiny_experiment(tmp.path(), "NA02", "3");
+    let run = |rep: usize| e.join(format!("runs/NA02-r{rep:03}/run.json"));
+    let record: Value = serde_json::from_str(&std::fs::read_to_string(run(0)).unwrap()).unwrap();
+    let timing = &record["timing"];
+    if cfg!(target_os = "linux") {
+        let cpu = timing["cpu"].as_str().expect("the CPU is recorded");
+        assert!(
+            cpu.contains("AVX-512"),
+            "{cpu}: it says whether it has AVX-512"
+        );
+    }
+    // Built in a git checkout: the commit is the checkout's HEAD, `-dirty`
+    // when the sources differ from it.
+    let head = Command::new("git")
+        .args(["rev-parse", "HEAD"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string());
+    let built = timing["commit"]
+        .as_str()
+        .map(|c| c.trim_end_matches("-dirty"));
+    if let Some(head) = &head {
+        assert_eq!(built, Some(head.as_str()), "{timing}");
+    }
+    let edit = |rep: usize, commit: Option<&str>| {
+        let mut r: Value =
+            serde_json::from_str(&std::fs::read_to_string(run(rep)).unwrap()).unwrap();
+        let t = r["timing"].as_object_mut().unwrap();
+        match commit {
+            Some(c) => t.insert("commit".into(), Value::from(c)),
+            None => t.remove("commit").and(t.remove("cpu")),
+        };
+        std::fs::write(run(rep), serde_json::to_string_pretty(&r).unwrap()).unwrap();
+    };
+    edit(0, Some("1111111"));
+    edit(1, None);
+    edit(2, Some("1111111"));
+    servogp_ok(&["report", "e", "--no-champions"], tmp.path());
+    let html = std::fs::read_to_string(e.join("report/report.html")).unwrap();
+    let line = html
+        .lines()
+        .find(|l| l.contains("The runs were written at"))
+        .expect("a provenance line");
+    assert!(line.contains("1111111 (2 runs)"), "{line}");
+    assert!(line.contains("not recorded for 1 run"), "{line}");
+    // The experiment lies outside any checkout here, so its commit is unknown.
+    assert!(
+        line.contains(
+            "Commit of the git checkout holding the experiment (when there is one): unknown"
+        ),
+        "{line}"
+    );
+}

@@ -12,7 +12,7 @@ use serde_json::Value;
 use crate::runs::config::RunConfig;
 use crate::runs::experiment::ExperimentError;
 
-use super::super::data::Loaded;
+use super::super::data::{Loaded, RunCommits};
 use super::metric::Metric;
 use super::score::{PidCases, ScoreError, ScoredRun, ToScore, score};
 use super::stats::{Spread, rank_sum_p};
@@ -70,6 +70,8 @@ pub struct Comparison {
     pub notes: Vec<String>,
     /// The tool versions that wrote the runs.
     pub tools: Vec<String>,
+    /// The commits that wrote the runs.
+    pub run_commits: RunCommits,
 }
 
 /// A variant name must serve as a file-name part, a CSV cell and an SVG class.
@@ -257,6 +259,7 @@ impl Comparison {
         let mut tools: Vec<String> = to_score.iter().map(|t| t.run.record.tool.clone()).collect();
         tools.sort();
         tools.dedup();
+        let run_commits = RunCommits::of(to_score.iter().map(|t| &t.run.record));
         let mut comparison = Comparison {
             variants,
             configs,
@@ -266,6 +269,7 @@ impl Comparison {
             summaries: Vec::new(),
             notes,
             tools,
+            run_commits,
         };
         comparison.summaries = comparison.summarize();
         Ok(comparison)

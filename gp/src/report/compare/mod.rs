@@ -166,7 +166,11 @@ pub fn write(
 
     step("compare.html");
     let root = inputs.first().map_or(Path::new("."), |(_, d)| d.as_path());
-    let provenance = Provenance::probe_with_tools(root, comparison.tools.clone());
+    let provenance = Provenance::probe_with(
+        root,
+        comparison.tools.clone(),
+        comparison.run_commits.clone(),
+    );
     let html = out.join("compare.html");
     write_atomic(
         &html,

@@ -281,8 +281,9 @@ pub fn html(
     let unknown = || "unknown".to_string();
     let _ = writeln!(
         h,
-        "<li>Commit {}; runs written by {}; this page made on CPU {} with {} threads.</li>",
+        "<li>Commit of the checkout {}; runs written at {}, by {}; this page made on CPU {} with {} threads.</li>",
         escape(&provenance.commit.clone().unwrap_or_else(unknown)),
+        escape(&provenance.run_commits.describe()),
         escape(&if c.tools.is_empty() {
             unknown()
         } else {
