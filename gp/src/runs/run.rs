@@ -125,7 +125,8 @@ impl BestRecord {
     }
 }
 
-/// Figures that depend on the machine, not on the seed: excluded when runs are compared.
+/// Figures that depend on the machine and the binary, not on the seed:
+/// excluded when runs are compared.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Timing {
     /// The back end that evaluated fitness.
@@ -142,6 +143,15 @@ pub struct Timing {
     /// The share of evaluations not simulated: found in the cache or duplicated within a generation.
     #[serde(default)]
     pub cache_hit_rate: f64,
+    /// The commit the binary that wrote the record was built from
+    /// ([`crate::runs::provenance::build_commit`]); absent in records
+    /// written before it was recorded, or by a binary built outside git.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub commit: Option<String>,
+    /// The CPU of the machine that wrote the record, as `lscpu` names it
+    /// ([`crate::runs::provenance::cpu`]); absent as `commit` is.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cpu: Option<String>,
 }
 
 /// Everything `run.json` holds.
@@ -193,6 +203,12 @@ pub enum RunError {
     /// `--resume` was asked for a run that has already finished.
     #[error("{} holds a finished run (run.json exists); there is nothing to resume", .0.display())]
     AlreadyFinished(PathBuf),
+    /// `--resume` was asked for a path where nothing exists.
+    #[error("{}: no such directory, so no run to resume (give the run directory that holds {})", .0.display(), checkpoint::CHECKPOINT_FILE)]
+    NoSuchDirectory(PathBuf),
+    /// `--resume` was asked for a file, not a run directory.
+    #[error("{} is a file, not a run directory (give the directory that holds {})", .0.display(), checkpoint::CHECKPOINT_FILE)]
+    NotADirectory(PathBuf),
     /// `--resume` was asked for a directory without a checkpoint.
     #[error("{} has no checkpoint ({}) to resume from", .0.display(), checkpoint::CHECKPOINT_FILE)]
     NoCheckpoint(PathBuf),
@@ -279,6 +295,19 @@ pub fn dir_state(dir: &Path) -> DirState {
     }
 }
 
+/// Refuses a path to resume from that does not exist or is a file, before
+/// its contents are looked at (a missing directory has no checkpoint, but
+/// saying so would hide the typo).
+pub fn check_is_directory(dir: &Path) -> Result<(), RunError> {
+    if !dir.exists() {
+        Err(RunError::NoSuchDirectory(dir.to_path_buf()))
+    } else if !dir.is_dir() {
+        Err(RunError::NotADirectory(dir.to_path_buf()))
+    } else {
+        Ok(())
+    }
+}
+
 /// Reads the checkpoint in `options.out_dir` and continues its run to the end.
 /// `expected`, when given, is the configuration and seed the checkpoint must
 /// belong to. The record equals that of an uninterrupted run except `timing`.
@@ -288,6 +317,7 @@ pub fn resume(
     observer: &mut dyn Observer,
 ) -> Result<RunRecord, RunError> {
     let dir = &options.out_dir;
+    check_is_directory(dir)?;
     match dir_state(dir) {
         DirState::Finished => return Err(RunError::AlreadyFinished(dir.clone())),
         DirState::Empty => return Err(RunError::NoCheckpoint(dir.clone())),
@@ -444,6 +474,8 @@ fn drive(
             evals_per_s: (summary.evaluations - evaluations_before) as f64 / session_s.max(1e-9),
             cache,
             cache_hit_rate: cache.hit_rate(),
+            commit: crate::runs::provenance::build_commit().map(str::to_string),
+            cpu: crate::runs::provenance::cpu(),
         },
     };
     let final_state = options.out_dir.join(FINAL_STATE_FILE);

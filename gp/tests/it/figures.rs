@@ -271,7 +271,7 @@ fn bad_figure_options_are_refused_by_name() {
 }
 
 #[test]
-fn a_run_directory_or_an_emitted_module_names_the_controller_and_the_sweep_picks_the_pid() {
+fn a_run_directory_or_an_emitted_module_names_the_controller_and_best_picks_the_sweeps_pid() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     servogp_ok(
@@ -282,13 +282,19 @@ fn a_run_directory_or_an_emitted_module_names_the_controller_and_the_sweep_picks
     );
     let run: Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("r/run.json")).unwrap()).unwrap();
-    let v = json(&["track", "--run", "r", "--out", "t", "--json"], d);
+    let v = json(
+        &[
+            "track", "--run", "r", "--pid-ts", "best", "--out", "t", "--json",
+        ],
+        d,
+    );
     assert!(v["controller"].as_str().unwrap().contains("seed 3"), "{v}");
     // The champion's J on its own run's servo is the run's best J.
     assert_eq!(j_of(&v["runs"][0]), run["best"]["j"].as_f64().unwrap());
-    // Without --pid-ts the PID is the sweep's best on the same servo.
+    // With --pid-ts best the PID is the sweep's best on the same servo.
     let sweep = json(&["pid", "--sweep", "--json"], d);
     assert_eq!(v["pid"]["from_sweep"], true);
+    assert_eq!(v["pid"]["default"], false);
     assert_eq!(v["pid"]["ts"], sweep["best"]["ts"]);
     assert_eq!(j_of(&v["runs"][1]), j_of(&sweep["best"]));
 
@@ -309,4 +315,111 @@ fn a_run_directory_or_an_emitted_module_names_the_controller_and_the_sweep_picks
     );
     let eval = json(&["eval", "--expr-file", module, "--json"], d);
     assert_eq!(j_of(&v["runs"][0]), j_of(&eval));
+}
+
+/// One PID beside a controller in every command: without --pid-ts, the
+/// paper's t_s = 0.57 s, said to be the default in each JSON report and
+/// in each figure's title; `--pid-ts x` is refused with the flag's name.
+#[test]
+fn every_command_sets_the_same_default_pid_beside_a_controller() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let commands: [&[&str]; 3] = [
+        &["track"],
+        &["sensitivity", "--points", "2", "--zoom", "0.9:1.1"],
+        &["explain"],
+    ];
+    for (i, command) in commands.iter().enumerate() {
+        let out = format!("o{i}");
+        let mut args = command.to_vec();
+        args.extend(["--expr", EXPR, "--out", &out, "--json"]);
+        let v = json(&args, d);
+        assert_eq!(v["pid"]["ts"], 0.57, "{command:?}: {v}");
+        assert_eq!(v["pid"]["default"], true, "{command:?}");
+        assert_eq!(v["pid"]["from_sweep"], false, "{command:?}");
+        assert!(
+            v["pid"]["why"].as_str().unwrap().contains("default"),
+            "{command:?}: {v}"
+        );
+        let svg = std::fs::read_to_string(d.join(v["files"]["svg"].as_str().unwrap())).unwrap();
+        if command[0] != "explain" {
+            assert!(
+                svg.contains("t_s = 0.57 s"),
+                "{command:?}: the title names the t_s"
+            );
+        }
+        let mut bad = command.to_vec();
+        bad.extend(["--expr", EXPR, "--out", &out, "--pid-ts", "fast"]);
+        let refused = servogp(&bad, d);
+        let stderr = String::from_utf8_lossy(&refused.stderr);
+        assert_eq!(refused.status.code(), Some(2), "{command:?}");
+        assert!(
+            stderr.contains("--pid-ts") && stderr.contains("`best`"),
+            "{command:?}: {stderr}"
+        );
+    }
+}
+
+/// The RGB pixels of a PNG written by servogp, with its width and height.
+fn rgb_of(path: &Path) -> (Vec<u8>, usize, usize) {
+    let decoder = png::Decoder::new(std::fs::File::open(path).unwrap());
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!(info.color_type, png::ColorType::Rgb, "{}", path.display());
+    buf.truncate(info.buffer_size());
+    (buf, info.width as usize, info.height as usize)
+}
+
+/// A controller named by a 120-character path: the title of every figure
+/// that names it (two lines at most, shortened in the middle of the path)
+/// stays inside its canvas. The title strip is the top 60 rows; a title
+/// that ran off would leave ink in the outermost columns.
+#[test]
+fn a_long_name_never_pushes_a_title_off_its_canvas() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let name = format!("{}/champion.sexp", "n".repeat(106));
+    assert_eq!(name.len(), 120);
+    std::fs::create_dir_all(d.join("n".repeat(106))).unwrap();
+    std::fs::write(d.join(&name), "(+ (* 600 (- R P)) (I V (U (S V)) 3))").unwrap();
+    let figures: [(&[&str], &str); 4] = [
+        (&["explain"], "explain.png"),
+        (
+            &[
+                "track",
+                "--trajectory",
+                "composite-a",
+                "--switch-pid",
+                "0:3,11:14",
+            ],
+            "track.png",
+        ),
+        (
+            &["sensitivity", "--points", "2", "--zoom", "0.9:1.1"],
+            "sensitivity.png",
+        ),
+        (&["tree"], "tree-raw.png"),
+    ];
+    for (i, (command, png)) in figures.iter().enumerate() {
+        let out = format!("f{i}");
+        let mut args = command.to_vec();
+        args.extend(["--expr-file", &name, "--out", &out]);
+        servogp_ok(&args, d);
+        let (rgb, width, height) = rgb_of(&d.join(&out).join(png));
+        let ink = |x: usize, y: usize| rgb[3 * (y * width + x)..][..3].iter().any(|&c| c < 200);
+        let strip = 0..60.min(height);
+        let inked: Vec<usize> = (0..width)
+            .filter(|&x| strip.clone().any(|y| ink(x, y)))
+            .collect();
+        let (first, last) = (inked[0], inked[inked.len() - 1]);
+        assert!(
+            first >= 4 && last + 4 < width,
+            "{png}: the title spans columns {first} to {last} of {width}"
+        );
+        assert!(
+            last - first > width / 3,
+            "{png}: a title is drawn ({first} to {last})"
+        );
+    }
 }

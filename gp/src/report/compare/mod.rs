@@ -52,7 +52,8 @@ impl Options {
 pub enum WriteError {
     #[error(transparent)]
     Compare(#[from] CompareError),
-    #[error("--slopes: {0}")]
+    /// The slope grid of `--slopes` and `--slope-points` is refused.
+    #[error("{}", .0.for_flags("--slopes", "--slope-points"))]
     Grid(#[from] crate::analysis::sensitivity::GridError),
     #[error(transparent)]
     Figure(#[from] crate::figures::FigureError),
@@ -169,7 +170,11 @@ pub fn write(
 
     step("compare.html");
     let root = inputs.first().map_or(Path::new("."), |(_, d)| d.as_path());
-    let provenance = Provenance::probe_with_tools(root, comparison.tools.clone());
+    let provenance = Provenance::probe_with(
+        root,
+        comparison.tools.clone(),
+        comparison.run_commits.clone(),
+    );
     let html = out.join("compare.html");
     write_atomic(
         &html,
