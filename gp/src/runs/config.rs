@@ -14,7 +14,7 @@ use codegen::hash::{fnv1a64, splitmix64};
 use serde::{Deserialize, Serialize};
 
 use crate::engine::GpParams;
-use crate::runs::profile::{profile_comment, profile_layer, profile_names};
+use crate::runs::profile::{latest_version, profile_comment, profile_layer, profile_names};
 use crate::sim::params::{SensorKind, ServoParams};
 
 /// The preset used when none is named: the paper's best configuration.
@@ -34,6 +34,11 @@ pub struct RunConfig {
     /// settings are recorded with the others. Written only when set.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub profile: Option<String>,
+    /// The version of the profile's content (docs/model.md §13.9): the
+    /// latest when a configuration names none, and always recorded with a
+    /// profile, so that a record reruns as it ran.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub profile_version: Option<u32>,
 }
 
 impl Default for RunConfig {
@@ -164,6 +169,7 @@ pub fn preset(name: &str) -> Result<RunConfig, ConfigError> {
         gp,
         servo,
         profile: None,
+        profile_version: None,
     })
 }
 
@@ -219,16 +225,38 @@ impl RunConfig {
             merge(&mut user, table);
         }
         let mut merged = toml::Table::try_from(&base).expect("configurations serialize to TOML");
+        let version = match user.get("profile_version") {
+            None => None,
+            Some(toml::Value::Integer(v)) if *v >= 1 && *v <= i64::from(u32::MAX) => {
+                Some(*v as u32)
+            }
+            Some(other) => {
+                return Err(ConfigError::Invalid(format!(
+                    "profile_version must be a positive integer, got {other}"
+                )));
+            }
+        };
         match user.get("profile") {
-            Some(toml::Value::String(name)) => merge(
-                &mut merged,
-                profile_layer(name).map_err(ConfigError::Invalid)?,
-            ),
+            Some(toml::Value::String(name)) => {
+                merge(
+                    &mut merged,
+                    profile_layer(name, version).map_err(ConfigError::Invalid)?,
+                );
+                if version.is_none() {
+                    let latest = latest_version(name).map_err(ConfigError::Invalid)?;
+                    user.insert("profile_version".into(), i64::from(latest).into());
+                }
+            }
             Some(other) => {
                 return Err(ConfigError::Invalid(format!(
                     "profile must be a profile's name ({}), got {other}",
                     profile_names().join(", ")
                 )));
+            }
+            None if version.is_some() => {
+                return Err(ConfigError::Invalid(
+                    "profile_version is set without a profile".into(),
+                ));
             }
             None => {}
         }

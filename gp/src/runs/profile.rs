@@ -3,17 +3,48 @@
 //! §13.9).
 //!
 //! A profile is a TOML layer between the preset and the user's file and
-//! `--set` overrides, so every setting it makes can still be overridden. The
-//! configuration a run records holds the profile's name and every value it
-//! set, so the record reruns as it ran even if a later release changes the
-//! profile.
+//! `--set` overrides, so every setting it makes can still be overridden.
+//! A profile's content may change as studies decide it, so each content is
+//! a numbered version that stays here for good: a configuration names the
+//! version it was made with (`profile_version`, the latest when it names
+//! none), and a run's record holds it, so a record reruns, and an
+//! experiment resumes, as it ran.
 
-/// The profiles: name, what it is for, its settings as TOML.
-const PROFILES: [(&str, &str, &str); 1] = [(
-    "deploy",
-    "tuned real constants, elites, islands fed by a nursery, and the hall of fame \
-     (docs/study/deploy/README.md has the pilots that chose them)",
-    "[gp]
+/// One version of a profile.
+struct Profile {
+    name: &'static str,
+    version: u32,
+    /// What it is for.
+    purpose: &'static str,
+    /// Its settings as TOML.
+    settings: &'static str,
+}
+
+/// Every version of every profile, each name's versions in increasing order.
+const PROFILES: [Profile; 2] = [
+    Profile {
+        name: "deploy",
+        version: 1,
+        purpose: "the search options the pilot of docs/study/search supports: tuned real constants, \
+                  elites, islands with restarts and the hall of fame",
+        settings: "[gp]
+tune_every = 5
+tune_best = 4
+tune_evaluations = 100
+elites = 5
+islands = 4
+migration_interval = 10
+migrants = 2
+island_restart = 25
+hall_of_fame = true
+",
+    },
+    Profile {
+        name: "deploy",
+        version: 2,
+        purpose: "tuned real constants, elites, islands fed by a nursery, and the hall of fame \
+                  (docs/study/deploy/README.md has the pilots that chose them)",
+        settings: "[gp]
 tune_every = 5
 tune_best = 4
 tune_evaluations = 100
@@ -24,35 +55,66 @@ migrants = 2
 nursery_every = 20
 hall_of_fame = true
 ",
-)];
+    },
+];
 
 /// The names of the profiles.
 pub fn profile_names() -> Vec<&'static str> {
-    PROFILES.iter().map(|(name, _, _)| *name).collect()
+    let mut names: Vec<&str> = PROFILES.iter().map(|p| p.name).collect();
+    names.dedup();
+    names
 }
 
-/// The profile `name`; the error says which profiles exist.
-fn find(name: &str) -> Result<&'static (&'static str, &'static str, &'static str), String> {
-    PROFILES.iter().find(|(n, _, _)| *n == name).ok_or_else(|| {
-        format!(
+/// The latest version of the profile `name`.
+pub fn latest_version(name: &str) -> Result<u32, String> {
+    find(name, None).map(|p| p.version)
+}
+
+/// Version `version` of the profile `name` (the latest when `None`); the
+/// error says which profiles or versions exist.
+fn find(name: &str, version: Option<u32>) -> Result<&'static Profile, String> {
+    let versions: Vec<&Profile> = PROFILES.iter().filter(|p| p.name == name).collect();
+    let Some(latest) = versions.last() else {
+        return Err(format!(
             "profile = \"{name}\" is not a profile; known: {}",
             profile_names().join(", ")
-        )
-    })
+        ));
+    };
+    match version {
+        None => Ok(latest),
+        Some(v) => versions
+            .iter()
+            .find(|p| p.version == v)
+            .copied()
+            .ok_or_else(|| {
+                format!(
+                    "profile_version = {v}: profile \"{name}\" has versions 1 to {}",
+                    latest.version
+                )
+            }),
+    }
 }
 
-/// The settings of the profile `name` as a TOML table.
-pub fn profile_layer(name: &str) -> Result<toml::Table, String> {
-    let (_, _, text) = find(name)?;
-    Ok(text.parse().expect("the built-in profiles are valid TOML"))
+/// The settings of version `version` (the latest when `None`) of the
+/// profile `name` as a TOML table.
+pub fn profile_layer(name: &str, version: Option<u32>) -> Result<toml::Table, String> {
+    let profile = find(name, version)?;
+    Ok(profile
+        .settings
+        .parse()
+        .expect("the built-in profiles are valid TOML"))
 }
 
-/// What the profile `name` sets, as TOML comment lines (for `config --show`).
+/// What the latest version of the profile `name` sets, as TOML comment
+/// lines (for `config --show`).
 pub fn profile_comment(name: &str) -> Result<String, String> {
-    let (_, purpose, text) = find(name)?;
-    let mut out = format!("# profile \"{name}\": {purpose}; it sets (each can be overridden):\n");
+    let profile = find(name, None)?;
+    let mut out = format!(
+        "# profile \"{name}\" (version {}): {}; it sets (each can be overridden):\n",
+        profile.version, profile.purpose
+    );
     let mut table = String::new();
-    for line in text.lines() {
+    for line in profile.settings.lines() {
         if line.starts_with('[') {
             table = line.trim_matches(['[', ']']).to_string() + ".";
         } else if !line.is_empty() {
@@ -67,16 +129,27 @@ mod tests {
     use super::*;
 
     #[test]
-    fn every_profile_parses_and_lists_its_settings() {
-        for name in profile_names() {
-            let layer = profile_layer(name).unwrap();
-            assert!(layer.contains_key("gp"), "{name}");
-            let comment = profile_comment(name).unwrap();
-            assert!(comment.contains("#   gp.tune_every = 5"), "{comment}");
+    fn every_profile_version_parses_and_the_latest_is_listed() {
+        for profile in &PROFILES {
+            let layer = profile_layer(profile.name, Some(profile.version)).unwrap();
+            assert!(layer.contains_key("gp"), "{}", profile.name);
         }
-        let err = profile_layer("fast").unwrap_err();
+        let comment = profile_comment("deploy").unwrap();
+        assert!(comment.contains("(version 2)"), "{comment}");
+        assert!(comment.contains("#   gp.nursery_every = 20"), "{comment}");
+        assert_eq!(latest_version("deploy"), Ok(2));
+        // Version 1 is what the first deploy runs ran, kept for their records.
+        let first = profile_layer("deploy", Some(1)).unwrap().to_string();
+        assert!(first.contains("island_restart = 25"), "{first}");
+        assert!(!first.contains("nursery_every"), "{first}");
+        let err = profile_layer("fast", None).unwrap_err();
         assert!(
             err.contains("\"fast\" is not a profile; known: deploy"),
+            "{err}"
+        );
+        let err = profile_layer("deploy", Some(7)).unwrap_err();
+        assert!(
+            err.contains("profile_version = 7: profile \"deploy\" has versions 1 to 2"),
             "{err}"
         );
     }
