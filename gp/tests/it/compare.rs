@@ -123,6 +123,9 @@ fn compare_scores_every_champion_as_eval_does_under_the_paper_fitness() {
         "learning.png",
         "learning.csv",
         "cost.png",
+        "below-j-min-pid.svg",
+        "below-j-min-pid.png",
+        "below-j-min-pid.csv",
     ] {
         assert!(c1.join(file).is_file(), "{file} written");
     }
@@ -305,7 +308,7 @@ fn compare_scores_every_champion_as_eval_does_under_the_paper_fitness() {
     // The page is well-formed XML with each figure inline in its <figure>,
     // no script and no network resource, and renders in Chromium.
     let html = std::fs::read_to_string(c1.join("compare.html")).unwrap();
-    assert_eq!(html.matches("<svg").count(), 4, "four figures inline");
+    assert_eq!(html.matches("<svg").count(), 5, "five figures inline");
     let options = roxmltree::ParsingOptions {
         allow_dtd: true,
         ..Default::default()
@@ -317,7 +320,7 @@ fn compare_scores_every_champion_as_eval_does_under_the_paper_fitness() {
             .find(|n| n.attribute("id") == Some(id))
             .unwrap_or_else(|| panic!("the page lacks #{id}"))
     };
-    let figures = ["fitness", "slopes", "cost", "learning"];
+    let figures = ["fitness", "slopes", "cost", "learning", "below-j-min-pid"];
     for id in figures {
         let figure = element(id);
         assert_eq!(figure.tag_name().name(), "figure");
@@ -326,7 +329,12 @@ fn compare_scores_every_champion_as_eval_does_under_the_paper_fitness() {
             "{id} inline"
         );
     }
-    for id in ["variants-table", "medians-NA02", "ranges-NA02"] {
+    for id in [
+        "variants-table",
+        "below-j-min-pid-table",
+        "medians-NA02",
+        "ranges-NA02",
+    ] {
         assert_eq!(element(id).tag_name().name(), "table");
     }
     assert!(!html.contains("<script") && !html.contains("https://"));
@@ -340,4 +348,34 @@ fn compare_scores_every_champion_as_eval_does_under_the_paper_fitness() {
     assert!(md.contains("## NA02: medians"), "{md}");
     assert!(md.contains("| PID, t_s = 0.57 s |"), "{md}");
     assert!(md.contains("corrected by Benjamini–Hochberg"), "{md}");
+    // The share below J_minPID: counted from the champions' J, beside the
+    // paper's 38 of 100 for NA02 with its exact interval.
+    assert!(
+        md.contains("| NA02 | the paper | 38 of 100 (38 %, 95 % CI 28 … 48 %) |"),
+        "{md}"
+    );
+    let shares = csv_rows(&c1.join("below-j-min-pid.csv"));
+    for variant in ["base", "dt", "strict"] {
+        let below = rows
+            .iter()
+            .filter(|r| r["variant"] == variant && r["j_learning"].parse::<f64>().unwrap() < 9.5e-6)
+            .count();
+        let row = shares
+            .iter()
+            .find(|r| r["variant"] == variant && r["generation"].is_empty())
+            .unwrap_or_else(|| panic!("no share of {variant}"));
+        assert_eq!(row["below_j_min_pid"], below.to_string(), "{variant}");
+        assert_eq!(
+            row["runs"],
+            rows.iter()
+                .filter(|r| r["variant"] == variant)
+                .count()
+                .to_string()
+        );
+    }
+    let paper = shares.iter().find(|r| r["variant"] == "paper").unwrap();
+    assert_eq!(
+        (paper["below_j_min_pid"].as_str(), paper["runs"].as_str()),
+        ("38", "100")
+    );
 }

@@ -16,7 +16,9 @@ use crate::runs::experiment::ExperimentError;
 use super::super::data::{Loaded, RunCommits};
 use super::metric::Metric;
 use super::score::{PidCases, ScoreError, ScoredRun, ToScore, score};
-use super::stats::{Spread, benjamini_hochberg, holm, rank_sum_p};
+use super::stats::{Spread, benjamini_hochberg, clopper_pearson, holm, rank_sum_p};
+use crate::report::paper::PaperTables;
+use crate::sim::pid::PAPER_J;
 
 /// Why a comparison could not be made.
 #[derive(Debug, thiserror::Error)]
@@ -57,6 +59,56 @@ pub struct Summary {
     pub p_holm: Option<f64>,
     /// `p_vs_baseline` adjusted by Benjamini–Hochberg over every p of the comparison (its q-value).
     pub q_bh: Option<f64>,
+}
+
+/// How many of some runs beat the paper's J_minPID, with the exact 95 %
+/// interval of that share.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Share {
+    pub below: usize,
+    pub runs: usize,
+    pub low: f64,
+    pub high: f64,
+}
+
+impl Share {
+    /// `below` of `runs` (none when there are no runs).
+    pub fn of(below: usize, runs: usize) -> Option<Share> {
+        let (low, high) = clopper_pearson(below, runs)?;
+        Some(Share {
+            below,
+            runs,
+            low,
+            high,
+        })
+    }
+
+    pub fn fraction(&self) -> f64 {
+        self.below as f64 / self.runs as f64
+    }
+
+    /// "k of n (share, 95 % low … high)", as tables print it.
+    pub fn describe(&self) -> String {
+        format!(
+            "{} of {} ({:.0} %, 95 % CI {:.0} … {:.0} %)",
+            self.below,
+            self.runs,
+            100.0 * self.fraction(),
+            100.0 * self.low,
+            100.0 * self.high
+        )
+    }
+
+    /// The share the paper reports for `config`: its tables' "J < J_minPID"
+    /// row, of 100 runs, where the text gives it.
+    pub fn paper(config: &str) -> Option<Share> {
+        let tables = PaperTables::load();
+        let column = tables
+            .table4
+            .config(config)
+            .or_else(|| tables.table5.config(config))?;
+        Share::of(column.better_than_j_min_pid? as usize, 100)
+    }
 }
 
 /// Every variant's scored runs with their summaries.
@@ -303,6 +355,35 @@ impl Comparison {
         self.summaries
             .iter()
             .find(|s| s.config == config && s.variant == variant && s.metric == metric)
+    }
+
+    /// How many of one cell's champions have a J on the learning trajectory
+    /// (the paper's fitness) below the paper's J_minPID.
+    pub fn below_j_min_pid(&self, config: &str, variant: usize) -> Option<Share> {
+        let values = self.values(config, variant, Metric::JLearning);
+        Share::of(
+            values.iter().filter(|&&j| j < PAPER_J).count(),
+            values.len(),
+        )
+    }
+
+    /// Per generation that every run of the cell reached: how many of them
+    /// had by then found a J below J_minPID under the variant's own fitness
+    /// (the time a search takes to get there).
+    pub fn below_j_min_pid_by_generation(&self, config: &str, variant: usize) -> Vec<usize> {
+        let runs: Vec<&ScoredRun> = self.runs_of(config, variant).collect();
+        let reached = runs
+            .iter()
+            .map(|r| r.best_so_far_per_generation.len())
+            .min()
+            .unwrap_or(0);
+        (0..reached)
+            .map(|g| {
+                runs.iter()
+                    .filter(|r| r.best_so_far_per_generation[g] < PAPER_J)
+                    .count()
+            })
+            .collect()
     }
 
     /// The PID on the servo of `config`'s runs (the first such servo).

@@ -2,7 +2,8 @@
 //! draws: the J of every champion per variant (learning trajectory and the
 //! two composite ones), J and the share of unpenalized runs across the
 //! slope grid, the cost (direction changes, tree sizes, wall time), and
-//! the search itself (best J and mean tree size per generation). One
+//! the search itself (best J and mean tree size per generation), and the
+//! share of runs below the paper's J_minPID beside the paper's own. One
 //! column per configuration, one colour per variant. Every panel of J
 //! carries the paper's J_minPID; in a strip panel the PID has a column of
 //! its own, so that a penalized PID never lies on the penalized runs.
@@ -19,7 +20,7 @@ use crate::figures::{FigureError, PALETTE, save};
 use crate::median::median;
 
 use super::super::figures::{Written, column_bar, jittered, write_csv};
-use super::comparison::Comparison;
+use super::comparison::{Comparison, Share};
 use super::metric::Metric;
 use super::score::ScoredRun;
 
@@ -118,9 +119,14 @@ fn strips(c: &Comparison, title: &str, metrics: &[Metric]) -> Chart {
         .collect();
     let mut chart = Chart::new(title, panels);
     chart.columns = c.configs.len().max(1);
-    // A column per variant and the PID's, each wide enough for its name.
-    chart.panel_size = ((300 + 100 * (c.variants.len() as u32 + 1)).max(760), 380);
+    chart.panel_size = (column_panel_width(c), 380);
     chart
+}
+
+/// The width of a panel with a column per variant and one more (the PID's
+/// or the paper's), each wide enough for its name.
+fn column_panel_width(c: &Comparison) -> u32 {
+    (300 + 100 * (c.variants.len() as u32 + 1)).max(760)
 }
 
 /// The J of each champion, with the PID beside it.
@@ -358,6 +364,124 @@ pub fn learning(c: &Comparison, dir: &Path) -> Result<Written, FigureError> {
         size_panels,
     );
     written(&chart, dir, "learning", &csv)
+}
+
+/// The colour of the paper's share.
+const PAPER_COLOR: RGBColor = RGBColor(0x1B, 0x5E, 0x20);
+
+/// The share of runs below the paper's J_minPID: per variant (and the
+/// paper, where its tables give the count) the share with its exact 95 %
+/// interval, and per generation the share of runs that had got there.
+pub fn below_j_min_pid(c: &Comparison, dir: &Path) -> Result<Written, FigureError> {
+    let mut share_panels = Vec::new();
+    let mut time_panels = Vec::new();
+    let mut csv = CsvTable::new(&[
+        "variant",
+        "config",
+        "generation",
+        "runs",
+        "below_j_min_pid",
+        "share",
+        "ci_low",
+        "ci_high",
+    ]);
+    let share_row = |name: &str, config: &str, generation: Option<usize>, s: &Share| {
+        vec![
+            name.into(),
+            config.into(),
+            generation.map_or(Cell::Text(String::new()), |g| g.into()),
+            s.runs.into(),
+            s.below.into(),
+            Cell::Number(s.fraction()),
+            Cell::Number(s.low),
+            Cell::Number(s.high),
+        ]
+    };
+    for config in &c.configs {
+        let mut names: Vec<String> = c.variants.iter().map(|v| v.name.clone()).collect();
+        let mut series = Vec::new();
+        let mut column = |i: usize, class: &str, label: String, color, s: &Share, diamond: bool| {
+            let x = i as f64 + 1.0;
+            let point = Series::new(class, &label, color, vec![(x, s.fraction())]);
+            series.push(if diamond {
+                point.diamonds()
+            } else {
+                point.markers()
+            });
+            series.push(Series::new(class, "", color, vec![(x, s.low), (x, s.high)]));
+        };
+        for v in 0..c.variants.len() {
+            if let Some(s) = c.below_j_min_pid(config, v) {
+                let name = &c.variants[v].name;
+                column(
+                    v,
+                    &class(c, v),
+                    format!("{name}: {}", s.describe()),
+                    color(v),
+                    &s,
+                    false,
+                );
+                csv.push(share_row(name, config, None, &s));
+            }
+        }
+        if let Some(s) = Share::paper(config) {
+            column(
+                names.len(),
+                "paper",
+                format!("the paper: {}", s.describe()),
+                PAPER_COLOR,
+                &s,
+                true,
+            );
+            csv.push(share_row("paper", config, None, &s));
+            names.push("paper".into());
+        }
+        let mut share_panel = Panel::new(
+            &format!("{config}: share below J_minPID at the end, 95 % CI"),
+            Axis::categories("variant", &names),
+            Axis::linear("share of runs").over(0.0, 1.0),
+        );
+        share_panel.series = series;
+        share_panels.push(share_panel);
+
+        let mut time_panel = Panel::new(
+            &format!("{config}: share below J_minPID by generation"),
+            Axis::linear("generation"),
+            Axis::linear("share of runs").over(0.0, 1.0),
+        );
+        for v in 0..c.variants.len() {
+            let runs = c.runs_of(config, v).count();
+            let by_generation = c.below_j_min_pid_by_generation(config, v);
+            if runs == 0 || by_generation.is_empty() {
+                continue;
+            }
+            let points = by_generation
+                .iter()
+                .enumerate()
+                .map(|(g, &k)| (g as f64, k as f64 / runs as f64))
+                .collect();
+            for (g, &k) in by_generation.iter().enumerate() {
+                if let Some(s) = Share::of(k, runs) {
+                    csv.push(share_row(&c.variants[v].name, config, Some(g), &s));
+                }
+            }
+            time_panel.series.push(Series::new(
+                &class(c, v),
+                &c.variants[v].name,
+                color(v),
+                points,
+            ));
+        }
+        time_panels.push(time_panel);
+    }
+    let mut chart = two_rows(
+        c,
+        "Runs below the paper's J_minPID: the share at the end beside the paper's, and when they got there",
+        share_panels,
+        time_panels,
+    );
+    chart.panel_size.0 = column_panel_width(c);
+    written(&chart, dir, "below-j-min-pid", &csv)
 }
 
 /// Every scored run with every metric: the data of the strip figures.

@@ -136,6 +136,7 @@ pub fn write(
     let slopes = figures::slopes(&comparison, out)?;
     let cost = figures::cost(&comparison, out)?;
     let learning = figures::learning(&comparison, out)?;
+    let below = figures::below_j_min_pid(&comparison, out)?;
     let page_figures: Vec<PageFigure> = [
         (
             fitness,
@@ -156,6 +157,11 @@ pub fn write(
             learning,
             "The search, generation by generation",
             "Top: the median over each variant's runs of the best J found up to each generation (what a run stopped there would give), under the variant's own fitness (a mean over several trajectories, or with the direction-change penalty, where the variant trains so), so these curves compare how each search converges rather than the champions themselves. Bottom: the median of the population's mean tree size, the bloat.",
+        ),
+        (
+            below,
+            "Runs below the paper's J_minPID",
+            "Top: the share of each variant's champions whose J on the learning trajectory (the paper's fitness) is below the paper's J_minPID = 9.5 × 10⁻⁶, with its exact (Clopper–Pearson) 95 % interval, and the paper's own share of 100 runs where its tables give it (the 'J < J_minPID' row). Bottom: the share of runs whose best J so far, under the variant's own fitness, is below J_minPID at each generation: when the runs got there.",
         ),
     ]
     .into_iter()

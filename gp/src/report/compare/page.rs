@@ -7,7 +7,7 @@ use std::fmt::Write as _;
 
 use super::super::data::{PageFigure, Provenance};
 use super::super::html::{STYLE, cell_text, escape, figure_html, prose};
-use super::comparison::{Comparison, Summary};
+use super::comparison::{Comparison, Share, Summary};
 use super::metric::Metric;
 
 /// Left-aligned cells for the table of words (directories, settings).
@@ -237,6 +237,7 @@ pub fn markdown(c: &Comparison) -> String {
     if !c.notes.is_empty() {
         out.push('\n');
     }
+    let _ = writeln!(out, "## {BELOW_HEADING}\n\n{}", below_table(c).markdown());
     for config in &c.configs {
         let [medians, ranges] = config_tables(c, config);
         let _ = writeln!(out, "## {config}: medians\n\n{}", medians.markdown());
@@ -248,6 +249,39 @@ pub fn markdown(c: &Comparison) -> String {
     }
     out
 }
+
+/// Per configuration and variant (and the paper, where its tables give the
+/// count): the runs below the paper's J_minPID with the exact 95 % interval.
+fn below_table(c: &Comparison) -> TextTable {
+    let mut rows = Vec::new();
+    for config in &c.configs {
+        for (v, variant) in c.variants.iter().enumerate() {
+            if let Some(s) = c.below_j_min_pid(config, v) {
+                rows.push(vec![
+                    Cell::plain(config),
+                    Cell::plain(&variant.name),
+                    Cell::plain(s.describe()),
+                ]);
+            }
+        }
+        if let Some(s) = Share::paper(config) {
+            rows.push(vec![
+                Cell::plain(config),
+                Cell::plain("the paper"),
+                Cell::plain(s.describe()),
+            ]);
+        }
+    }
+    TextTable {
+        header: ["config", "variant", "runs with J below J_minPID = 9.5e-6"]
+            .map(String::from)
+            .to_vec(),
+        rows,
+    }
+}
+
+/// The heading of [`below_table`].
+const BELOW_HEADING: &str = "Runs below the paper's J_minPID";
 
 /// Each variant: its directory, its changes against the baseline, its runs.
 fn variants_table(c: &Comparison) -> TextTable {
@@ -333,6 +367,8 @@ pub fn html(
         h.push_str("</ul>\n");
     }
     h.push_str("<h2 id=\"tables\">Tables</h2>\n<p>Files: <a href=\"compare.md\">compare.md</a>, <a href=\"summary.csv\">summary.csv</a>, <a href=\"runs.csv\">runs.csv</a>.</p>\n");
+    let _ = writeln!(h, "<h3>{BELOW_HEADING}</h3>");
+    h.push_str(&below_table(c).html("below-j-min-pid-table", "text"));
     for config in &c.configs {
         let [medians, ranges] = config_tables(c, config);
         let _ = writeln!(h, "<h3>{}: medians</h3>", escape(config));

@@ -12,6 +12,10 @@
 //! configurations), so some raw p fall below 0.05 by chance alone:
 //! [`holm`] (family-wise error) and [`benjamini_hochberg`] (false
 //! discovery rate) adjust a family of p-values for that.
+//!
+//! A share of runs (how many of n reach the paper's J_minPID) comes with
+//! its exact Clopper–Pearson interval, [`clopper_pearson`], which holds its
+//! coverage at every n, where the normal approximation fails at 0 of 10.
 
 use crate::median::median;
 
@@ -119,6 +123,61 @@ pub fn benjamini_hochberg(p: &[f64]) -> Vec<f64> {
     adjusted
 }
 
+/// P(X ≤ k) for X binomial with `n` trials and success probability `p`
+/// in (0, 1), summed in log space so that no term underflows early; libm's
+/// `exp` and `log` give the same bits on every CPU.
+fn binomial_cdf(k: usize, n: usize, p: f64) -> f64 {
+    let (ln_p, ln_q) = (libm::log(p), libm::log1p(-p));
+    let mut ln_term = n as f64 * ln_q;
+    let mut sum = 0.0;
+    for i in 0..=k.min(n) {
+        sum += libm::exp(ln_term);
+        ln_term += libm::log((n - i) as f64 / (i + 1) as f64) + ln_p - ln_q;
+    }
+    sum.min(1.0)
+}
+
+/// The p in (0, 1) where the decreasing `f` crosses `target`, by bisection
+/// to the last bit.
+fn bisect_decreasing(f: impl Fn(f64) -> f64, target: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            break;
+        }
+        if f(mid) > target {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// The exact (Clopper–Pearson) two-sided 95 % interval of a binomial share
+/// with `k` successes in `n` trials: the p whose upper tail P(X ≥ k) is
+/// 2.5 % and the p whose lower tail P(X ≤ k) is 2.5 %, with the bounds 0
+/// at k = 0 and 1 at k = n. `None` when `n` is 0 or `k` exceeds it.
+pub fn clopper_pearson(k: usize, n: usize) -> Option<(f64, f64)> {
+    const TAIL: f64 = 0.025;
+    if n == 0 || k > n {
+        return None;
+    }
+    // P(X ≥ k) = 1 − P(X ≤ k − 1) grows with p, so 1 − it falls.
+    let low = if k == 0 {
+        0.0
+    } else {
+        bisect_decreasing(|p| binomial_cdf(k - 1, n, p), 1.0 - TAIL)
+    };
+    let high = if k == n {
+        1.0
+    } else {
+        bisect_decreasing(|p| binomial_cdf(k, n, p), TAIL)
+    };
+    Some((low, high))
+}
+
 /// Twice the mid-rank (from 1) of every value of `a` then `b` in the pooled
 /// sample: equal values share the mean of their ranks.
 fn doubled_midranks(a: &[f64], b: &[f64]) -> Vec<u64> {
@@ -144,6 +203,30 @@ fn doubled_midranks(a: &[f64], b: &[f64]) -> Vec<u64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn clopper_pearson_matches_its_closed_forms_and_symmetry() {
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
+        // 0 of n: the upper bound solves (1 − p)^n = 2.5 %.
+        let (lo, hi) = clopper_pearson(0, 10).unwrap();
+        assert_eq!(lo, 0.0);
+        assert!(close(hi, 1.0 - 0.025f64.powf(0.1)), "{hi}");
+        assert!((hi - 0.3085).abs() < 1e-4, "the issue's 31 %: {hi}");
+        // 1 of n: the lower bound solves 1 − (1 − p)^n = 2.5 %.
+        let (lo, _) = clopper_pearson(1, 20).unwrap();
+        assert!(close(lo, 1.0 - 0.975f64.powf(1.0 / 20.0)), "{lo}");
+        // n of n mirrors 0 of n, and k of n mirrors n − k of n.
+        let (lo, hi) = clopper_pearson(10, 10).unwrap();
+        assert_eq!(hi, 1.0);
+        assert!(close(lo, 0.025f64.powf(0.1)), "{lo}");
+        let (a_lo, a_hi) = clopper_pearson(38, 100).unwrap();
+        let (b_lo, b_hi) = clopper_pearson(62, 100).unwrap();
+        assert!(close(a_lo, 1.0 - b_hi) && close(a_hi, 1.0 - b_lo));
+        // The paper's NA02 share, 38 of 100 (an independent computation).
+        assert!((a_lo - 0.284767).abs() < 1e-6 && (a_hi - 0.482539).abs() < 1e-6);
+        assert_eq!(clopper_pearson(1, 0), None);
+        assert_eq!(clopper_pearson(3, 2), None);
+    }
 
     /// The p-value by enumerating every split of the pooled sample.
     fn brute_force_p(a: &[f64], b: &[f64]) -> f64 {
