@@ -266,7 +266,10 @@ fn the_deploy_profile_sets_its_options_which_can_be_overridden() {
         serde_json::from_str(&std::fs::read_to_string(cwd.join("deploy/run.json")).unwrap())
             .unwrap();
     assert_eq!(record["config"]["profile"], "deploy");
-    assert_eq!(record["config"]["profile_version"], 2, "the latest, recorded");
+    assert_eq!(
+        record["config"]["profile_version"], 2,
+        "the latest, recorded"
+    );
     let gp = &record["config"]["gp"];
     assert_eq!(gp["tune_every"], 5, "set by the profile");
     assert_eq!(gp["hall_of_fame"], true, "set by the profile");
