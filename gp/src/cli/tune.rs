@@ -14,7 +14,9 @@ use clap::Args;
 use serde_json::json;
 
 use codegen::Tree;
-use gp::engine::{Evaluator, TuneSettings, constants_tuned, tune_constants};
+use gp::engine::{
+    DAMPING_SCAN, Evaluator, TuneSettings, constants_tuned, damping_candidates, tune_constants,
+};
 use gp::eval::{Backend, SimEvaluator};
 use gp::sim::{Outcome, Scenario};
 
@@ -35,6 +37,11 @@ pub struct TuneArgs {
     /// Constants tuned at most: the first ones of the simplified form in prefix order.
     #[arg(long, value_name = "K", default_value_t = 8)]
     max_constants: usize,
+    /// Damping completion: when the simplified form has no damping term (-k·V), also tune it with
+    /// c·V added, c the best of -1, -3, …, -1000, with as many evaluations again, and keep
+    /// the better.
+    #[arg(long)]
+    damping: bool,
     /// Write the tuned controller to FILE as an s-expression (default: only printed).
     #[arg(long, value_name = "FILE")]
     out: Option<PathBuf>,
@@ -72,6 +79,7 @@ pub fn run(a: TuneArgs) -> anyhow::Result<ExitCode> {
     let settings = TuneSettings {
         evaluations: a.evaluations,
         max_constants: a.max_constants,
+        damping: a.damping,
     };
 
     let started = Instant::now();
@@ -79,7 +87,13 @@ pub fn run(a: TuneArgs) -> anyhow::Result<ExitCode> {
     let to_beat = evaluator.evaluate(&[&chosen.tree])[0];
     let start = evaluator.tuning_form(&chosen.tree);
     let constants = constants_tuned(&start, &settings);
-    let progress = StepProgress::new("evaluations", a.evaluations);
+    let completed = a.damping && a.evaluations > DAMPING_SCAN.len() + 1;
+    let starts = if completed && damping_candidates(&start).is_some() {
+        2
+    } else {
+        1
+    };
+    let progress = StepProgress::new("evaluations", a.evaluations * starts);
     let tuned = tune_constants(&evaluator, &[(start, to_beat)], &settings, &mut |done| {
         progress.set_done(done)
     });
@@ -107,6 +121,7 @@ pub fn run(a: TuneArgs) -> anyhow::Result<ExitCode> {
             "improved": tuned.improved,
             "evaluations": tuned.evaluations,
             "constants": constants,
+            "starts": starts,
             "windows": windows_json(evaluator.scenario()),
             "out": a.out,
         }));
@@ -120,6 +135,11 @@ pub fn run(a: TuneArgs) -> anyhow::Result<ExitCode> {
             &tuned,
             seconds,
         );
+        if starts > 1 {
+            println!(
+                "completion     from the form and from its damping completion, the better kept"
+            );
+        }
         if let Some(out) = &a.out {
             println!("written        {}", out.display());
         }

@@ -251,6 +251,7 @@ impl Engine {
         let settings = TuneSettings {
             evaluations: self.params.tune_evaluations,
             max_constants: self.params.tune_max_constants,
+            damping: self.params.tune_damping,
         };
         let results = tune_constants(evaluator, &starts, &settings, &mut |_| {});
         let mut counts = TuningCounts {

@@ -36,4 +36,6 @@ pub use individual::{EngineRng, Individual};
 pub use params::{GpParamError, GpParams, Parsimony};
 pub use snapshot::SnapshotError;
 pub use stats::GenerationStats;
-pub use tuning::{TuneSettings, Tuned, constants_tuned, tune_constants};
+pub use tuning::{
+    DAMPING_SCAN, TuneSettings, Tuned, constants_tuned, damping_candidates, tune_constants,
+};

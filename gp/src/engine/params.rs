@@ -141,6 +141,12 @@ pub struct GpParams {
     /// its simplified form). Default 8.
     #[serde(skip_serializing_if = "is_default_tune_max_constants")]
     pub tune_max_constants: usize,
+    /// Damping completion: each tuned tree whose linear part has no
+    /// damping (velocity) term is also tuned from the tree with a velocity term
+    /// `c·V` added, `c` the best of a scan, and the better result is kept
+    /// (docs/model.md §13.1). Default false.
+    #[serde(skip_serializing_if = "is_default")]
+    pub tune_damping: bool,
 }
 
 /// How parent selection weighs tree size against fitness, after ECJ's
@@ -258,6 +264,7 @@ impl Default for GpParams {
             tune_share: 0.0,
             tune_evaluations: DEFAULT_TUNE_EVALUATIONS,
             tune_max_constants: DEFAULT_TUNE_MAX_CONSTANTS,
+            tune_damping: false,
         }
     }
 }
@@ -427,6 +434,10 @@ impl GpParams {
             (
                 is_default_tune_max_constants(&self.tune_max_constants),
                 "tune_max_constants = 8  # tuning: constants tuned at most per tree",
+            ),
+            (
+                !self.tune_damping,
+                "tune_damping = false  # tuning: also tune each tree lacking a damping term from the tree with the best of c*V added, c = -1 ... -1000 (§13.1)",
             ),
         ]
         .iter()

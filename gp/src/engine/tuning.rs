@@ -16,13 +16,19 @@
 //! depends on what argmin returns; tuning keeps a start tree when it finds
 //! nothing strictly better than its fitness to beat, so it never makes a
 //! tree worse.
+//!
+//! Damping completion ([`damping_candidates`]) gives a search a second
+//! start: the tree with a velocity term in front, its gain picked by a
+//! scan, because the damping a proportional controller lacks is a term the
+//! tree does not have and no small step of the simplex could add
+//! (docs/model.md §13.1).
 
 use std::cell::RefCell;
 use std::sync::mpsc::{Receiver, Sender, channel};
 
 use argmin::core::{CostFunction, Error as ArgminError, Executor};
 use argmin::solver::neldermead::NelderMead;
-use codegen::{Node, Tree};
+use codegen::{Node, Signal, Tree, simplify};
 
 use super::evaluator::{Evaluator, evaluate_checked};
 
@@ -30,10 +36,14 @@ use super::evaluator::{Evaluator, evaluate_checked};
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct TuneSettings {
     /// Evaluations of the closed-loop J one tree's tuning may spend in all
-    /// (the start included); at least 2.
+    /// (the start included), and as much again its damping completion;
+    /// at least 2.
     pub evaluations: usize,
     /// Constants tuned at most: the first ones in prefix order; at least 1.
     pub max_constants: usize,
+    /// Damping completion ([`damping_candidates`], [`tune_constants`]):
+    /// a tree it applies to is also tuned from its best damped candidate.
+    pub damping: bool,
 }
 
 /// The result of tuning one tree.
@@ -69,8 +79,39 @@ pub fn constants_tuned(tree: &Tree, settings: &TuneSettings) -> usize {
         .min(settings.evaluations.saturating_sub(1))
 }
 
-/// Tunes each start tree `(tree, fitness to beat)`; `on_round` is called
-/// after each batch of evaluations with the evaluations spent so far in all.
+/// The velocity gains damping completion tries, in this order.
+pub const DAMPING_SCAN: [f64; 7] = [-1.0, -3.0, -10.0, -30.0, -100.0, -300.0, -1000.0];
+
+/// Damping completion's candidates for `tree` (a tuning form): the tree
+/// with a velocity term in front, `(+ (* c V) tree)`, one per gain `c` of
+/// [`DAMPING_SCAN`] (so `c` is the first constant the search moves).
+/// `None` when the tree's canonical form already has damping: a
+/// current-velocity term of negative coefficient in its linear part.
+pub fn damping_candidates(tree: &Tree) -> Option<Vec<Tree>> {
+    let damped = simplify(tree)
+        .linear
+        .iter()
+        .any(|t| t.signal == Signal::V && t.delay == 0 && t.coef < 0.0);
+    if damped {
+        return None;
+    }
+    let with = |c: f64| {
+        let mut nodes = vec![Node::Add, Node::Mul, Node::Const(c), Node::Input(Signal::V)];
+        nodes.extend_from_slice(tree.nodes());
+        Tree::from_prefix(nodes).expect("a sum of two trees")
+    };
+    Some(DAMPING_SCAN.iter().map(|&c| with(c)).collect())
+}
+
+/// Tunes each start tree `(tree, fitness to beat)`. With damping
+/// completion, a tree [`damping_candidates`] applies to is also tuned from
+/// a second start: its candidates are evaluated in one batch first, and
+/// the one of lowest J (the earlier among equals) is tuned with the rest
+/// of the tree's budget, beside the tree itself. Per tree the better
+/// improvement is kept (the tree's own start first among equals) and the
+/// evaluations of both starts and the scan are counted. `on_round` is
+/// called after each batch of evaluations with the evaluations spent so
+/// far in all.
 ///
 /// # Panics
 ///
@@ -82,9 +123,98 @@ pub fn tune_constants(
     settings: &TuneSettings,
     on_round: &mut dyn FnMut(u64),
 ) -> Vec<Tuned> {
+    // The scans, one batch for all trees; a scan leaves the search at
+    // least two evaluations (a start and one more point).
+    let scan = DAMPING_SCAN.len();
+    let scanned: Vec<Option<Vec<Tree>>> = starts
+        .iter()
+        .map(|(tree, _)| {
+            let room = settings.evaluations >= scan + 2;
+            (settings.damping && room)
+                .then(|| damping_candidates(tree))
+                .flatten()
+        })
+        .collect();
+    let candidates: Vec<&Tree> = scanned.iter().flatten().flatten().collect();
+    let mut scan_js = if candidates.is_empty() {
+        Vec::new()
+    } else {
+        let js = evaluate_checked(evaluator, &candidates);
+        on_round(js.len() as u64);
+        js
+    }
+    .into_iter();
+    let spent_on_scans = candidates.len() as u64;
+
+    let mut all: Vec<(Tree, f64)> = Vec::new();
+    let mut budgets: Vec<usize> = Vec::new();
+    let mut owners: Vec<usize> = Vec::new();
+    for (owner, ((tree, to_beat), scanned)) in starts.iter().zip(scanned).enumerate() {
+        all.push((tree.clone(), *to_beat));
+        budgets.push(settings.evaluations);
+        owners.push(owner);
+        if let Some(trees) = scanned {
+            let js: Vec<f64> = scan_js.by_ref().take(trees.len()).collect();
+            let lowest = (0..trees.len())
+                .min_by(|&a, &b| nan_last(js[a]).total_cmp(&nan_last(js[b])))
+                .expect("a scan has candidates");
+            let mut best = trees;
+            all.push((best.swap_remove(lowest), *to_beat));
+            budgets.push(settings.evaluations - scan);
+            owners.push(owner);
+        }
+    }
+    let mut best: Vec<Option<Tuned>> = vec![None; starts.len()];
+    let mut offset_rounds = |spent: u64| on_round(spent_on_scans + spent);
+    let tuned = tune_each(evaluator, &all, &budgets, settings, &mut offset_rounds);
+    for ((owner, tuned), budget) in owners.into_iter().zip(tuned).zip(&budgets) {
+        best[owner] = Some(match best[owner].take() {
+            None => tuned,
+            Some(kept) => {
+                // The completion's start, after its scan.
+                let evaluations =
+                    kept.evaluations + tuned.evaluations + (settings.evaluations - budget) as u64;
+                let winner = if tuned.improved && tuned.fitness < kept.fitness {
+                    tuned
+                } else {
+                    kept
+                };
+                Tuned {
+                    evaluations,
+                    ..winner
+                }
+            }
+        });
+    }
+    best.into_iter()
+        .map(|t| t.expect("every tree has its own start"))
+        .collect()
+}
+
+/// J for comparisons, NaN counted as +∞ (as tuning counts it).
+fn nan_last(j: f64) -> f64 {
+    if j.is_nan() { f64::INFINITY } else { j }
+}
+
+/// Tunes each start tree `(tree, fitness to beat)` from itself alone,
+/// each with its own budget of evaluations.
+fn tune_each(
+    evaluator: &dyn Evaluator,
+    starts: &[(Tree, f64)],
+    budgets: &[usize],
+    settings: &TuneSettings,
+    on_round: &mut dyn FnMut(u64),
+) -> Vec<Tuned> {
     let searches: Vec<Option<Search<'_>>> = starts
         .iter()
-        .map(|(tree, _)| Search::of(tree, settings))
+        .zip(budgets)
+        .map(|((tree, _), &evaluations)| {
+            let own = TuneSettings {
+                evaluations,
+                ..*settings
+            };
+            Search::of(tree, &own)
+        })
         .collect();
     let found = std::thread::scope(|scope| {
         let (requests, inbox) = channel::<Request>();
@@ -413,6 +543,31 @@ mod tests {
     use super::*;
     use std::sync::Mutex;
 
+    /// Damping completion's candidates for `expr`, printed.
+    fn candidates(expr: &str) -> Option<Vec<String>> {
+        damping_candidates(&tree(expr)).map(|ts| ts.iter().map(Tree::to_string).collect())
+    }
+
+    #[test]
+    fn damping_candidates_put_each_scanned_gain_on_v_in_front() {
+        let got = candidates("(* 105 (- R P))").unwrap();
+        let want: Vec<String> = DAMPING_SCAN
+            .iter()
+            .map(|c| format!("(+ (* {} V) (* 105 (- R P)))", c))
+            .collect();
+        assert_eq!(got, want);
+        // V in the nonlinear part, delayed only, or with a positive
+        // coefficient: still no damping term.
+        assert!(candidates("(+ (U V) (S V))").is_some());
+        assert!(candidates("(+ (* 2 V) (* 9 (- R P)))").is_some());
+    }
+
+    #[test]
+    fn damping_candidates_leave_a_tree_with_a_velocity_term_alone() {
+        assert_eq!(candidates("(- (* 9 (- R P)) (* 2 V))"), None);
+        assert_eq!(candidates("(- (S R) (* 2 (+ V C)))"), None);
+    }
+
     /// The constants of `tree` in prefix order.
     fn constants(tree: &Tree) -> Vec<f64> {
         tree.nodes()
@@ -486,6 +641,7 @@ mod tests {
         TuneSettings {
             evaluations,
             max_constants,
+            damping: false,
         }
     }
 
@@ -509,6 +665,62 @@ mod tests {
         .iter()
         .map(|s| tree(s))
         .collect()
+    }
+
+    /// With completion each tree is tuned from its own start and, after
+    /// the scan, from its best candidate exactly as each would be alone
+    /// with the budget left: the evaluations add up, the better
+    /// improvement is kept, and a tree it does not apply to is tuned as
+    /// without it.
+    #[test]
+    fn completion_is_a_scan_and_two_searches_and_keeps_the_better() {
+        let fake = Fake::new();
+        let trees = corpus();
+        let with = TuneSettings {
+            damping: true,
+            ..settings(60, 8)
+        };
+        let (both, rounds) = tune(&fake, &trees, with);
+        let mut completed = 0;
+        for (tree, got) in trees.iter().zip(&both) {
+            let to_beat = fake.j(tree);
+            let (own, _) = tune(&fake, std::slice::from_ref(tree), settings(60, 8));
+            let Some(scan) = damping_candidates(tree) else {
+                assert_eq!(got, &own[0], "{tree}: no completion, as without it");
+                continue;
+            };
+            completed += 1;
+            let lowest = scan
+                .iter()
+                .min_by(|a, b| fake.j(a).total_cmp(&fake.j(b)))
+                .unwrap();
+            let start = [(lowest.clone(), to_beat)];
+            let left = settings(60 - DAMPING_SCAN.len(), 8);
+            let other = tune_constants(&fake, &start, &left, &mut |_| {});
+            let (own, other) = (&own[0], &other[0]);
+            let scanned = DAMPING_SCAN.len() as u64;
+            assert_eq!(
+                got.evaluations,
+                own.evaluations + scanned + other.evaluations,
+                "{tree}"
+            );
+            let want = if other.improved && other.fitness < own.fitness {
+                other
+            } else {
+                own
+            };
+            assert_eq!(
+                (&got.tree, got.fitness),
+                (&want.tree, want.fitness),
+                "{tree}"
+            );
+            assert_eq!(got.improved, want.improved, "{tree}");
+        }
+        assert!(completed >= 2, "the corpus has trees completion applies to");
+        // The scans are the first round.
+        assert_eq!(rounds[0], (completed * DAMPING_SCAN.len()) as u64);
+        let spent: u64 = both.iter().map(|t| t.evaluations).sum();
+        assert_eq!(*rounds.last().unwrap(), spent);
     }
 
     #[test]

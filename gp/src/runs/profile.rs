@@ -21,7 +21,7 @@ struct Profile {
 }
 
 /// Every version of every profile, each name's versions in increasing order.
-const PROFILES: [Profile; 2] = [
+const PROFILES: [Profile; 3] = [
     Profile {
         name: "deploy",
         version: 1,
@@ -48,6 +48,24 @@ hall_of_fame = true
 tune_every = 5
 tune_best = 4
 tune_evaluations = 100
+elites = 5
+islands = 4
+migration_interval = 10
+migrants = 2
+nursery_every = 20
+hall_of_fame = true
+",
+    },
+    Profile {
+        name: "deploy",
+        version: 3,
+        purpose: "tuned real constants with damping completion, elites, islands fed by a nursery, \
+                  and the hall of fame (docs/study/deploy/README.md has the pilots that chose them)",
+        settings: "[gp]
+tune_every = 5
+tune_best = 4
+tune_evaluations = 100
+tune_damping = true
 elites = 5
 islands = 4
 migration_interval = 10
@@ -135,9 +153,13 @@ mod tests {
             assert!(layer.contains_key("gp"), "{}", profile.name);
         }
         let comment = profile_comment("deploy").unwrap();
-        assert!(comment.contains("(version 2)"), "{comment}");
+        assert!(comment.contains("(version 3)"), "{comment}");
         assert!(comment.contains("#   gp.nursery_every = 20"), "{comment}");
-        assert_eq!(latest_version("deploy"), Ok(2));
+        assert!(comment.contains("#   gp.tune_damping = true"), "{comment}");
+        assert_eq!(latest_version("deploy"), Ok(3));
+        // Version 2 is version 3 without damping completion.
+        let second = profile_layer("deploy", Some(2)).unwrap().to_string();
+        assert!(!second.contains("tune_damping"), "{second}");
         // Version 1 is what the first deploy runs ran, kept for their records.
         let first = profile_layer("deploy", Some(1)).unwrap().to_string();
         assert!(first.contains("island_restart = 25"), "{first}");
@@ -149,7 +171,7 @@ mod tests {
         );
         let err = profile_layer("deploy", Some(7)).unwrap_err();
         assert!(
-            err.contains("profile_version = 7: profile \"deploy\" has versions 1 to 2"),
+            err.contains("profile_version = 7: profile \"deploy\" has versions 1 to 3"),
             "{err}"
         );
     }

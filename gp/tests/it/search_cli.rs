@@ -267,13 +267,14 @@ fn the_deploy_profile_sets_its_options_which_can_be_overridden() {
             .unwrap();
     assert_eq!(record["config"]["profile"], "deploy");
     assert_eq!(
-        record["config"]["profile_version"], 2,
+        record["config"]["profile_version"], 3,
         "the latest, recorded"
     );
     let gp = &record["config"]["gp"];
     assert_eq!(gp["tune_every"], 5, "set by the profile");
     assert_eq!(gp["hall_of_fame"], true, "set by the profile");
     assert_eq!(gp["nursery_every"], 20, "set by the profile");
+    assert_eq!(gp["tune_damping"], true, "set by the profile");
     assert_eq!(gp["islands"], 2, "overridden");
     assert_eq!(gp["tune_evaluations"], 6, "overridden");
     assert!(cwd.join("deploy/pareto.json").exists());

@@ -1,8 +1,9 @@
 //! `servogp tune` end to end: J never rises, the written controller
 //! reproduces the reported J under `servogp eval` bit for bit, the JSON
 //! holds its keys, the thread count changes nothing, a run directory is
-//! tuned on its own servo, and bad input exits 2 naming the flag with no
-//! file written.
+//! tuned on its own servo, damping completion gets a proportional law
+//! past the zero-crossing edge, and bad input exits 2 naming the flag with
+//! no file written.
 
 use std::path::Path;
 
@@ -109,6 +110,47 @@ fn tuning_lowers_j_and_eval_reproduces_it_bit_for_bit() {
     }
     let e = json(&servogp_ok(&["eval", "--expr", P_LAW, "--json"], dir.path()).stdout);
     assert_eq!(j_of(&e["j"]).to_bits(), before.to_bits());
+}
+
+/// The proportional law at the zero-crossing edge (Z = 21 on NA02, so
+/// penalized): tuning its gain alone stays at the edge, while damping
+/// completion adds the damping that lets the gain rise, two decades lower
+/// and unpenalized (docs/model.md §13.1).
+#[test]
+fn damping_completion_gets_a_p_law_past_the_zero_crossing_edge() {
+    let dir = tempfile::tempdir().unwrap();
+    let tune = |extra: &[&str]| {
+        let mut args = vec!["tune", "--expr", "(* 105 (- R P))", "--evaluations", "100"];
+        args.extend_from_slice(extra);
+        args.push("--json");
+        json(&servogp_ok(&args, dir.path()).stdout)
+    };
+    let alone = tune(&[]);
+    let completed = tune(&["--damping"]);
+    assert_eq!(alone["starts"], 1, "{alone}");
+    assert_eq!(completed["starts"], 2, "{completed}");
+    let (j_alone, j_completed) = (j_of(&alone["after"]["j"]), j_of(&completed["after"]["j"]));
+    assert!(
+        (1e-4..1e-2).contains(&j_alone),
+        "a P law tuned alone stays at the edge: {alone}"
+    );
+    assert!(
+        j_completed < j_alone / 100.0,
+        "completion: J {j_completed:e} against {j_alone:e}"
+    );
+    assert_eq!(completed["after"]["penalized"], false, "{completed}");
+    let expr = completed["expr"].as_str().unwrap();
+    assert!(
+        expr.contains('V'),
+        "the tuned law has a velocity term: {expr}"
+    );
+    let evaluations = completed["evaluations"].as_u64().unwrap();
+    assert!(
+        (101..=200).contains(&evaluations),
+        "both starts count: {evaluations}"
+    );
+    let e = json(&servogp_ok(&["eval", "--expr", expr, "--json"], dir.path()).stdout);
+    assert_eq!(j_of(&e["j"]).to_bits(), j_completed.to_bits());
 }
 
 #[test]
