@@ -37,12 +37,14 @@
 //! The room's files, by concern: `options.rs` (settings and errors),
 //! `single.rs` (one tree per function: [`JitBatch`]), `pair.rs` (two trees
 //! per function: [`PairBatch`]), `module.rs` (building one Cranelift module
-//! for a batch), `disasm.rs` (listings), `layout.rs` (the Cranelift-free
+//! for a batch), `disasm.rs` (listings), `census.rs` (what a compiled pair
+//! function executes, by kind, and its dependency depth), `layout.rs` (the Cranelift-free
 //! analysis of a tree the lowering follows), `lower.rs` (a tree or a pair as
 //! Cranelift IR) and `native.rs` (all the `unsafe`). The JIT knows the language and the
 //! open-loop subtrees it is given; it knows nothing of the simplifier, the
 //! Rust back end or the servo.
 
+mod census;
 mod disasm;
 mod layout;
 mod lower;
@@ -52,6 +54,7 @@ mod options;
 mod pair;
 mod single;
 
+pub use census::{Census, Latencies, census_pairs};
 pub use disasm::{disassemble, disassemble_pair};
 pub use options::{JitError, JitOptLevel, JitOptions, JitRegalloc, SINGLE_PASS_MAX_NODES};
 pub use pair::{PairBatch, PairController};

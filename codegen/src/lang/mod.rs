@@ -13,6 +13,7 @@ pub mod controller;
 pub mod interp;
 pub mod ops;
 pub mod sexpr;
+pub mod sine;
 pub mod symmetry;
 pub mod tree;
 pub mod walk;

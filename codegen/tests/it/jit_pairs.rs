@@ -197,3 +197,32 @@ fn protected_division_by_signed_zero_and_nan_matches_interpreter() {
     assert!(got[1][1].is_nan() && got[3][0].is_nan());
     assert_pair_matches(&mut batch.controller(0), [&a, &b], &[loop0, loop1], &[]);
 }
+
+#[test]
+fn the_census_counts_what_the_pair_function_runs() {
+    let a = codegen::parse("(+ (S (* R P)) (/ V (U C)))").unwrap();
+    let b = codegen::parse("(I R (S (* R P)) C)").unwrap();
+    let unit = codegen::jit::Latencies {
+        arithmetic: 1.0,
+        division: 10.0,
+        compare_select: 2.0,
+        sine: 100.0,
+        load: 0.0,
+    };
+    let census = codegen::jit::census_pairs(&[[&a, &b]], &[], &unit).unwrap();
+    let c = census[0];
+    // (* R P) and its sine are shared; the sine runs on both lanes.
+    assert_eq!(
+        (
+            c.arithmetic,
+            c.divisions,
+            c.if_else,
+            c.sine_calls,
+            c.delays,
+            c.inputs
+        ),
+        (2, 1, 1, 2, 1, 4)
+    );
+    // The longest chain: the mul, a sine, the add.
+    assert_eq!((c.critical_path, c.sines_on_critical_path), (102.0, 1));
+}
