@@ -1,10 +1,10 @@
-//! A port of the sine of `S` for two lanes at once, without branches on the
-//! common path, with the same bits as [`ops::sin`].
+//! A port of the sine of `S` for two lanes at once, choosing among
+//! candidate results with masks, with the same bits as [`ops::sin`].
 //!
 //! [`ops::sin`] is `libm::sin` (musl's `__sin`, `__cos` and `__rem_pio2`),
-//! which every result of the project depends on to the last bit. Compiled
-//! controllers call it about fifteen times a cycle on late trees, and there
-//! it costs more than its arithmetic: the quadrant (`n & 3`) and the range of
+//! which every result of the project depends on to the last bit. A compiled
+//! pair function of the late corpus calls it 13 times a cycle (the census
+//! of `gp/examples/floor.rs`), and there it costs more than its arithmetic: the quadrant (`n & 3`) and the range of
 //! the argument are unpredictable branches, and `rem_pio2` is a call of its
 //! own. [`sin_pair`] computes the same IEEE operations in the same order for
 //! both lanes of an SSE2 vector and chooses among the candidate results with
@@ -18,16 +18,16 @@
 //!   n·pio2_1t`; musl writes the fixed multiples as that round with `n`
 //!   constant-folded (`x + 2·pio2_1` for `n = -2` is `x - (-2)·pio2_1`, the
 //!   same IEEE operation). A medium argument whose remainder lost more
-//!   than 16 bits takes musl's second round too (computed always, chosen
-//!   where musl takes it). Then `__sin(y0, y1, 1)` or `__cos(y0, y1)` and
+//!   than 16 bits takes musl's second round too (computed when a lane
+//!   needs it, chosen where musl takes it). Then `__sin(y0, y1, 1)` or `__cos(y0, y1)` and
 //!   the sign, by `n & 3`, both computed and one chosen.
 //!
 //! Every other lane is left to `libm::sin` itself, so its bits are libm's
 //! by construction: `|x| ≥ 2^20·π/2` (the slow reduction), the high words
 //! where `__rem_pio2` switches to its medium case near π/2, π, 3π/2 and 2π,
 //! and medium arguments so close to a multiple of π/2 that musl takes a
-//! third reduction round (`ex - ey > 49` after the second). These are rare, so the branch to
-//! them is well predicted. The tests compare with `libm::sin` on special
+//! third reduction round (`ex - ey > 49` after the second). These are
+//! rare, so the branch to them is well predicted. The tests compare with `libm::sin` on special
 //! values, every exponent, dense sweeps around multiples of π/2 and the huge
 //! arguments; the port follows the `libm` version in `Cargo.lock` (0.2.16),
 //! and those tests fail if a new version computes other bits.
@@ -35,14 +35,16 @@
 //! Other targets than x86-64 use `libm::sin` lane by lane.
 //!
 //! **Not used by the JIT, because it measured slower** (docs/perf.md, "The
-//! compiled controller at its floor"): computing every candidate costs
-//! about 180–300 instructions and a dependency chain of about 85 cycles
-//! (classification, reduction, second round, kernel, selections) where
-//! libm's common path is a 35-cycle polynomial; in the pair functions
-//! (one call for both lanes, or libm for a one-lane sine) the late corpus
-//! ran at 387–414 against 447–483 evaluations/s. It stays as the
-//! bit-exact, tested statement of what a faster sine must compute, and
-//! `cargo run --release -p gp --example floor` measures it.
+//! compiled controller at its floor"). libm's common path is already close
+//! to the latency floor of the algorithm (reduction, then a polynomial of
+//! about ten dependent operations: 20–25 ns a sine on the EPYC-25), and
+//! the port pays for the candidates it computes and chooses among (both
+//! kernels, the classification of the argument, the selections): with
+//! every sine of the pair functions through it, one call for both lanes,
+//! the late corpus ran at 435–468 against 487–506 evaluations/s for libm
+//! (a first, wholly branch-free version: 387–414 against 447–483). It
+//! stays as the bit-exact, tested statement of what a faster sine must
+//! compute; `cargo run --release -p gp --example floor` measures it.
 
 use crate::lang::ops;
 
@@ -57,6 +59,28 @@ pub fn sin_pair(x: [f64; 2]) -> [f64; 2] {
 #[inline]
 pub fn sin(x: f64) -> f64 {
     sin_pair([x, x])[0]
+}
+
+/// The `extern "C"` form of [`sin`] that compiled single-tree functions call.
+pub extern "C" fn sin_extern(x: f64) -> f64 {
+    sin(x)
+}
+
+/// The vector type compiled pair functions pass to [`sin_pair_extern`]
+/// (an `f64x2` in one SSE register).
+#[cfg(target_arch = "x86_64")]
+pub type F64x2 = core::arch::x86_64::__m128d;
+
+/// The `extern "C"` form of [`sin_pair`] that compiled pair functions call:
+/// one `f64x2` in, one out, in `xmm0`.
+#[cfg(target_arch = "x86_64")]
+#[allow(
+    improper_ctypes_definitions,
+    reason = "an __m128d is passed in xmm0 under System V, as Cranelift passes an f64x2; the JIT tests call it"
+)]
+pub extern "C" fn sin_pair_extern(x: F64x2) -> F64x2 {
+    // SAFETY: SSE2 is part of the x86-64 baseline.
+    unsafe { imp::sin_vector(x) }
 }
 
 /// The lane-by-lane form for targets without the SSE2 port.
@@ -239,6 +263,15 @@ mod imp {
         let word = high_word(x);
         let sign = _mm_srli_epi32::<31>(word);
         let ix = _mm_and_si128(word, _mm_set1_epi32(0x7fff_ffff));
+        let small = _mm_xor_si128(above(ix, 0x3fe9_21fb), _mm_set1_epi32(-1));
+        let tiny = _mm_xor_si128(above(ix, 0x3e4f_ffff), _mm_set1_epi32(-1));
+        let unreduced = |y| choose(tiny, x, choose(small, k_sin_unreduced(x), y));
+        // Both lanes below π/4: no reduction (a branch on the magnitude, as
+        // musl's, but one for two lanes).
+        let small_lanes = _mm_movemask_pd(_mm_castsi128_pd(small));
+        if small_lanes == 0b11 {
+            return (unreduced(x), 0);
+        }
 
         // The reduced argument: the fixed multiples n = ±1…±4 below
         // 9π/4, rint(x·2/π) above, as `__rem_pio2` picks them.
@@ -264,14 +297,23 @@ mod imp {
             _mm_sub_epi32(ex, ey)
         };
         let second_round = _mm_and_si128(medium, above(lost(y0), 16));
-        let w2 = mul(n, splat(PIO2_2));
-        let r2 = sub(r, w2);
-        let w2 = sub(mul(n, splat(PIO2_2T)), sub(sub(r, r2), w2));
-        let y0_2 = sub(r2, w2);
-        let third_round = _mm_and_si128(second_round, above(lost(y0_2), 49));
-        let r = choose(second_round, r2, r);
-        let w = choose(second_round, w2, w);
-        let y0 = choose(second_round, y0_2, y0);
+        // Taken by large arguments only, so a branch keeps it off the
+        // common path's dependency chain.
+        let (r, w, y0, third_round) = if _mm_movemask_pd(_mm_castsi128_pd(second_round)) == 0 {
+            (r, w, y0, _mm_setzero_si128())
+        } else {
+            let w2 = mul(n, splat(PIO2_2));
+            let r2 = sub(r, w2);
+            let w2 = sub(mul(n, splat(PIO2_2T)), sub(sub(r, r2), w2));
+            let y0_2 = sub(r2, w2);
+            let third_round = _mm_and_si128(second_round, above(lost(y0_2), 49));
+            (
+                choose(second_round, r2, r),
+                choose(second_round, w2, w),
+                choose(second_round, y0_2, y0),
+                third_round,
+            )
+        };
         let y1 = sub(sub(r, y0), w);
 
         // n & 3 from the bits of n + 1.5·2^52 (exact for |n| < 2^51).
@@ -287,12 +329,13 @@ mod imp {
         let kernel = choose(odd, k_cos(y0, y1), k_sin(y0, y1));
         let reduced = choose(flip, _mm_xor_pd(kernel, splat(-0.0)), kernel);
 
-        let small = _mm_xor_si128(above(ix, 0x3fe9_21fb), _mm_set1_epi32(-1));
-        let tiny = _mm_xor_si128(above(ix, 0x3e4f_ffff), _mm_set1_epi32(-1));
         let not_finite = above(ix, 0x7fef_ffff);
-        let mut y = choose(small, k_sin_unreduced(x), reduced);
-        y = choose(tiny, x, y);
-        y = choose(not_finite, sub(x, x), y);
+        let y = if small_lanes == 0 {
+            reduced
+        } else {
+            unreduced(reduced)
+        };
+        let y = choose(not_finite, sub(x, x), y);
 
         // Lanes libm computes otherwise: huge, the cancellation words of
         // the fixed multiples, medium arguments needing a second round.
