@@ -9,6 +9,7 @@ mod bench_controllers;
 mod compare;
 mod config;
 mod controller_args;
+mod deployable;
 mod diff;
 mod eval;
 mod evolve;
@@ -63,6 +64,8 @@ enum Command {
     Track(track::TrackArgs),
     /// Figures of J as each servo parameter is scaled, for a controller and the PID.
     Sensitivity(sensitivity::SensitivityArgs),
+    /// Which of some runs' controllers (champions, Pareto members) could go into a drive.
+    Deployable(deployable::DeployableArgs),
     /// Figures of a controller's parse tree and its simplified form (SVG, PNG, DOT).
     Tree(tree::TreeArgs),
     /// What a controller does in PID terms: a least-squares fit of its control signal.
@@ -97,6 +100,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Pareto(a) => pareto::run(a),
         Command::Track(a) => track::run(a),
         Command::Sensitivity(a) => sensitivity::run(a),
+        Command::Deployable(a) => deployable::run(a),
         Command::Tree(a) => tree::run(a),
         Command::Explain(a) => explain::run(a),
         Command::Simplify(a) => simplify::run(a),

@@ -10,6 +10,7 @@ mod cli;
 mod common;
 mod compare;
 mod crash_safety;
+mod deployable;
 mod diff;
 mod docs_figures;
 mod engine_run;
