@@ -4,12 +4,14 @@
 //!
 //! A controller passes when it is unpenalized, under the zero-crossing
 //! limit and the direction-change limit at once, on its servo's learning
-//! trajectory, at every point of a ½–2× grid of that trajectory's slope,
-//! and on the composite trajectories (a) and (b), and when no servo
-//! parameter's last bit moves its J, Z or D (the rounding check of
-//! [`super::sensitivity`]). Every case runs under the paper's fitness with
-//! the direction-change count also limited, so a J means what it means in
-//! every report and "penalized" covers both kinds of oscillation. The
+//! trajectory and at every point of a ½–2× grid of that trajectory's
+//! slope, unpenalized under the zero-crossing limit on the composite
+//! trajectories (a) and (b) (whose reference reverses several times, so
+//! that a good control reverses with it), and when no servo parameter's
+//! last bit moves its J, Z or D (the rounding check of
+//! [`super::sensitivity`]). Every case runs under the paper's fitness,
+//! with the direction-change count also limited on the learning
+//! trajectory's cases, so a J means what it means in every report. The
 //! candidates of one servo are simulated together in lanes, each case on a
 //! thread of its own, and results are collected in case order, so nothing
 //! depends on the thread count.
@@ -97,6 +99,10 @@ pub fn judge(
                 .map(|&f| (Case::Slope(f), Parameter::Slope.scaled(&judged, f))),
         );
     }
+    // The composites reverse the reference several times, so a good
+    // control reverses with it (the PID at t_s = 0.57 s: D = 79 on (a)):
+    // only the paper's zero-crossing limit applies there.
+    let paper = servo.with_paper_fitness();
     for (name, kind) in [
         ("composite-a", TrajectoryKind::CompositeA),
         ("composite-b", TrajectoryKind::CompositeB),
@@ -105,7 +111,7 @@ pub fn judge(
             kind,
             ..TrajectoryParams::default()
         };
-        cases.push((Case::Composite(name), judged.with_trajectory(&trajectory)));
+        cases.push((Case::Composite(name), paper.with_trajectory(&trajectory)));
     }
     let columns: Vec<Option<Vec<Outcome>>> = cases
         .par_iter()
@@ -204,6 +210,18 @@ mod tests {
         judge(&servo, &[tree], &|| {}).unwrap().remove(0)
     }
 
+    /// The PID at t_s = 0.57 s as a tree (`servogp pid --sexp --ts 0.57`)
+    /// passes: its direction changes on the composites (D = 79 on (a))
+    /// follow the reference's reversals and are not held against it.
+    #[test]
+    fn the_pid_as_a_tree_is_deployable() {
+        let pid = "(+ C (+ (* 664.819944598338 (- (- R P) (U (- R P)))) (+ (* 2.332701559994169 \
+                   (- R P)) (* 47368.42105263158 (+ (- (- R P) (* 2 (U (- R P)))) (U (U (- R P))))))))";
+        let v = judge_one(pid);
+        assert!(v.deployable(), "{v:?}");
+        assert!(v.paper_j < 1e-13, "{v:?}");
+    }
+
     #[test]
     fn a_well_damped_pd_law_is_deployable() {
         let v = judge_one("(- (* 400 (- R P)) (* 40 V))");
@@ -219,13 +237,12 @@ mod tests {
         assert!(v.paper_j >= 1e6);
         // Unpenalized under the paper's fitness (Z = 17), but its control
         // reverses 60 times: penalized once direction changes count, at
-        // its own slope and on the composites.
+        // its own slope too.
         let v = judge_one("(- (* 1600 (- R P)) (* 20 V))");
         assert_eq!(v.paper_j, v.nominal.mse, "{v:?}");
         assert!(v.nominal.zero_crossings <= 20, "{v:?}");
         assert!(v.nominal.direction_changes > 20, "{v:?}");
         assert!(!v.smooth() && !v.deployable(), "{v:?}");
         assert!(v.penalized_slopes.contains(&1.0), "{v:?}");
-        assert_eq!(v.penalized_composites, ["composite-a", "composite-b"]);
     }
 }

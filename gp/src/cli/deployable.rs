@@ -131,8 +131,9 @@ fn row_json(j: &Judged) -> serde_json::Value {
 
 fn print_table(judged: &[Judged], pick: Option<usize>) {
     println!(
-        "checks: unpenalized with Z <= 20 and D <= 20 on the learning trajectory, at {SLOPE_POINTS} \
-         slopes from {}x to {}x and on composite (a) and (b); no parameter's last bit moves J, Z or D",
+        "checks: unpenalized with Z <= 20 and D <= 20 on the learning trajectory and at {SLOPE_POINTS} \
+         slopes from {}x to {}x, with Z <= 20 on composite (a) and (b); no parameter's last bit moves \
+         J, Z or D",
         SLOPE_RANGE.0, SLOPE_RANGE.1
     );
     println!(
