@@ -14,9 +14,7 @@ use clap::Args;
 use serde_json::json;
 
 use codegen::Tree;
-use gp::engine::{
-    DAMPING_SCAN, Evaluator, TuneSettings, constants_tuned, damping_candidates, tune_constants,
-};
+use gp::engine::{Evaluator, TuneSettings, completion_of, constants_tuned, tune_constants};
 use gp::eval::{Backend, SimEvaluator};
 use gp::sim::{Outcome, Scenario};
 
@@ -87,8 +85,7 @@ pub fn run(a: TuneArgs) -> anyhow::Result<ExitCode> {
     let to_beat = evaluator.evaluate(&[&chosen.tree])[0];
     let start = evaluator.tuning_form(&chosen.tree);
     let constants = constants_tuned(&start, &settings);
-    let completed = a.damping && a.evaluations > DAMPING_SCAN.len() + 1;
-    let starts = if completed && damping_candidates(&start).is_some() {
+    let starts = if completion_of(&start, &settings).is_some() {
         2
     } else {
         1

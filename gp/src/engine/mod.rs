@@ -37,5 +37,6 @@ pub use params::{GpParamError, GpParams, Parsimony};
 pub use snapshot::SnapshotError;
 pub use stats::GenerationStats;
 pub use tuning::{
-    DAMPING_SCAN, TuneSettings, Tuned, constants_tuned, damping_candidates, tune_constants,
+    DAMPING_SCAN, TuneSettings, Tuned, completion_of, constants_tuned, damping_candidates,
+    tune_constants,
 };

@@ -103,6 +103,17 @@ pub fn damping_candidates(tree: &Tree) -> Option<Vec<Tree>> {
     Some(DAMPING_SCAN.iter().map(|&c| with(c)).collect())
 }
 
+/// The candidates of `tree`'s damping completion under `settings`: `None`
+/// when completion is off, the budget leaves no room for a scan and a
+/// search (two evaluations after it), or [`damping_candidates`] finds
+/// damping already.
+pub fn completion_of(tree: &Tree, settings: &TuneSettings) -> Option<Vec<Tree>> {
+    let room = settings.evaluations >= DAMPING_SCAN.len() + 2;
+    (settings.damping && room)
+        .then(|| damping_candidates(tree))
+        .flatten()
+}
+
 /// Tunes each start tree `(tree, fitness to beat)`. With damping
 /// completion, a tree [`damping_candidates`] applies to is also tuned from
 /// a second start: its candidates are evaluated in one batch first, and
@@ -128,12 +139,7 @@ pub fn tune_constants(
     let scan = DAMPING_SCAN.len();
     let scanned: Vec<Option<Vec<Tree>>> = starts
         .iter()
-        .map(|(tree, _)| {
-            let room = settings.evaluations >= scan + 2;
-            (settings.damping && room)
-                .then(|| damping_candidates(tree))
-                .flatten()
-        })
+        .map(|(tree, _)| completion_of(tree, settings))
         .collect();
     let candidates: Vec<&Tree> = scanned.iter().flatten().flatten().collect();
     let mut scan_js = if candidates.is_empty() {
