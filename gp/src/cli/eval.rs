@@ -8,11 +8,12 @@ use clap::Args;
 use serde_json::json;
 
 use super::controller_args::{MemberArgs, load_controller};
-use super::report::{print_json, print_outcome, print_windows, windows_json, write_trace};
+use super::report::{
+    outcome_json_with, print_json, print_outcome, print_windows, windows_json, write_trace,
+};
 use super::servo_args::ServoArgs;
 use gp::eval::Backend;
 use gp::eval::evaluator::{simulate_traced_with, simulate_with};
-use gp::json_float::number_or_null;
 use gp::sim::{Outcome, Scenario};
 
 /// A trajectory as a user names it: `learning (slope 0.05)`, `composite-a`, a CSV file.
@@ -101,31 +102,18 @@ pub fn run(a: EvalArgs) -> anyhow::Result<ExitCode> {
         training
             .iter()
             .zip(&per_trajectory)
-            .map(|(scn, o)| {
-                json!({
-                    "trajectory": trajectory_name(scn),
-                    "j": number_or_null(o.j),
-                    "mse": number_or_null(o.mse),
-                    "zero_crossings": o.zero_crossings,
-                    "direction_changes": o.direction_changes,
-                    "penalized": o.penalized,
-                    "valid": o.valid,
-                })
-            })
+            .map(|(scn, o)| outcome_json_with(o, json!({ "trajectory": trajectory_name(scn) })))
             .collect::<Vec<_>>()
     };
     if a.json {
-        let mut report = json!({
-            "j": number_or_null(outcome.j),
-            "mse": number_or_null(outcome.mse),
-            "zero_crossings": outcome.zero_crossings,
-            "direction_changes": outcome.direction_changes,
-            "penalized": outcome.penalized,
-            "valid": outcome.valid,
-            "nodes": tree.len(),
-            "depth": tree.depth(),
-            "windows": windows_json(scenario),
-        });
+        let mut report = outcome_json_with(
+            &outcome,
+            json!({
+                "nodes": tree.len(),
+                "depth": tree.depth(),
+                "windows": windows_json(scenario),
+            }),
+        );
         if training.len() > 1 {
             report["trajectories"] = trajectories().into();
         }

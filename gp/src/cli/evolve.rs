@@ -15,7 +15,6 @@ use gp::runs::run::{
     DEFAULT_CHECKPOINT_EVERY, DirState, RunError, RunOptions, RunRecord, dir_state, execute,
     extend, resume,
 };
-use gp::sim::Scenario;
 use gp::sim::pid::{PAPER_J, PAPER_TS, SweepPoint};
 
 use super::progress::RunProgress;
@@ -173,16 +172,10 @@ pub fn run(a: EvolveArgs) -> anyhow::Result<ExitCode> {
         }
         Err(e) => return Err(e.into()),
     };
-    let pid = pid_reference(&record)?;
+    let pid = gp::sim::pid::beside_run(&record.config.servo)
+        .context("cannot set up the run's scenario")?;
     report(&a, &record, &pid, &out_dir);
     Ok(ExitCode::SUCCESS)
-}
-
-/// The PID at the paper's t_s under the run's own scenarios.
-fn pid_reference(record: &RunRecord) -> anyhow::Result<SweepPoint> {
-    let training =
-        Scenario::training(&record.config.servo).context("cannot set up the run's scenario")?;
-    Ok(gp::sim::pid::at_paper_ts_training(&training))
 }
 
 fn report(a: &EvolveArgs, record: &RunRecord, pid: &SweepPoint, out_dir: &Path) {
@@ -260,6 +253,6 @@ fn report(a: &EvolveArgs, record: &RunRecord, pid: &SweepPoint, out_dir: &Path) 
 fn pid_json(pid: &SweepPoint) -> serde_json::Value {
     json!({
         "at_paper_ts": pid,
-        "paper": { "ts": PAPER_TS, "j": PAPER_J, "note": "J_minPID as the paper reports it, under its own model" },
+        "paper": gp::sim::pid::PAPER_PID,
     })
 }

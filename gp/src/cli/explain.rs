@@ -15,11 +15,10 @@ use serde_json::json;
 use gp::analysis::explain::{Regressor, explain_tree};
 use gp::figures;
 use gp::figures::explain::{conditioning, fits, optional, r_squared, significant, summary};
-use gp::json_float::number_or_null;
 use gp::sim::pid::PidGains;
 
 use super::controller_args::{ControllerArgs, OutputArgs, PID_TS_HELP, PidTs, pid_choice};
-use super::report::{print_json, print_outcome, print_windows, windows_json};
+use super::report::{outcome_json_with, print_json, print_outcome, print_windows, windows_json};
 use super::servo_args::ServoArgs;
 
 #[derive(Debug, Args)]
@@ -52,34 +51,31 @@ pub fn run(a: ExplainArgs) -> anyhow::Result<ExitCode> {
             "windows": x.windows,
             "pid_only": x.pid_only,
         });
-        print_json(&json!({
-            "controller": chosen.label,
-            "expr": chosen.tree.to_string(),
-            "nodes": chosen.tree.len(),
-            "depth": chosen.tree.depth(),
-            "j": number_or_null(x.outcome.j),
-            "mse": number_or_null(x.outcome.mse),
-            "zero_crossings": x.outcome.zero_crossings,
-            "direction_changes": x.outcome.direction_changes,
-            "penalized": x.outcome.penalized,
-            "valid": x.outcome.valid,
-            "windows": windows_json(&scenario),
-            "cycles": x.cycles,
-            "saturated_cycles": x.saturated_cycles,
-            "regressors": Regressor::ALL.map(Regressor::name),
-            "pid": choice.json_with(json!({ "kp": pid.kp, "ki": pid.ki, "kd": pid.kd })),
-            "fits": fits,
-            "condition_limit": gp::analysis::explain::CONDITION_LIMIT,
-            "reading": x.reading(),
-            "window_control": x.window_control,
-            "summary": summary,
-            "files": {
-                "svg": written.figure.svg,
-                "png": written.figure.png,
-                "csv": written.csv,
-                "coefficients": written.coefficients,
-            },
-        }));
+        print_json(&outcome_json_with(
+            &x.outcome,
+            json!({
+                "controller": chosen.label,
+                "expr": chosen.tree.to_string(),
+                "nodes": chosen.tree.len(),
+                "depth": chosen.tree.depth(),
+                "windows": windows_json(&scenario),
+                "cycles": x.cycles,
+                "saturated_cycles": x.saturated_cycles,
+                "regressors": Regressor::ALL.map(Regressor::name),
+                "pid": choice.json_with(json!({ "kp": pid.kp, "ki": pid.ki, "kd": pid.kd })),
+                "fits": fits,
+                "condition_limit": gp::analysis::explain::CONDITION_LIMIT,
+                "reading": x.reading(),
+                "window_control": x.window_control,
+                "summary": summary,
+                "files": {
+                    "svg": written.figure.svg,
+                    "png": written.figure.png,
+                    "csv": written.csv,
+                    "coefficients": written.coefficients,
+                },
+            }),
+        ));
         return Ok(ExitCode::SUCCESS);
     }
 

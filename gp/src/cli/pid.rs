@@ -8,7 +8,6 @@ use clap::Args;
 use serde_json::json;
 
 use gp::figures;
-use gp::json_float::number_or_null;
 use gp::sim::pid::{
     PAPER_J as PAPER_PID_J, PAPER_TS as PAPER_PID_TS, Pid, PidGains, SweepPoint, best,
     settling_time_grid, sweep_observed, velocity_form_tree,
@@ -16,7 +15,9 @@ use gp::sim::pid::{
 use gp::sim::{Scenario, simulate, simulate_traced};
 
 use super::progress::StepProgress;
-use super::report::{print_json, print_outcome, print_windows, windows_json, write_trace};
+use super::report::{
+    outcome_json_with, print_json, print_outcome, print_windows, windows_json, write_trace,
+};
 use super::servo_args::ServoArgs;
 
 #[derive(Debug, Args)]
@@ -104,11 +105,11 @@ pub fn run(a: PidArgs) -> anyhow::Result<ExitCode> {
         if a.json {
             let rows: Vec<_> = points
                 .iter()
-                .map(|p| json!({"ts": p.ts, "j": number_or_null(p.outcome.j), "zero_crossings": p.outcome.zero_crossings, "direction_changes": p.outcome.direction_changes, "penalized": p.outcome.penalized}))
+                .map(|p| outcome_json_with(&p.outcome, json!({ "ts": p.ts })))
                 .collect();
             print_json(&json!({
                 "points": rows,
-                "best": {"ts": best.ts, "j": number_or_null(best.outcome.j), "zero_crossings": best.outcome.zero_crossings, "direction_changes": best.outcome.direction_changes, "penalized": best.outcome.penalized},
+                "best": outcome_json_with(&best.outcome, json!({ "ts": best.ts })),
                 "paper_best": {"ts": PAPER_PID_TS, "j": PAPER_PID_J},
                 "plot": plotted,
             }));
@@ -168,16 +169,14 @@ pub fn run(a: PidArgs) -> anyhow::Result<ExitCode> {
             None => simulate(&scenario, &mut pid),
         };
         if a.json {
-            print_json(&json!({
-                "ts": ts,
-                "j": number_or_null(outcome.j),
-                "mse": number_or_null(outcome.mse),
-                "zero_crossings": outcome.zero_crossings,
-                "direction_changes": outcome.direction_changes,
-                "penalized": outcome.penalized,
-                "kp": gains.kp, "ki": gains.ki, "kd": gains.kd,
-                "windows": windows_json(&scenario),
-            }));
+            print_json(&outcome_json_with(
+                &outcome,
+                json!({
+                    "ts": ts,
+                    "kp": gains.kp, "ki": gains.ki, "kd": gains.kd,
+                    "windows": windows_json(&scenario),
+                }),
+            ));
         } else {
             println!("t_s            {ts} s");
             println!(

@@ -11,17 +11,28 @@ pub(super) fn print_json(value: &serde_json::Value) {
     println!("{value}");
 }
 
-/// One closed-loop outcome as JSON: `j`, `mse` (+∞ as `null`), `zero_crossings`,
-/// `direction_changes`, `penalized`, `valid`.
+/// One closed-loop outcome as JSON: `Outcome`'s own serialization (`j`,
+/// `mse` with +∞ as `null`, `zero_crossings`, `direction_changes`,
+/// `penalized`, `valid`), the one every command prints.
 pub(super) fn outcome_json(o: &gp::sim::Outcome) -> serde_json::Value {
-    serde_json::json!({
-        "j": gp::json_float::number_or_null(o.j),
-        "mse": gp::json_float::number_or_null(o.mse),
-        "zero_crossings": o.zero_crossings,
-        "direction_changes": o.direction_changes,
-        "penalized": o.penalized,
-        "valid": o.valid,
-    })
+    serde_json::to_value(o).expect("an outcome serializes")
+}
+
+/// An outcome as [`outcome_json`] writes it, with the keys of `extra` (an
+/// object) added; `extra` cannot replace an outcome's key.
+pub(super) fn outcome_json_with(
+    o: &gp::sim::Outcome,
+    extra: serde_json::Value,
+) -> serde_json::Value {
+    let mut v = outcome_json(o);
+    let (Some(map), serde_json::Value::Object(extra)) = (v.as_object_mut(), extra) else {
+        unreachable!("an outcome and its extra keys are JSON objects")
+    };
+    for (key, value) in extra {
+        debug_assert!(!map.contains_key(&key), "{key} is an outcome's own key");
+        map.insert(key, value);
+    }
+    v
 }
 
 /// The report lines of one closed-loop simulation.

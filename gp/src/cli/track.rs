@@ -16,7 +16,7 @@ use gp::sim::pid::PidGains;
 use super::controller_args::{
     Chosen, ControllerArgs, OutputArgs, PID_TS_HELP, PidChoice, PidTs, pid_choice,
 };
-use super::report::{outcome_json, print_json, windows_json};
+use super::report::{outcome_json_with, print_json, windows_json};
 use super::servo_args::ServoArgs;
 
 #[derive(Debug, Args)]
@@ -84,9 +84,7 @@ pub fn run(a: TrackArgs) -> anyhow::Result<ExitCode> {
 }
 
 fn run_json(r: &Tracked) -> serde_json::Value {
-    let mut v = outcome_json(&r.outcome);
-    v["driver"] = json!(r.driver.name());
-    v
+    outcome_json_with(&r.outcome, json!({ "driver": r.driver.name() }))
 }
 
 fn print_report(chosen: &Chosen, scenario: &Scenario, pid: &PidChoice, runs: &[Tracked]) {

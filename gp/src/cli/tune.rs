@@ -20,7 +20,7 @@ use gp::sim::{Outcome, Scenario};
 
 use super::controller_args::ControllerArgs;
 use super::progress::StepProgress;
-use super::report::{outcome_json, print_json, windows_json};
+use super::report::{outcome_json_with, print_json, windows_json};
 use super::servo_args::ServoArgs;
 
 #[derive(Debug, Args)]
@@ -167,9 +167,7 @@ fn check_writable(out: &Path) -> anyhow::Result<()> {
 
 /// An outcome as the other commands report it, with its controller.
 fn with_expr(outcome: &Outcome, tree: &Tree) -> serde_json::Value {
-    let mut v = outcome_json(outcome);
-    v["expr"] = tree.to_string().into();
-    v
+    outcome_json_with(outcome, serde_json::json!({ "expr": tree.to_string() }))
 }
 
 /// The human report: what was tuned, J before and after, the tuned controller.

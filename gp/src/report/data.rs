@@ -9,7 +9,7 @@ use crate::runs::config::RunConfig;
 use crate::runs::experiment::{Definition, Experiment, ExperimentError};
 use crate::runs::run::{DirState, RunRecord, dir_state, read_run};
 use crate::sim::params::{SensorKind, ServoParams};
-use crate::sim::pid::{PAPER_J, at_paper_ts, default_sweep_best};
+use crate::sim::pid::{PAPER_J, at_paper_ts_training, default_sweep_best_training};
 use crate::sim::{Scenario, SimError};
 
 /// One finished run.
@@ -130,20 +130,22 @@ impl References {
             variants.push((off, "_nopenalty"));
         }
         for (servo, suffix) in &variants {
-            let scenario = Scenario::new(servo)?;
+            // The training scenarios, as a run's J and summary.json's PID
+            // (`crate::sim::pid::beside_run`) have them.
+            let training = Scenario::training(servo)?;
             let note = if suffix.is_empty() {
                 ""
             } else {
                 ", penalty off"
             };
-            let at = at_paper_ts(&scenario);
+            let at = at_paper_ts_training(&training);
             list.push(Reference {
                 key: format!("pid_ts057{suffix}"),
                 label: format!("our PID at t_s = {} s{note}", at.ts),
                 j: at.outcome.j,
                 ts: Some(at.ts),
             });
-            let min = default_sweep_best(&scenario, &|| {});
+            let min = default_sweep_best_training(&training, &|| {});
             list.push(Reference {
                 key: format!("pid_sweep{suffix}"),
                 label: format!("our PID sweep minimum (t_s = {} s){note}", min.ts),

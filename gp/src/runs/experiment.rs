@@ -505,11 +505,7 @@ impl Experiment {
             "configs": d.configs.iter().map(|c| c.name.clone()).collect::<Vec<_>>(),
             "runs_total": runs.len(),
             "runs_finished": finished,
-            "paper_pid": json!({
-                "ts": crate::sim::pid::PAPER_TS,
-                "j": crate::sim::pid::PAPER_J,
-                "note": "J_minPID as the paper reports it, under its own model; a reference only",
-            }),
+            "paper_pid": crate::sim::pid::PAPER_PID,
             "per_config": per_config,
             "runs": runs,
         });
@@ -525,9 +521,8 @@ impl Experiment {
 /// only when the penalty counts them
 /// ([`crate::sim::params::FitnessParams::recorded_direction_changes`]).
 fn pid_json(servo: &crate::sim::params::ServoParams) -> serde_json::Value {
-    match crate::sim::Scenario::training(servo) {
-        Ok(training) => {
-            let at = crate::sim::pid::at_paper_ts_training(&training);
+    match crate::sim::pid::beside_run(servo) {
+        Ok(at) => {
             let mut value = json!({ "at_paper_ts": at });
             let recorded = servo
                 .fitness

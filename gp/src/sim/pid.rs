@@ -23,14 +23,29 @@ use codegen::{Controller, Node, Signal, Signals, Tree};
 
 use crate::sim::closed_loop::simulate;
 use crate::sim::fitness::Outcome;
-use crate::sim::params::PlantParams;
-use crate::sim::scenario::Scenario;
+use crate::sim::params::{PlantParams, ServoParams};
+use crate::sim::scenario::{Scenario, SimError};
 
 /// The settling time of the paper's tuned PID (its Figure 4c), in seconds.
 pub const PAPER_TS: f64 = 0.57;
 /// The J the paper reports for its tuned PID, J_minPID, under its own model:
 /// a labelled reference only (this model's PID differs, see docs/model.md §7).
 pub const PAPER_J: f64 = 9.5e-6;
+/// The paper's PID as every report sets it beside ours, under its key
+/// `paper_pid`/`paper`: a labelled reference only.
+#[derive(Clone, Copy, Debug, serde::Serialize)]
+pub struct PaperPid {
+    pub ts: f64,
+    pub j: f64,
+    pub note: &'static str,
+}
+
+/// [`PaperPid`] with the paper's figures.
+pub const PAPER_PID: PaperPid = PaperPid {
+    ts: PAPER_TS,
+    j: PAPER_J,
+    note: "J_minPID as the paper reports it, under its own model; a reference only",
+};
 /// The default sweep of `servogp pid --sweep`: t_s from 0.05 s to 3 s by 0.01 s.
 pub const DEFAULT_SWEEP: (f64, f64, f64) = (0.05, 3.0, 0.01);
 
@@ -39,6 +54,15 @@ pub const DEFAULT_SWEEP: (f64, f64, f64) = (0.05, 3.0, 0.01);
 /// --sweep` gives the sweep's minimum).
 pub fn at_paper_ts(scn: &Scenario) -> SweepPoint {
     at_ts(scn, PAPER_TS)
+}
+
+/// The PID a run under `servo` is set beside, the one reference `evolve`,
+/// `experiment`'s summary, `export` and the report all give: the paper's
+/// tuning, t_s = [`PAPER_TS`], on each of the run's training scenarios
+/// ([`Scenario::training`]), as one point whose outcome is their mean, as a
+/// controller's fitness is.
+pub fn beside_run(servo: &ServoParams) -> Result<SweepPoint, SimError> {
+    Ok(at_paper_ts_training(&Scenario::training(servo)?))
 }
 
 /// [`at_paper_ts`] on each training scenario (see [`Scenario::training`]),
@@ -73,8 +97,22 @@ pub fn at_ts_training(scenarios: &[Scenario], ts: f64) -> SweepPoint {
 /// PID an analysis sets beside a controller unless told otherwise; `done()`
 /// after each simulation.
 pub fn default_sweep_best(scn: &Scenario, done: &(dyn Fn() + Sync)) -> SweepPoint {
+    default_sweep_best_training(std::slice::from_ref(scn), done)
+}
+
+/// [`default_sweep_best`] where each point is the mean outcome over the
+/// training scenarios, as a run's fitness is (the same point as
+/// [`default_sweep_best`] for one scenario); `done()` after each point.
+pub fn default_sweep_best_training(scenarios: &[Scenario], done: &(dyn Fn() + Sync)) -> SweepPoint {
     let (from, to, step) = DEFAULT_SWEEP;
-    let points = sweep_observed(scn, &settling_time_grid(from, to, step), done);
+    let points: Vec<SweepPoint> = settling_time_grid(from, to, step)
+        .par_iter()
+        .map(|&ts| {
+            let point = at_ts_training(scenarios, ts);
+            done();
+            point
+        })
+        .collect();
     *best(&points).expect("the default grid is not empty")
 }
 

@@ -1,21 +1,10 @@
 //! End-to-end tests of the `servogp` binary: real subprocesses, real files.
 
-use crate::common::{deterministic_part, servogp, servogp_ok};
+use crate::common::{deterministic_part, json_of, servogp, servogp_ok};
 
 use std::path::Path;
-use std::process::Output;
 
 use serde_json::Value;
-
-fn json_of(out: &Output) -> Value {
-    assert!(
-        out.status.success(),
-        "servogp failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout)
-        .unwrap_or_else(|e| panic!("not JSON ({e}): {}", String::from_utf8_lossy(&out.stdout)))
-}
 
 /// A run directory's run.json.
 fn run_json(run_dir: &Path) -> Value {

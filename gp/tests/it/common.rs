@@ -45,6 +45,45 @@ pub fn servogp_ok(args: &[&str], cwd: &Path) -> Output {
     out
 }
 
+/// A command's stdout as the one JSON value, on one line, that `--json`
+/// prints, whatever the exit status (the failure shows what was printed).
+pub fn stdout_json(stdout: &[u8]) -> Value {
+    let text = String::from_utf8_lossy(stdout);
+    let line = text.strip_suffix('\n').unwrap_or(&text);
+    assert!(!line.contains('\n'), "more than one line on stdout: {text}");
+    serde_json::from_str(line)
+        .unwrap_or_else(|e| panic!("stdout is not one JSON value ({e}): {text}"))
+}
+
+/// [`stdout_json`] of a command that must have succeeded (the failure shows its stderr).
+pub fn json_of(out: &Output) -> Value {
+    assert!(
+        out.status.success(),
+        "servogp failed ({}): {}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    stdout_json(&out.stdout)
+}
+
+/// Runs `servogp args` in `cwd`, asserting that it succeeds, and returns its JSON report.
+pub fn servogp_json(args: &[&str], cwd: &Path) -> Value {
+    json_of(&servogp(args, cwd))
+}
+
+/// The J that `servogp eval --json args` reports (`null`, +∞, for an invalid controller).
+pub fn eval_j(args: &[&str], cwd: &Path) -> f64 {
+    let all = [&["eval", "--json"], args].concat();
+    let v = servogp_json(&all, cwd);
+    if v["j"].is_null() {
+        f64::INFINITY
+    } else {
+        v["j"]
+            .as_f64()
+            .unwrap_or_else(|| panic!("J is not a number: {v}"))
+    }
+}
+
 /// Starts `servogp args` in `cwd`, stdout discarded, stderr piped.
 pub fn spawn_piped(args: &[&str], cwd: &Path) -> Child {
     servogp_command()

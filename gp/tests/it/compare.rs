@@ -8,7 +8,7 @@ use std::path::Path;
 
 use serde_json::Value;
 
-use crate::common::{csv_rows, servogp_ok};
+use crate::common::{csv_rows, eval_j, servogp_ok};
 use crate::report::render_in_chromium;
 
 /// A tiny experiment of NA02 × 3 in `dir/NAME` with `extra` settings (about a second).
@@ -30,15 +30,6 @@ fn tiny(dir: &Path, name: &str, extra: &[&str]) {
     ];
     args.extend_from_slice(extra);
     servogp_ok(&args, dir);
-}
-
-/// J of `servogp eval` on a run's champion, with `extra` arguments.
-fn eval_j(dir: &Path, run: &str, extra: &[&str]) -> f64 {
-    let sexp = format!("{run}/best.sexp");
-    let mut args = vec!["eval", "--config", "NA02", "--expr-file", &sexp, "--json"];
-    args.extend_from_slice(extra);
-    let out: Value = serde_json::from_slice(&servogp_ok(&args, dir).stdout).unwrap();
-    out["j"].as_f64().unwrap_or(f64::INFINITY)
 }
 
 #[test]
@@ -136,11 +127,30 @@ fn compare_scores_every_champion_as_eval_does_under_the_paper_fitness() {
         let j: f64 = row["j_learning"].parse().unwrap();
         assert_eq!(
             j.to_bits(),
-            eval_j(d, &run, &[]).to_bits(),
+            eval_j(
+                &[
+                    "--config",
+                    "NA02",
+                    "--expr-file",
+                    &format!("{run}/best.sexp")
+                ],
+                d
+            )
+            .to_bits(),
             "{run}: J on learning"
         );
         let a: f64 = row["j_composite_a"].parse().unwrap();
-        let a_eval = eval_j(d, &run, &["--trajectory", "composite-a"]);
+        let a_eval = eval_j(
+            &[
+                "--config",
+                "NA02",
+                "--expr-file",
+                &format!("{run}/best.sexp"),
+                "--trajectory",
+                "composite-a",
+            ],
+            d,
+        );
         assert_eq!(a.to_bits(), a_eval.to_bits(), "{run}: J on composite (a)");
         // Of the five slopes 0.1 … 10×, only factor 1 lies within ½ … 2×.
         let zoom: f64 = row["slope_zoom_unpenalized"].parse().unwrap();
@@ -174,9 +184,15 @@ fn compare_scores_every_champion_as_eval_does_under_the_paper_fitness() {
         .parse()
         .unwrap();
     let direct = eval_j(
+        &[
+            "--config",
+            "NA02",
+            "--expr-file",
+            "base/runs/NA02-r000/best.sexp",
+            "--set",
+            "servo.trajectory.slope=1",
+        ],
         d,
-        "base/runs/NA02-r000",
-        &["--set", "servo.trajectory.slope=1"],
     );
     assert_eq!(
         at_slope_10x.to_bits(),

@@ -1,12 +1,9 @@
 //! `servogp diff` end to end: the exit codes, behaviour before structure,
 //! a short report for unrelated trees, the JSON object, the servo options.
 
-use std::path::Path;
 use std::process::Output;
 
-use serde_json::Value;
-
-use crate::common::{servogp, servogp_ok};
+use crate::common::{eval_j, servogp, stdout_json};
 
 /// The built-in tree corpus, one s-expression per line.
 const CORPUS: &str = include_str!("../../bench/corpus.sexp");
@@ -18,18 +15,6 @@ fn corpus_tree(n: usize) -> &'static str {
 
 fn stdout(out: &Output) -> String {
     String::from_utf8(out.stdout.clone()).unwrap()
-}
-
-fn json(out: &Output) -> Value {
-    serde_json::from_slice(&out.stdout)
-        .unwrap_or_else(|e| panic!("not JSON ({e}): {}", stdout(out)))
-}
-
-/// The J of `expr` as `eval` reports it on the default scenario.
-fn eval_j(expr: &str, dir: &Path) -> f64 {
-    std::fs::write(dir.join("eval.sexp"), expr).unwrap();
-    let out = servogp_ok(&["eval", "--json", "--expr-file", "eval.sexp"], dir);
-    json(&out)["j"].as_f64().unwrap()
 }
 
 #[test]
@@ -71,7 +56,7 @@ fn two_unrelated_corpus_trees_take_a_screen_not_pages() {
     let behaviour = text.find("behaviour on NA02").expect("a behaviour section");
     assert!(behaviour < text.find("linear part").unwrap(), "{text}");
     for (side, expr) in [("A", a), ("B", b)] {
-        let j = format!("  {side}  {:<13.6e}", eval_j(expr, dir.path()));
+        let j = format!("  {side}  {:<13.6e}", eval_j(&["--expr", expr], dir.path()));
         assert!(text.contains(&j), "{j:?} not in\n{text}");
     }
     assert!(text.contains("largest |u_B - u_A| = "), "{text}");
@@ -98,7 +83,7 @@ fn the_json_object_holds_behaviour_and_structure() {
     );
     let out = servogp(&["diff", "--json", a, b], dir.path());
     assert_eq!(out.status.code(), Some(1));
-    let v = json(&out);
+    let v = stdout_json(&out.stdout);
     assert_eq!(v["equal"], false);
     assert_eq!(v["nonlinear_equal"], false);
     assert_eq!(v["nonlinear_nodes"], serde_json::json!([4, 4]));
@@ -109,8 +94,14 @@ fn the_json_object_holds_behaviour_and_structure() {
         behaviour["scenario"],
         serde_json::json!({"config": "NA02", "trajectory": "learning", "sensor": "ideal", "cycles": 10000})
     );
-    assert_eq!(behaviour["a"]["j"].as_f64().unwrap(), eval_j(a, dir.path()));
-    assert_eq!(behaviour["b"]["j"].as_f64().unwrap(), eval_j(b, dir.path()));
+    assert_eq!(
+        behaviour["a"]["j"].as_f64().unwrap(),
+        eval_j(&["--expr", a], dir.path())
+    );
+    assert_eq!(
+        behaviour["b"]["j"].as_f64().unwrap(),
+        eval_j(&["--expr", b], dir.path())
+    );
     let largest = &behaviour["largest_control_difference"];
     assert!(largest["difference"].as_f64().unwrap() > 0.0, "{largest}");
     let cycle = largest["cycle"].as_f64().unwrap();
@@ -140,7 +131,7 @@ fn exchanged_branches_are_moved_subtrees() {
         dir.path(),
     );
     assert_eq!(out.status.code(), Some(1));
-    let s = json(&out)["structure"].clone();
+    let s = stdout_json(&out.stdout)["structure"].clone();
     assert_eq!(s["changes"], serde_json::json!([]), "{s}");
     let moves: Vec<_> = s["moves"]
         .as_array()
@@ -175,7 +166,7 @@ fn the_servo_options_choose_the_scenario() {
             "{}",
             String::from_utf8_lossy(&out.stderr)
         );
-        json(&out)["behaviour"].clone()
+        stdout_json(&out.stdout)["behaviour"].clone()
     };
     let learning = run(&[]);
     let composite = run(&["--trajectory", "composite-a", "--sensor", "real-a"]);

@@ -7,19 +7,7 @@ use std::process::{Command, Output};
 
 use serde_json::Value;
 
-use crate::common::{servogp, servogp_ok};
-
-fn json_of(out: &Output) -> Value {
-    let text = String::from_utf8_lossy(&out.stdout);
-    let mut lines = text.lines();
-    let value = serde_json::from_str(lines.next().unwrap_or_default())
-        .unwrap_or_else(|e| panic!("stdout is not one JSON object ({e}): {text}"));
-    assert!(
-        lines.next().is_none(),
-        "more than one line on stdout: {text}"
-    );
-    value
-}
+use crate::common::{servogp, servogp_ok, stdout_json};
 
 fn stderr_of(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
@@ -76,7 +64,7 @@ fn a_million_level_tree_is_exported_within_a_gibibyte() {
     ];
     let out = servogp_within(LIMIT, &export, d);
     assert!(out.status.success(), "{}", stderr_of(&out));
-    let report = json_of(&out);
+    let report = stdout_json(&out.stdout);
     assert_eq!(report["nodes"], LEVELS + 1);
     assert_eq!(report["simplified_nodes"], LEVELS + 1);
     let text = std::fs::read_to_string(d.join("deep.rs")).unwrap();
@@ -88,7 +76,7 @@ fn a_million_level_tree_is_exported_within_a_gibibyte() {
     // `--check` renders the module again and compares, within the same limit.
     let out = servogp_within(LIMIT, &[&export[..], &["--check"]].concat(), d);
     assert!(out.status.success(), "{}", stderr_of(&out));
-    assert_eq!(json_of(&out)["state"], "up_to_date");
+    assert_eq!(stdout_json(&out.stdout)["state"], "up_to_date");
 }
 
 const DEMO: [&str; 7] = [
@@ -138,14 +126,14 @@ fn export_reports_json() {
     let check = |expect_code: i32, state: &str| {
         let out = servogp(&demo(&["--check", "--json"]), d);
         assert_eq!(out.status.code(), Some(expect_code), "{}", stderr_of(&out));
-        let report = json_of(&out);
+        let report = stdout_json(&out.stdout);
         assert_eq!(report["check"], true);
         assert_eq!(report["state"], state, "{report}");
         report
     };
     check(1, "missing");
 
-    let written = json_of(&servogp_ok(&demo(&["--json"]), d));
+    let written = stdout_json(&servogp_ok(&demo(&["--json"]), d).stdout);
     let text = std::fs::read_to_string(d.join("demo.rs")).unwrap();
     assert_eq!(written["path"], "demo.rs");
     assert_eq!(written["name"], "demo");
@@ -206,7 +194,7 @@ fn generate_reports_json_and_names_missing_files() {
     let stderr = stderr_of(&out);
     assert!(stderr.contains("demo.rs (missing)"), "{stderr}");
 
-    let written = json_of(&generate(&["--json"]));
+    let written = stdout_json(&generate(&["--json"]).stdout);
     assert_eq!(written["check"], false);
     assert_eq!(
         written["dir"],
@@ -223,7 +211,7 @@ fn generate_reports_json_and_names_missing_files() {
 
     let out = generate(&["--check", "--json"]);
     assert!(out.status.success(), "{}", stderr_of(&out));
-    let fresh = json_of(&out);
+    let fresh = stdout_json(&out.stdout);
     assert_eq!(fresh["check"], true);
     assert_eq!(fresh["up_to_date"], true);
 
@@ -232,7 +220,7 @@ fn generate_reports_json_and_names_missing_files() {
     std::fs::write(d.join("g/src/old.rs"), "// not in the manifest\n").unwrap();
     let out = generate(&["--check", "--json"]);
     assert_eq!(out.status.code(), Some(1));
-    let stale = json_of(&out);
+    let stale = stdout_json(&out.stdout);
     assert_eq!(stale["up_to_date"], false);
     assert_eq!(
         states(&stale),

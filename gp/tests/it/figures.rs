@@ -6,15 +6,10 @@ use std::path::Path;
 
 use serde_json::Value;
 
-use crate::common::{csv_rows, servogp, servogp_ok, svg_classes};
+use crate::common::{csv_rows, servogp, servogp_json, servogp_ok, svg_classes};
 
 /// A small controller that tracks the ramp (and crosses zero rarely).
 const EXPR: &str = "(+ (* 600 (- R P)) (* 40 (- (U P) P)))";
-
-fn json(args: &[&str], dir: &Path) -> Value {
-    let out = servogp_ok(args, dir);
-    serde_json::from_slice(&out.stdout).expect("one JSON object")
-}
 
 fn j_of(v: &Value) -> f64 {
     v["j"].as_f64().expect("a finite J")
@@ -38,7 +33,7 @@ fn assert_png(path: &Path) {
 fn track_writes_its_figure_and_data_and_agrees_with_eval_and_pid() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let v = json(
+    let v = servogp_json(
         &[
             "track", "--expr", EXPR, "--pid-ts", "0.57", "--out", "t", "--json",
         ],
@@ -46,8 +41,8 @@ fn track_writes_its_figure_and_data_and_agrees_with_eval_and_pid() {
     );
     let runs = v["runs"].as_array().unwrap();
     assert_eq!(runs.len(), 2);
-    let eval = json(&["eval", "--expr", EXPR, "--json"], d);
-    let pid = json(&["pid", "--ts", "0.57", "--json"], d);
+    let eval = servogp_json(&["eval", "--expr", EXPR, "--json"], d);
+    let pid = servogp_json(&["pid", "--ts", "0.57", "--json"], d);
     assert_eq!(j_of(&runs[0]), j_of(&eval), "the controller's J is eval's");
     assert_eq!(j_of(&runs[1]), j_of(&pid), "the PID's J is pid's");
     assert_eq!(runs[0]["zero_crossings"], eval["zero_crossings"]);
@@ -76,7 +71,7 @@ fn switching_over_everything_is_the_pid_and_over_nothing_the_controller() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let run = |switch: &str| {
-        let v = json(
+        let v = servogp_json(
             &[
                 "track",
                 "--expr",
@@ -115,7 +110,7 @@ fn switching_over_everything_is_the_pid_and_over_nothing_the_controller() {
 fn sensitivity_at_factor_one_is_the_nominal_j_for_every_parameter() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let v = json(
+    let v = servogp_json(
         &[
             "sensitivity",
             "--expr",
@@ -134,8 +129,8 @@ fn sensitivity_at_factor_one_is_the_nominal_j_for_every_parameter() {
         ],
         d,
     );
-    let eval = j_of(&json(&["eval", "--expr", EXPR, "--json"], d));
-    let pid = j_of(&json(&["pid", "--ts", "0.57", "--json"], d));
+    let eval = j_of(&servogp_json(&["eval", "--expr", EXPR, "--json"], d));
+    let pid = j_of(&servogp_json(&["pid", "--ts", "0.57", "--json"], d));
     let rows = csv_rows(&d.join("s/sensitivity.csv"));
     let at_one: Vec<_> = rows.iter().filter(|r| r["factor"] == "1").collect();
     // Seven parameters on each of the two grids.
@@ -167,7 +162,7 @@ fn sensitivity_at_factor_one_is_the_nominal_j_for_every_parameter() {
 fn pid_sweep_plot_writes_the_sweep_and_the_responses() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let v = json(
+    let v = servogp_json(
         &[
             "pid", "--sweep", "--from", "0.3", "--to", "0.7", "--step", "0.1", "--plot", "p",
             "--ts", "0.57,2.0", "--json",
@@ -187,7 +182,7 @@ fn pid_sweep_plot_writes_the_sweep_and_the_responses() {
     }
     let rows = csv_rows(&d.join("p/pid-sweep.csv"));
     assert_eq!(rows.len(), 5);
-    let at = json(&["pid", "--ts", "0.5", "--json"], d);
+    let at = servogp_json(&["pid", "--ts", "0.5", "--json"], d);
     let row = rows
         .iter()
         .find(|r| r["ts"] == "0.5")
@@ -282,7 +277,7 @@ fn a_run_directory_or_an_emitted_module_names_the_controller_and_best_picks_the_
     );
     let run: Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("r/run.json")).unwrap()).unwrap();
-    let v = json(
+    let v = servogp_json(
         &[
             "track", "--run", "r", "--pid-ts", "best", "--out", "t", "--json",
         ],
@@ -292,7 +287,7 @@ fn a_run_directory_or_an_emitted_module_names_the_controller_and_best_picks_the_
     // The champion's J on its own run's servo is the run's best J.
     assert_eq!(j_of(&v["runs"][0]), run["best"]["j"].as_f64().unwrap());
     // With --pid-ts best the PID is the sweep's best on the same servo.
-    let sweep = json(&["pid", "--sweep", "--json"], d);
+    let sweep = servogp_json(&["pid", "--sweep", "--json"], d);
     assert_eq!(v["pid"]["from_sweep"], true);
     assert_eq!(v["pid"]["default"], false);
     assert_eq!(v["pid"]["ts"], sweep["best"]["ts"]);
@@ -300,7 +295,7 @@ fn a_run_directory_or_an_emitted_module_names_the_controller_and_best_picks_the_
 
     let module = Path::new(env!("CARGO_MANIFEST_DIR")).join("../generated/src/na02_seed1.rs");
     let module = module.to_str().unwrap();
-    let v = json(
+    let v = servogp_json(
         &[
             "track",
             "--expr-file",
@@ -313,7 +308,7 @@ fn a_run_directory_or_an_emitted_module_names_the_controller_and_best_picks_the_
         ],
         d,
     );
-    let eval = json(&["eval", "--expr-file", module, "--json"], d);
+    let eval = servogp_json(&["eval", "--expr-file", module, "--json"], d);
     assert_eq!(j_of(&v["runs"][0]), j_of(&eval));
 }
 
@@ -333,7 +328,7 @@ fn every_command_sets_the_same_default_pid_beside_a_controller() {
         let out = format!("o{i}");
         let mut args = command.to_vec();
         args.extend(["--expr", EXPR, "--out", &out, "--json"]);
-        let v = json(&args, d);
+        let v = servogp_json(&args, d);
         assert_eq!(v["pid"]["ts"], 0.57, "{command:?}: {v}");
         assert_eq!(v["pid"]["default"], true, "{command:?}");
         assert_eq!(v["pid"]["from_sweep"], false, "{command:?}");

@@ -4,24 +4,13 @@
 //! valid-looking DOT, a tree a million levels deep, and clear errors.
 
 use std::path::Path;
-use std::process::Output;
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
 
-use crate::common::{servogp, servogp_ok};
+use crate::common::{json_of, servogp, servogp_ok};
 
 const FORMS: [&str; 2] = ["tree-raw", "tree-simplified"];
-
-/// The one JSON object on stdout.
-fn json_of(out: &Output) -> Value {
-    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
-        panic!(
-            "stdout is not one JSON object ({e}): {}",
-            String::from_utf8_lossy(&out.stdout)
-        )
-    })
-}
 
 /// Runs `servogp tree --json ARGS --out DIR/out` and returns the report.
 fn tree_json(args: &[&str], dir: &Path) -> Value {

@@ -24,6 +24,7 @@ mod hostile_input;
 mod interrupt_resume;
 mod lanes_equivalence;
 mod numerics;
+mod outcome_keys;
 mod pareto;
 mod pid_tree;
 mod report;

@@ -17,7 +17,7 @@ use gp::runs::pareto::{PARETO_CSV, PARETO_JSON, ParetoMember, read_front, write_
 use gp::runs::run::read_run;
 use gp::sim::Scenario;
 
-use crate::common::{csv_rows, servogp, servogp_ok, svg_classes};
+use crate::common::{csv_rows, servogp, servogp_json, servogp_ok, svg_classes};
 
 /// Candidates, simplest first: a P controller (J 8.0e-2, 3 nodes), a PD
 /// (8.5e-5, 12 nodes), the PID of t_s = 0.57 s as a tree (3.4e-14, 21
@@ -30,11 +30,6 @@ const CANDIDATES: [&str; 4] = [
      (* 47368.42105263158 (+ (- (- R P) (* 2 (U (- R P)))) (U (U (- R P))))))))",
     "(+ (* 600 (- R P)) (* 40 (- (U P) P)))",
 ];
-
-fn json(args: &[&str], dir: &Path) -> Value {
-    let out = servogp_ok(args, dir);
-    serde_json::from_slice(&out.stdout).expect("one JSON object")
-}
 
 /// A tiny real run in `dir/name`.
 fn tiny_run(dir: &Path, name: &str, extra: &[&str]) {
@@ -121,7 +116,7 @@ fn the_front_round_trips_and_every_command_reads_its_members() {
     // `eval --pareto N` reproduces each member's J bit for bit.
     for m in &members {
         let n = m.index.to_string();
-        let v = json(&["eval", "--run", "r", "--pareto", &n, "--json"], d);
+        let v = servogp_json(&["eval", "--run", "r", "--pareto", &n, "--json"], d);
         assert_eq!(j_of(&v).to_bits(), m.j.to_bits(), "member {n}");
         assert_eq!(v["nodes"], m.size);
     }
@@ -134,19 +129,19 @@ fn the_front_round_trips_and_every_command_reads_its_members() {
         ("21", 2),
         ("1000", 2),
     ] {
-        let v = json(&["eval", "--run", "r", "--max-nodes", k, "--json"], d);
+        let v = servogp_json(&["eval", "--run", "r", "--max-nodes", k, "--json"], d);
         assert_eq!(j_of(&v).to_bits(), members[index].j.to_bits(), "K = {k}");
     }
     // Without either flag the run's champion, as before.
     let run: Value =
         serde_json::from_str(&std::fs::read_to_string(r.join("run.json")).unwrap()).unwrap();
-    let v = json(&["eval", "--run", "r", "--json"], d);
+    let v = servogp_json(&["eval", "--run", "r", "--json"], d);
     assert_eq!(j_of(&v), run["best"]["j"].as_f64().unwrap());
 
     // The other commands take the same member.
-    let v = json(&["simplify", "--run", "r", "--pareto", "2", "--json"], d);
+    let v = servogp_json(&["simplify", "--run", "r", "--pareto", "2", "--json"], d);
     assert_eq!(v["nodes_after"], members[2].complexity);
-    let v = json(
+    let v = servogp_json(
         &[
             "track", "--run", "r", "--pareto", "1", "--pid-ts", "0.57", "--out", "t", "--json",
         ],
@@ -160,7 +155,7 @@ fn the_front_round_trips_and_every_command_reads_its_members() {
         "{v}"
     );
     assert_eq!(j_of(&v["runs"][0]).to_bits(), members[1].j.to_bits());
-    let v = json(
+    let v = servogp_json(
         &[
             "export",
             "--run",
@@ -178,7 +173,7 @@ fn the_front_round_trips_and_every_command_reads_its_members() {
     assert_eq!(v["nodes"], members[1].size);
     let module = std::fs::read_to_string(d.join("pd.rs")).unwrap();
     assert!(module.contains("40000"), "the member's tree");
-    let v = json(
+    let v = servogp_json(
         &[
             "tree", "--run", "r", "--pareto", "0", "--out", "tr", "--json",
         ],
@@ -299,7 +294,7 @@ fn the_pareto_command_lists_the_front_and_draws_it_beside_the_pid() {
     let d = dir.path();
     let members = run_with_front(d);
 
-    let v = json(
+    let v = servogp_json(
         &[
             "pareto", "--run", "r", "--out", "f", "--pid-ts", "0.57", "--json",
         ],
@@ -307,7 +302,7 @@ fn the_pareto_command_lists_the_front_and_draws_it_beside_the_pid() {
     );
     let listed: Vec<ParetoMember> = serde_json::from_value(v["members"].clone()).unwrap();
     assert_eq!(listed, members);
-    let pid = json(&["pid", "--ts", "0.57", "--json"], d);
+    let pid = servogp_json(&["pid", "--ts", "0.57", "--json"], d);
     assert_eq!(v["pid"]["ts"], 0.57);
     assert_eq!(v["pid"]["from_sweep"], false);
     assert_eq!(j_of(&v["pid"]), j_of(&pid), "the PID on the run's servo");

@@ -34,12 +34,7 @@ use std::path::Path;
 
 use serde_json::Value;
 
-use crate::common::{csv_rows, servogp, servogp_ok};
-
-fn json(args: &[&str], dir: &Path) -> Value {
-    let out = servogp_ok(args, dir);
-    serde_json::from_slice(&out.stdout).expect("one JSON object")
-}
+use crate::common::{csv_rows, servogp, servogp_json, servogp_ok};
 
 /// The PID's tree for `ts` and `sensor`, as `pid --sexp` prints it.
 fn pid_sexp(ts: &str, sensor: &str, dir: &Path) -> String {
@@ -54,13 +49,13 @@ fn both(ts: &str, sensor: &str, dir: &Path) -> (Value, Value) {
     let expr = pid_sexp(ts, sensor, dir);
     let pid_trace = format!("pid-{ts}-{sensor}.csv");
     let tree_trace = format!("tree-{ts}-{sensor}.csv");
-    let pid = json(
+    let pid = servogp_json(
         &[
             "pid", "--ts", ts, "--sensor", sensor, "--json", "--trace", &pid_trace,
         ],
         dir,
     );
-    let tree = json(
+    let tree = servogp_json(
         &[
             "eval",
             "--raw",
@@ -148,11 +143,11 @@ fn the_tree_follows_the_servo_and_refuses_the_sweep() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     // The gains follow K and I: doubling the inertia doubles every constant.
-    let v = json(
+    let v = servogp_json(
         &["pid", "--sexp", "--json", "--set", "servo.plant.inertia=2"],
         d,
     );
-    let plain = json(&["pid", "--sexp", "--json"], d);
+    let plain = servogp_json(&["pid", "--sexp", "--json"], d);
     assert_eq!(f(&v, "kp"), 2.0 * f(&plain, "kp"));
     let expr = v["expr"].as_str().unwrap();
     assert!(expr.starts_with("(+ C (+ (* 1329.639889196676 "), "{expr}");

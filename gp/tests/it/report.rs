@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 use serde_json::Value;
 
-use crate::common::{servogp, servogp_ok};
+use crate::common::{json_of, servogp, servogp_ok};
 
 /// Runs a tiny experiment `e` in `dir` (about a second).
 fn tiny_experiment(dir: &Path, configs: &str, reps: &str) -> PathBuf {
@@ -48,10 +48,6 @@ fn edit_best(run_dir: &Path, edit: impl FnOnce(&mut Value)) {
     let mut record: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
     edit(&mut record["best"]);
     std::fs::write(&path, serde_json::to_string_pretty(&record).unwrap()).unwrap();
-}
-
-fn json_stdout(out: &std::process::Output) -> Value {
-    serde_json::from_slice(&out.stdout).expect("--json prints one JSON object")
 }
 
 /// The column of configuration `name` in a table's JSON.
@@ -104,7 +100,7 @@ fn report_tables_count_edited_runs_exactly() {
         &["report", "e", "--out", "r", "--no-champions", "--json"],
         tmp.path(),
     );
-    let summary = json_stdout(&out);
+    let summary = json_of(&out);
     assert_eq!(summary["runs_finished"], 10);
     assert_eq!(summary["runs_missing"], 6);
     assert_eq!(summary["champions"], 0);
@@ -329,7 +325,7 @@ fn report_html_with_champions_holds_every_figure_and_renders_in_chromium() {
     let tmp = tempfile::tempdir().unwrap();
     let e = tiny_experiment(tmp.path(), "NA02,F02b", "2");
     let out = servogp_ok(&["report", "e", "--json"], tmp.path());
-    let summary = json_stdout(&out);
+    let summary = json_of(&out);
     assert_eq!(summary["champions"], 2, "ideal and real-b");
     let report = e.join("report");
     let html_path = report.join("report.html");
@@ -591,4 +587,50 @@ fn the_report_names_the_commits_the_runs_were_written_at() {
         ),
         "{line}"
     );
+}
+
+#[test]
+fn the_report_sets_the_same_pid_beside_a_multi_slope_study_as_its_summary() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    servogp_ok(
+        &[
+            "experiment",
+            "--configs",
+            "NA02",
+            "--reps",
+            "1",
+            "--pop",
+            "10",
+            "--gens",
+            "1",
+            "--set",
+            "servo.extra_trajectories=[{kind=\"learning\",slope=0.2}]",
+            "--out",
+            "e",
+        ],
+        d,
+    );
+    let summary: Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("e/summary.json")).unwrap()).unwrap();
+    let in_summary = &summary["per_config"]["NA02"]["pid"]["at_paper_ts"];
+    assert_eq!(in_summary["ts"], 0.57);
+    servogp_ok(
+        &["report", "e", "--out", "r", "--no-champions", "--json"],
+        d,
+    );
+    let t4: Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("r/table4.json")).unwrap()).unwrap();
+    let references = column(&t4, "NA02")["references"].as_array().unwrap();
+    let in_report = references
+        .iter()
+        .find(|r| r["key"] == "pid_ts057")
+        .expect("the PID at t_s = 0.57 s is a reference");
+    // The mean over both slopes, not the first slope alone.
+    assert_eq!(
+        in_report["j"], in_summary["outcome"]["j"],
+        "{in_report} vs {in_summary}"
+    );
+    let first_slope_only = servogp_ok(&["pid", "--ts", "0.57", "--json"], d);
+    assert_ne!(json_of(&first_slope_only)["j"], in_report["j"]);
 }

@@ -9,15 +9,10 @@ use std::path::Path;
 
 use serde_json::Value;
 
-use crate::common::{servogp, servogp_ok};
+use crate::common::{servogp, servogp_ok, stdout_json};
 
 /// A small P law whose gain tuning can improve.
 const P_LAW: &str = "(* 30 (- R P))";
-
-fn json(stdout: &[u8]) -> Value {
-    serde_json::from_slice(stdout)
-        .unwrap_or_else(|e| panic!("not JSON ({e}): {}", String::from_utf8_lossy(stdout)))
-}
 
 /// A J as JSON gives it: a number, or `null` for +∞.
 fn j_of(v: &Value) -> f64 {
@@ -55,7 +50,7 @@ fn tuning_lowers_j_and_eval_reproduces_it_bit_for_bit() {
         ],
         dir.path(),
     );
-    let v = json(&out.stdout);
+    let v = stdout_json(&out.stdout);
     let keys: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
     for key in [
         "controller",
@@ -102,13 +97,15 @@ fn tuning_lowers_j_and_eval_reproduces_it_bit_for_bit() {
     let written = std::fs::read_to_string(dir.path().join("tuned.sexp")).unwrap();
     assert_eq!(written, format!("{expr}\n"));
     assert_eq!(files_in(dir.path()), ["tuned.sexp"], "no temporary left");
-    let e = json(&servogp_ok(&["eval", "--expr-file", "tuned.sexp", "--json"], dir.path()).stdout);
+    let e = stdout_json(
+        &servogp_ok(&["eval", "--expr-file", "tuned.sexp", "--json"], dir.path()).stdout,
+    );
     assert_eq!(e["j"], v["after"]["j"]);
     assert_eq!(j_of(&e["j"]).to_bits(), after.to_bits());
     for key in ["mse", "zero_crossings", "direction_changes"] {
         assert_eq!(e[key], v["after"][key], "{key}");
     }
-    let e = json(&servogp_ok(&["eval", "--expr", P_LAW, "--json"], dir.path()).stdout);
+    let e = stdout_json(&servogp_ok(&["eval", "--expr", P_LAW, "--json"], dir.path()).stdout);
     assert_eq!(j_of(&e["j"]).to_bits(), before.to_bits());
 }
 
@@ -123,7 +120,7 @@ fn damping_completion_gets_a_p_law_past_the_zero_crossing_edge() {
         let mut args = vec!["tune", "--expr", "(* 105 (- R P))", "--evaluations", "100"];
         args.extend_from_slice(extra);
         args.push("--json");
-        json(&servogp_ok(&args, dir.path()).stdout)
+        stdout_json(&servogp_ok(&args, dir.path()).stdout)
     };
     let alone = tune(&[]);
     let completed = tune(&["--damping"]);
@@ -149,7 +146,7 @@ fn damping_completion_gets_a_p_law_past_the_zero_crossing_edge() {
         (101..=200).contains(&evaluations),
         "both starts count: {evaluations}"
     );
-    let e = json(&servogp_ok(&["eval", "--expr", expr, "--json"], dir.path()).stdout);
+    let e = stdout_json(&servogp_ok(&["eval", "--expr", expr, "--json"], dir.path()).stdout);
     assert_eq!(j_of(&e["j"]).to_bits(), j_completed.to_bits());
 }
 
@@ -176,7 +173,7 @@ fn the_thread_count_changes_nothing_and_the_report_is_short() {
         String::from_utf8_lossy(&outputs[0]),
         String::from_utf8_lossy(&outputs[1])
     );
-    let v = json(&outputs[0]);
+    let v = stdout_json(&outputs[0]);
     assert!(j_of(&v["after"]["j"]) <= j_of(&v["before"]["j"]));
 
     // Without --json: a few lines, J before and after, and no file.
@@ -195,7 +192,7 @@ fn the_thread_count_changes_nothing_and_the_report_is_short() {
 #[test]
 fn a_run_directory_is_tuned_on_its_own_servo() {
     let dir = tempfile::tempdir().unwrap();
-    let run = json(
+    let run = stdout_json(
         &servogp_ok(
             &[
                 "evolve", "--pop", "20", "--gens", "2", "--seed", "4", "--out", "r", "--json",
@@ -204,7 +201,7 @@ fn a_run_directory_is_tuned_on_its_own_servo() {
         )
         .stdout,
     );
-    let v = json(
+    let v = stdout_json(
         &servogp_ok(
             &["tune", "--run", "r", "--evaluations", "12", "--json"],
             dir.path(),
