@@ -41,7 +41,7 @@ pub fn fnv1a64_step(hash: u64, word: u64) -> u64 {
 
 /// SplitMix64's output function: spreads every input bit over the word.
 #[inline]
-pub fn splitmix64_finish(mut x: u64) -> u64 {
+fn splitmix64_finish(mut x: u64) -> u64 {
     x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
     x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
     x ^ (x >> 31)

@@ -26,7 +26,7 @@ pub fn node_label(node: &Node) -> String {
 }
 
 /// One past the last node of every node's subtree (prefix order).
-pub fn subtree_ends(nodes: &[Node]) -> Vec<usize> {
+fn subtree_ends(nodes: &[Node]) -> Vec<usize> {
     let mut end = vec![0; nodes.len()];
     walk::fold(nodes, |i, node, mut children| {
         let mut e = i + 1;

@@ -1,8 +1,9 @@
 //! Native compilation of controller trees with Cranelift.
 //!
 //! The GP engine evaluates each new individual over 10 000 control cycles;
-//! interpreting a 50-node tree costs ~5× more than running straight-line
-//! machine code (PERF.md), so trees are compiled, one [`JitBatch`] (one
+//! interpreting a tree costs several times more than running straight-line
+//! machine code (`servogp bench` prints the two side by side, "controller
+//! alone"), so trees are compiled, one [`JitBatch`] (one
 //! Cranelift JIT module) per batch of trees, e.g. one per generation, and
 //! the code memory is freed when the batch is dropped.
 //!

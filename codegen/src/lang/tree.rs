@@ -441,13 +441,6 @@ impl Tree {
             .count()
     }
 
-    /// Indices of function (non-leaf) nodes.
-    pub fn function_indices(&self) -> Vec<usize> {
-        (0..self.nodes.len())
-            .filter(|&i| !self.nodes[i].is_terminal())
-            .collect()
-    }
-
     /// Indices of leaves.
     pub fn terminal_indices(&self) -> Vec<usize> {
         (0..self.nodes.len())
@@ -526,7 +519,7 @@ fn node_depths(nodes: &[Node]) -> Vec<usize> {
 }
 
 /// Depth in levels of a complete prefix expression.
-pub fn depth_of(nodes: &[Node]) -> usize {
+fn depth_of(nodes: &[Node]) -> usize {
     node_depths(nodes).into_iter().max().unwrap_or(0)
 }
 

@@ -1,9 +1,9 @@
 //! The algebraic simplifier: rewrites a tree into its [`Canonical`] form
 //! (docs/model.md §11), `u = c₀ + Σ c[s,d]·z^-d s + N`.
 //!
-//! One bottom-up pass ([`rules`]) turns every subtree into a working
-//! [`form`] (constant, linear terms over delayed signals, weighted nonlinear
-//! atoms kept in a hash-consed [`dag`]); [`build`] turns forms back into
+//! One bottom-up pass (`rules`) turns every subtree into a working
+//! `form` (constant, linear terms over delayed signals, weighted nonlinear
+//! atoms kept in a hash-consed `dag`); `build` turns forms back into
 //! canonical expressions. Everything is iterative, so trees nested a million
 //! levels deep are fine.
 //!

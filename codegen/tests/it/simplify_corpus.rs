@@ -2,7 +2,7 @@
 //! trees, the simplified controller must behave like the original (docs/model.md §11),
 //! simplification must be idempotent, and it should rarely grow a tree.
 //!
-//! Trees come from the GP's builders, seeded and ramped over depths
+//! Trees come from testkit's GP-style builders, seeded and ramped over depths
 //! (`testkit::trees::gp_tree`: FULL to depth 8, GROW to depth 17, terminals
 //! R C P V A and integer constants 1..=100, all seven functions). Each tree
 //! runs on its own random finite input sequence and the outputs are

@@ -66,7 +66,7 @@ impl Verdict {
 
 /// The servo every check runs on: `servo` under the paper's fitness, with
 /// the direction-change count limited as well as the zero crossings.
-pub fn judged_servo(servo: &ServoParams) -> ServoParams {
+fn judged_servo(servo: &ServoParams) -> ServoParams {
     let mut judged = servo.with_paper_fitness();
     judged.fitness.oscillation = Oscillation::DirectionChanges;
     judged

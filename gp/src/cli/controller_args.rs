@@ -213,7 +213,7 @@ pub fn read_front_of(dir: &Path, run: &RunRecord, flag: &str) -> anyhow::Result<
 /// The run's record with `member` in place of its champion: what every
 /// command that reads a run's champion (its label, an export's provenance,
 /// a manifest entry) reads instead. `tree` is the member's parsed tree.
-pub fn record_with_member(record: &RunRecord, member: &ParetoMember, tree: &Tree) -> RunRecord {
+fn record_with_member(record: &RunRecord, member: &ParetoMember, tree: &Tree) -> RunRecord {
     RunRecord {
         best: BestRecord {
             expr: member.expr.clone(),

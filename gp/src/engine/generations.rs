@@ -183,9 +183,8 @@ impl Engine {
         stats.tuning_evaluations = tuning.evaluations;
         self.population = population;
         self.generation += 1;
-        self.finished = self.generation >= self.params.generations
-            || (self.params.stop_on_ideal && is_ideal(stats.best_j));
         self.stats.push(stats);
+        self.finished = self.generation >= self.params.generations || self.stopped_on_ideal();
         let best = &self.best.as_ref().expect("set above").0;
         observer.generation(self.stats.last().expect("pushed above"), best);
         !self.finished
@@ -378,10 +377,15 @@ impl Engine {
         };
         params.validate()?;
         self.params = params;
-        let ideal_stop =
-            self.params.stop_on_ideal && self.stats.last().is_some_and(|s| is_ideal(s.best_j));
-        self.finished = self.generation >= self.params.generations || ideal_stop;
+        self.finished = self.generation >= self.params.generations || self.stopped_on_ideal();
         Ok(())
+    }
+
+    /// Whether the run stopped because its last generation's best was ideal
+    /// under `stop_on_ideal`: the one statement of the rule, for the engine
+    /// and for whoever would continue the run.
+    pub fn stopped_on_ideal(&self) -> bool {
+        self.params.stop_on_ideal && self.stats.last().is_some_and(|s| is_ideal(s.best_j))
     }
 }
 

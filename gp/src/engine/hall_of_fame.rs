@@ -53,7 +53,7 @@ impl HallOfFame {
     }
 
     /// Whether a candidate with this J and complexity would enter the front.
-    pub fn admits(&self, fitness: f64, complexity: usize) -> bool {
+    fn admits(&self, fitness: f64, complexity: usize) -> bool {
         fitness.is_finite()
             && !self
                 .members

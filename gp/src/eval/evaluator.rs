@@ -291,7 +291,7 @@ impl Controller for LaneController<'_> {
 
 /// One tree exactly as given (not simplified) on each of `scenarios`, on
 /// `backend`'s path, as one outcome ([`Outcome::mean`]).
-pub fn training_outcome(scenarios: &[Scenario], tree: &Tree, backend: Backend) -> Outcome {
+fn training_outcome(scenarios: &[Scenario], tree: &Tree, backend: Backend) -> Outcome {
     let outcomes: Vec<Outcome> = scenarios
         .iter()
         .map(|scn| simulate_with(scn, tree, backend))

@@ -826,7 +826,7 @@ fn segments(
 /// At most about `buckets` × 4 points that draw like `points`: per bucket
 /// of consecutive points, the first, the lowest, the highest and the last,
 /// in their order (so every spike survives).
-pub fn envelope(points: &[(f64, f64)], buckets: usize) -> Vec<(f64, f64)> {
+fn envelope(points: &[(f64, f64)], buckets: usize) -> Vec<(f64, f64)> {
     let buckets = buckets.max(1);
     if points.len() <= 4 * buckets {
         return points.to_vec();

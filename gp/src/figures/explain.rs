@@ -256,7 +256,7 @@ fn reading_advice(reading: Reading) -> &'static str {
 }
 
 /// Which fit's coefficients to read, and why, as a sentence.
-pub fn reading_sentence(x: &Explanation) -> String {
+fn reading_sentence(x: &Explanation) -> String {
     let trade = |f: &Fit| {
         let pair: Vec<String> = f
             .most_inflated()

@@ -4,7 +4,7 @@
 //! A [`Figure`] draws itself on any `plotters` drawing area; [`save`]
 //! renders it to an SVG string and an RGB buffer and writes `STEM.svg` and
 //! `STEM.png` together (so a reader never sees one without the other). The
-//! PNG's text uses fonts compiled into the binary ([`fonts`]): no system
+//! PNG's text uses fonts compiled into the binary (`fonts`): no system
 //! font, Graphviz or network is needed. In the SVG every element drawn in a
 //! series' colour carries `class="series series-NAME"`, so tools and tests
 //! can find the curves ([`Figure::series_classes`]).

@@ -169,7 +169,7 @@ pub fn table(members: &[ParetoMember], pid: PidLine) -> Table {
     table
 }
 
-/// The files [`write`] leaves.
+/// The files [`write()`] leaves.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Written {
     pub svg: PathBuf,

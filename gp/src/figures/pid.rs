@@ -12,7 +12,7 @@ use super::csv::{Cell, Table};
 pub const RESPONSE_ZOOM: (f64, f64) = (2.0, 4.0);
 
 /// The class of the response at settling time `ts` (`ts0_57`).
-pub fn ts_class(ts: f64) -> String {
+fn ts_class(ts: f64) -> String {
     format!("ts{ts}").replace(['.', '-'], "_")
 }
 

@@ -114,7 +114,7 @@ pub fn table(whole: &[Point], zoom: &[Point]) -> Table {
 }
 
 /// The rounding check as a table: one row per controller and parameter.
-pub fn rounding_table(rounding: &Rounding) -> Table {
+fn rounding_table(rounding: &Rounding) -> Table {
     let mut table = Table::new(&[
         "controller",
         "parameter",
@@ -156,7 +156,7 @@ pub fn rounding_table(rounding: &Rounding) -> Table {
     table
 }
 
-/// The files [`write`] leaves.
+/// The files [`write()`] leaves.
 #[derive(Clone, Debug)]
 pub struct Written {
     pub figure: FigureFiles,

@@ -7,7 +7,7 @@
 //! [`tables`] and [`figures`] make the tables and the figures of many runs,
 //! [`champions`] the figures of the best run per sensor scenario,
 //! [`captions`] say what the paper reported beside what we got, and
-//! [`html`] puts the page together. [`write`] runs them in that order.
+//! [`html`] puts the page together. [`write()`] runs them in that order.
 //! [`compare`] sets several experiments side by side (`servogp compare`).
 
 pub mod captions;

@@ -42,7 +42,7 @@ pub enum Bin {
 }
 
 /// 10^e as the double nearest to it (what the literal `1eE` gives).
-pub fn pow10(e: i32) -> f64 {
+fn pow10(e: i32) -> f64 {
     format!("1e{e}").parse().expect("1eE is a float literal")
 }
 
@@ -69,7 +69,7 @@ pub fn bin(j: f64, penalized: bool) -> Bin {
 }
 
 /// The text of decade d: `[1e-7, 1e-6)`.
-pub fn decade_label(d: i32) -> String {
+fn decade_label(d: i32) -> String {
     format!("[1e{}, 1e{})", -(d + 1), -d)
 }
 

@@ -304,12 +304,13 @@ impl RunConfig {
         let t = &self.servo.trajectory;
         let mut notes = String::new();
         if t.windows.is_none() {
-            let own: &str = match t.kind {
-                crate::sim::params::TrajectoryKind::Learning => "[[2.0, 5.0], [7.0, 10.0]]",
+            let learning = format!("{:?}", crate::sim::params::LEARNING_WINDOWS);
+            let own = match t.kind {
+                crate::sim::params::TrajectoryKind::Learning => learning.as_str(),
                 _ => "[[0.0, T]], the whole run",
             };
             notes.push_str(&format!(
-                "# windows = [[2.0, 5.0], [7.0, 10.0]]  # fitness windows (a, b] in s; unset: the trajectory's own, here {own}\n"
+                "# windows = {learning}  # fitness windows (a, b] in s; unset: the trajectory's own, here {own}\n"
             ));
         }
         if t.csv.is_none() {

@@ -327,7 +327,7 @@ impl Experiment {
     /// `n` shards: balanced by each run's expected cost (a configuration's
     /// population × generations × simulated steps), so equal-cost runs go
     /// round-robin and one configuration's repetitions spread across shards.
-    pub fn shard_plan(&self, n: usize) -> Vec<usize> {
+    fn shard_plan(&self, n: usize) -> Vec<usize> {
         plan(&self.run_costs(), n.max(1))
     }
 

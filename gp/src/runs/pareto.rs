@@ -87,7 +87,7 @@ pub struct ParetoFile {
 
 /// The rows of `front`'s members under the run's evaluator: each applied
 /// tree simulated once more for its MSE and counts (in parallel, in order).
-pub fn members_of(evaluator: &SimEvaluator, front: &[FameEntry]) -> Vec<ParetoMember> {
+fn members_of(evaluator: &SimEvaluator, front: &[FameEntry]) -> Vec<ParetoMember> {
     let fitness = &evaluator.scenario().params().fitness;
     front
         .par_iter()
@@ -148,7 +148,7 @@ pub fn write_front_of(
 }
 
 /// Removes `pareto.json` and `pareto.csv` from `dir` if present.
-pub fn remove_front(dir: &Path) -> std::io::Result<()> {
+fn remove_front(dir: &Path) -> std::io::Result<()> {
     for name in [PARETO_JSON, PARETO_CSV] {
         let path = dir.join(name);
         match std::fs::remove_file(&path) {

@@ -18,7 +18,7 @@ pub fn cpu() -> Option<String> {
 }
 
 /// [`cpu`] from the text of `/proc/cpuinfo` (its first processor).
-pub fn cpu_from_cpuinfo(text: &str) -> Option<String> {
+fn cpu_from_cpuinfo(text: &str) -> Option<String> {
     let field = |key: &str| {
         text.lines()
             .take_while(|l| !l.trim().is_empty())

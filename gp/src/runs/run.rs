@@ -362,9 +362,7 @@ pub fn extend(
             "the run has evaluated {done} generations; --gens must be more than that to continue it, got {generations}"
         )));
     }
-    if ckpt.engine.params().stop_on_ideal
-        && ckpt.engine.best().is_some_and(|(b, _)| b.fitness <= 0.0)
-    {
+    if ckpt.engine.stopped_on_ideal() {
         return Err(cannot(
             "the run found an ideal controller (J = 0) and stopped; there is nothing to continue"
                 .to_string(),
@@ -537,7 +535,7 @@ fn best_record(evaluator: &SimEvaluator, best: &Individual, generation: usize) -
 }
 
 /// Writes `run.json` and `best.sexp` into `dir`, each atomically.
-pub fn write_run_dir(dir: &Path, record: &RunRecord) -> std::io::Result<()> {
+fn write_run_dir(dir: &Path, record: &RunRecord) -> std::io::Result<()> {
     let mut json = serde_json::to_string_pretty(record).map_err(std::io::Error::other)?;
     json.push('\n');
     let champion = format!("{}\n", record.best.expr);

@@ -340,15 +340,25 @@ impl TrajectoryKind {
     }
 
     /// Duration in seconds of a built-in trajectory; `None` for CSV (known only after loading).
-    pub fn builtin_duration(self) -> Option<f64> {
+    fn builtin_duration(self) -> Option<f64> {
         match self {
-            TrajectoryKind::Learning => Some(10.0),
-            TrajectoryKind::CompositeA => Some(16.0),
-            TrajectoryKind::CompositeB => Some(10.0),
+            TrajectoryKind::Learning => Some(LEARNING_DURATION),
+            TrajectoryKind::CompositeA => Some(COMPOSITE_A_DURATION),
+            TrajectoryKind::CompositeB => Some(COMPOSITE_B_DURATION),
             TrajectoryKind::Csv => None,
         }
     }
 }
+
+/// The learning trajectory's length in seconds (eq. 3), whatever its slope.
+pub const LEARNING_DURATION: f64 = 10.0;
+/// The fitness windows (a, b] of the learning trajectory, in seconds, when
+/// the configuration names none (docs/model.md §5).
+pub const LEARNING_WINDOWS: [[f64; 2]; 2] = [[2.0, 5.0], [7.0, 10.0]];
+/// Composite (a)'s length in seconds.
+pub const COMPOSITE_A_DURATION: f64 = 16.0;
+/// Composite (b)'s length in seconds.
+pub const COMPOSITE_B_DURATION: f64 = 10.0;
 
 /// A parameter set that cannot be simulated.
 #[derive(Debug, thiserror::Error)]
@@ -390,13 +400,6 @@ fn require_non_negative_finite(field: &str, x: f64) -> Result<(), ParamError> {
 }
 
 impl ServoParams {
-    /// Parses TOML text (the fields of `ServoParams` at top level) and validates it.
-    pub fn from_toml_str(text: &str) -> Result<ServoParams, ParamError> {
-        let params: ServoParams = toml::from_str(text)?;
-        params.validate()?;
-        Ok(params)
-    }
-
     /// Checks every field; the error names the first offending field by its path.
     pub fn validate(&self) -> Result<(), ParamError> {
         self.validate_trajectory()?;
@@ -693,6 +696,13 @@ pub(crate) fn validate_windows_within(
 mod tests {
     use super::*;
 
+    /// Parses TOML text (the fields of `ServoParams` at top level) and validates it.
+    fn from_toml_str(text: &str) -> Result<ServoParams, ParamError> {
+        let params: ServoParams = toml::from_str(text)?;
+        params.validate()?;
+        Ok(params)
+    }
+
     #[test]
     fn defaults_are_the_papers() {
         let p = ServoParams::default();
@@ -771,7 +781,7 @@ mod tests {
         let text = toml::to_string(&p).unwrap();
         assert!(text.contains("kind = \"real-b\""), "{text}");
         assert!(text.contains("kind = \"csv\""), "{text}");
-        let back = ServoParams::from_toml_str(&text).unwrap();
+        let back = from_toml_str(&text).unwrap();
         assert_eq!(back, p);
     }
 
@@ -790,11 +800,11 @@ mod tests {
             "{text}"
         );
         assert!(!text.contains("direction_change_limit"), "{text}");
-        assert_eq!(ServoParams::from_toml_str(&text).unwrap(), p);
+        assert_eq!(from_toml_str(&text).unwrap(), p);
         p.fitness.direction_change_limit = 0;
         let text = toml::to_string(&p).unwrap();
         assert!(text.contains("direction_change_limit = 0"), "{text}");
-        assert_eq!(ServoParams::from_toml_str(&text).unwrap(), p);
+        assert_eq!(from_toml_str(&text).unwrap(), p);
         assert_eq!(p.warnings(), Vec::<String>::new());
         // A limit the chosen count does not use is pointless.
         p.fitness.oscillation = Oscillation::ZeroCrossings;
@@ -803,7 +813,7 @@ mod tests {
             w.contains("servo.fitness.direction_change_limit is set"),
             "{w}"
         );
-        let err = ServoParams::from_toml_str("[fitness]\noscillation = \"reversals\"\n")
+        let err = from_toml_str("[fitness]\noscillation = \"reversals\"\n")
             .unwrap_err()
             .to_string();
         assert!(
@@ -817,10 +827,9 @@ mod tests {
 
     #[test]
     fn partial_toml_keeps_defaults() {
-        let p = ServoParams::from_toml_str(
-            "[sensor]\nkind = \"real-a\"\n[trajectory]\nkind = \"composite-b\"\n",
-        )
-        .unwrap();
+        let p =
+            from_toml_str("[sensor]\nkind = \"real-a\"\n[trajectory]\nkind = \"composite-b\"\n")
+                .unwrap();
         assert_eq!(p.sensor.kind, SensorKind::RealA);
         assert_eq!(p.sensor.counts_per_unit, 10_000.0);
         assert_eq!(p.trajectory.kind, TrajectoryKind::CompositeB);
@@ -838,7 +847,7 @@ mod tests {
             "[trajectory]\nslop = 0.2\n",
             "[sensor]\nkind = \"real-c\"\n",
         ] {
-            let err = ServoParams::from_toml_str(text).unwrap_err();
+            let err = from_toml_str(text).unwrap_err();
             assert!(matches!(err, ParamError::Toml(_)), "{text}: {err}");
         }
     }
@@ -938,7 +947,7 @@ mod tests {
 
     #[test]
     fn invalid_values_in_toml_are_rejected() {
-        let err = ServoParams::from_toml_str("[clock]\nsubsteps = 0\n").unwrap_err();
+        let err = from_toml_str("[clock]\nsubsteps = 0\n").unwrap_err();
         assert_eq!(
             err.to_string(),
             "servo.clock.substeps must be at least 1, got 0"

@@ -72,7 +72,7 @@ pub fn at_paper_ts_training(scenarios: &[Scenario]) -> SweepPoint {
 }
 
 /// The PID of settling time `ts` simulated on `scn` (gains from its plant).
-pub fn at_ts(scn: &Scenario, ts: f64) -> SweepPoint {
+fn at_ts(scn: &Scenario, ts: f64) -> SweepPoint {
     let mut pid = Pid::new(
         PidGains::from_settling_time(ts, &scn.params().plant),
         scn.params().clock.control_period,

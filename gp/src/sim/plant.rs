@@ -190,7 +190,7 @@ fn substeps<const L: usize, const UNIT_INERTIA: bool, const FMA_QUOTIENT: bool>(
 /// `a/b` from `inverse = 1/b` (correctly rounded): `q = a·inverse`, the exact
 /// remainder `r = a − b·q` by FMA, then `q + r·inverse` rounded once.
 #[inline(always)]
-pub fn fma_quotient(a: f64, b: f64, inverse: f64) -> f64 {
+fn fma_quotient(a: f64, b: f64, inverse: f64) -> f64 {
     let q = a * inverse;
     let r = (-q).mul_add(b, a);
     r.mul_add(inverse, q)

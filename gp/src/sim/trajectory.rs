@@ -18,7 +18,10 @@
 use std::f64::consts::PI;
 use std::path::Path;
 
-use crate::sim::params::{TrajectoryKind, TrajectoryParams};
+use crate::sim::params::{
+    COMPOSITE_A_DURATION, COMPOSITE_B_DURATION, LEARNING_DURATION, LEARNING_WINDOWS,
+    TrajectoryKind, TrajectoryParams,
+};
 
 /// A reference trajectory.
 #[derive(Clone, Debug, PartialEq)]
@@ -103,7 +106,7 @@ impl Trajectory {
     pub fn learning(slope: f64) -> Trajectory {
         Trajectory {
             shape: Shape::Learning { slope },
-            duration: 10.0,
+            duration: LEARNING_DURATION,
         }
     }
 
@@ -111,7 +114,7 @@ impl Trajectory {
     pub fn composite_a() -> Trajectory {
         Trajectory {
             shape: Shape::CompositeA,
-            duration: 16.0,
+            duration: COMPOSITE_A_DURATION,
         }
     }
 
@@ -119,12 +122,12 @@ impl Trajectory {
     pub fn composite_b() -> Trajectory {
         Trajectory {
             shape: Shape::CompositeB,
-            duration: 10.0,
+            duration: COMPOSITE_B_DURATION,
         }
     }
 
     /// Reads a CSV file of `t,p` rows; errors name the file and line.
-    pub fn from_csv_file(path: &Path) -> Result<Trajectory, TrajectoryError> {
+    fn from_csv_file(path: &Path) -> Result<Trajectory, TrajectoryError> {
         let origin = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|source| TrajectoryError::Io {
             path: origin.clone(),
@@ -223,7 +226,7 @@ impl Trajectory {
     /// (2, 5] and (7, 10] for the learning trajectory, (0, T] for the others.
     pub fn default_windows(&self) -> Vec<[f64; 2]> {
         match self.shape {
-            Shape::Learning { .. } => vec![[2.0, 5.0], [7.0, 10.0]],
+            Shape::Learning { .. } => LEARNING_WINDOWS.to_vec(),
             _ => vec![[0.0, self.duration]],
         }
     }

@@ -472,6 +472,13 @@ fn console_errors(stderr: &str) -> Vec<&str> {
 /// target directory as `shot_name`.
 pub(crate) fn render_in_chromium(page: &Path, figure_ids: &[String], tmp: &Path, shot_name: &str) {
     let Some(browser) = chromium() else {
+        // Outside CI a missing browser only skips the rendering; in CI
+        // (`CI=true`, set by .ci/run's callers) it is a failure, so the test
+        // cannot pass there without having rendered the page.
+        assert!(
+            std::env::var("CI").as_deref() != Ok("true"),
+            "CI=true but no chromium on PATH and no $CHROMIUM: .ci/run installs Debian's chromium"
+        );
         println!("browser test SKIPPED: no chromium on PATH (install Debian's chromium)");
         return;
     };

@@ -1,8 +1,8 @@
 //! The architecture invariants of ARCHITECTURE.md, checked on the source:
 //! the GP engine knows neither the simulator nor Cranelift, the simulator
 //! knows no GP, `codegen` knows no servo, the rooms of each crate import
-//! each other without a cycle, and no module imports a module that imports
-//! it. A `use` that breaks one of them fails here, naming the file and path.
+//! each other without a cycle, no module imports a module that imports
+//! it, and all `unsafe` of the JIT is in `jit/native.rs`. A `use` that breaks one of them fails here, naming the file and path.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::fs;
@@ -197,6 +197,31 @@ fn at_most_six_loose_source_files_in_gp() {
         loose.len() <= 6,
         "gp/src has {} loose files: {loose:?}",
         loose.len()
+    );
+}
+
+/// The files of `crate_name` whose code (not comments or strings) says `unsafe`.
+fn files_with_unsafe(crate_name: &str) -> BTreeSet<String> {
+    crate_src(crate_name)
+        .iter()
+        .filter(|f| identifiers(f).iter().any(|id| id == "unsafe"))
+        .map(|f| f.file.to_string_lossy().replace('\\', "/"))
+        .collect()
+}
+
+#[test]
+fn all_unsafe_of_the_jit_lives_in_native_rs() {
+    let files = files_with_unsafe("codegen");
+    assert!(
+        files.contains("jit/native.rs"),
+        "the check sees native.rs's `unsafe`: {files:?}"
+    );
+    // The one other `unsafe` of the crate: the SSE2 intrinsics of the sine port.
+    let allowed = BTreeSet::from(["jit/native.rs".to_string(), "lang/sine.rs".to_string()]);
+    let stray: Vec<&String> = files.difference(&allowed).collect();
+    assert!(
+        stray.is_empty(),
+        "`unsafe` outside jit/native.rs: {stray:?}"
     );
 }
 

@@ -4,7 +4,7 @@
 //!
 //! The pipeline is [`fold`] (shared subtrees and the depth limit decide
 //! what is drawn), [`layout`] (a tidy layout of what is left), then the
-//! drawing ([`draw`]) and the DOT text ([`dot`]) of the same folded
+//! drawing (`draw`) and the DOT text (`dot`) of the same folded
 //! structure. Folding comes first, so a tree a million levels deep costs
 //! one linear pass and draws a dozen boxes. [`write_figures`] writes all
 //! six files together, atomically: a reader sees all of them or none.

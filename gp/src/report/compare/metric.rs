@@ -111,7 +111,7 @@ impl Metric {
     }
 
     /// Whether the value is a count (printed without decimals).
-    pub fn is_count(self) -> bool {
+    fn is_count(self) -> bool {
         matches!(
             self,
             Metric::DirectionChanges

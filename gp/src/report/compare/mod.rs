@@ -7,7 +7,7 @@
 //! and the exact rank-sum test, [`metric`] names what is measured,
 //! [`comparison`] gathers the variants, their differences and summaries,
 //! [`figures`] draws them and [`page`] writes the Markdown and the HTML
-//! page. [`write`] runs them in that order.
+//! page. [`write()`] runs them in that order.
 
 pub mod comparison;
 pub mod figures;
