@@ -45,7 +45,7 @@ use gp::sim::plant::{Kernel, LanePlant};
 use gp::sim::{Outcome, Scenario};
 
 use super::bench_controllers;
-use super::report::print_json;
+use super::output::print_json;
 
 /// The committed benchmark corpus, one s-expression per line.
 const CORPUS: &str = include_str!("../../bench/corpus.sexp");

@@ -12,7 +12,7 @@ use gp::report::compare::page::format_p;
 use gp::report::compare::{HEADLINE, Options, write};
 
 use super::controller_args::OutputArgs;
-use super::report::print_json;
+use super::output::print_json;
 use super::sensitivity::parse_range;
 use super::threads::use_threads;
 

@@ -7,7 +7,7 @@ use serde_json::json;
 
 use gp::runs::config::{RunConfig, preset, preset_names};
 
-use super::report::print_json;
+use super::output::print_json;
 
 #[derive(Debug, Args)]
 pub struct ConfigArgs {

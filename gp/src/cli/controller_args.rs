@@ -246,7 +246,7 @@ impl ServoArgs {
         overrides.extend(flag_overrides(self.sensor, self.trajectory.as_deref())?);
         let config = RunConfig::load(Some(&run.config.name), None, &overrides)
             .with_context(|| "the run's configuration with the given settings")?;
-        super::report::warn_pointless(&config.servo);
+        super::output::warn_pointless(&config.servo);
         Ok(config)
     }
 

@@ -15,8 +15,8 @@ use gp::analysis::deployable::{SLOPE_POINTS, SLOPE_RANGE, Verdict, judge, judge_
 use gp::json_float::number_or_null;
 
 use super::controller_args::read_front_of;
+use super::output::print_json;
 use super::progress::StepProgress;
-use super::report::print_json;
 
 #[derive(Debug, Args)]
 pub struct DeployableArgs {

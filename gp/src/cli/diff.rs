@@ -21,7 +21,7 @@ use gp::sim::params::TrajectoryKind;
 use gp::sim::{ControlDifference, Outcome, Scenario, largest_control_difference};
 
 use super::load::load;
-use super::report::print_json;
+use super::output::print_json;
 use super::servo_args::ServoArgs;
 
 #[derive(Debug, Args)]

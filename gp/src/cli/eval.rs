@@ -8,7 +8,7 @@ use clap::Args;
 use serde_json::json;
 
 use super::controller_args::{MemberArgs, load_controller};
-use super::report::{
+use super::output::{
     outcome_json_with, print_json, print_outcome, print_windows, windows_json, write_trace,
 };
 use super::servo_args::ServoArgs;

@@ -17,8 +17,8 @@ use gp::runs::run::{
 };
 use gp::sim::pid::{PAPER_J, PAPER_TS, SweepPoint};
 
+use super::output::{print_json, warn_pointless};
 use super::progress::RunProgress;
-use super::report::{print_json, warn_pointless};
 use super::servo_args::{SensorArg, SettingsArgs, flag_overrides};
 
 #[derive(Debug, Args)]

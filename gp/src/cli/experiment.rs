@@ -16,8 +16,8 @@ use gp::runs::experiment::{
 use gp::runs::run::{DEFAULT_CHECKPOINT_EVERY, DirState, RunError, RunOptions, dir_state};
 use gp::runs::shards::slurm_array;
 
+use super::output::{print_json, warn_pointless};
 use super::progress::{ExperimentPosition, RunProgress};
-use super::report::{print_json, warn_pointless};
 use super::servo_args::SettingsArgs;
 
 #[derive(Debug, Args)]

@@ -18,7 +18,7 @@ use gp::figures::explain::{conditioning, fits, optional, r_squared, significant,
 use gp::sim::pid::PidGains;
 
 use super::controller_args::{ControllerArgs, OutputArgs, PID_TS_HELP, PidTs, pid_choice};
-use super::report::{outcome_json_with, print_json, print_outcome, print_windows, windows_json};
+use super::output::{outcome_json_with, print_json, print_outcome, print_windows, windows_json};
 use super::servo_args::ServoArgs;
 
 #[derive(Debug, Args)]

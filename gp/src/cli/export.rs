@@ -11,7 +11,7 @@ use serde_json::json;
 use gp::export::{ChampionEntry, Manifest, champion_module, render_crate};
 
 use super::controller_args::{MemberArgs, load_run};
-use super::report::print_json;
+use super::output::print_json;
 
 #[derive(Debug, Args)]
 // One group, so that a missing controller names all three ways to give it.

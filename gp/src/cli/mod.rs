@@ -18,11 +18,11 @@ mod explain;
 mod export;
 mod interrupt;
 mod load;
+mod output;
 mod pareto;
 mod pid;
 mod progress;
 mod report;
-mod report_cmd;
 mod sensitivity;
 mod servo_args;
 mod shards;
@@ -85,7 +85,7 @@ enum Command {
     /// List the built-in configurations or print one as TOML.
     Config(config::ConfigArgs),
     /// Tables 4 and 5, Figures 7, 8 and 15, the champions and one HTML page of an experiment.
-    Report(report_cmd::ReportArgs),
+    Report(report::ReportArgs),
     /// Experiments side by side (a study's variants): figures, tables and one HTML page.
     Compare(compare::CompareArgs),
 }
@@ -111,7 +111,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Bench(a) => bench::run(a),
         Command::Config(a) => config::run(a),
         Command::Shards(a) => shards::run(a),
-        Command::Report(a) => report_cmd::run(a),
+        Command::Report(a) => report::run(a),
         Command::Compare(a) => compare::run(a),
     }
 }

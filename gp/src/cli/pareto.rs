@@ -16,7 +16,7 @@ use gp::sim::Scenario;
 use gp::sim::pid::{PAPER_J, PAPER_TS, at_ts_training};
 
 use super::controller_args::{MemberArgs, PID_TS_HELP, PidTs, load_run, pid_choice, read_front_of};
-use super::report::print_json;
+use super::output::print_json;
 use super::servo_args::ServoArgs;
 
 /// The widest expression the table prints whole (`--json` and the files hold every one).

@@ -14,10 +14,10 @@ use gp::sim::pid::{
 };
 use gp::sim::{Scenario, simulate, simulate_traced};
 
-use super::progress::StepProgress;
-use super::report::{
+use super::output::{
     outcome_json_with, print_json, print_outcome, print_windows, windows_json, write_trace,
 };
+use super::progress::StepProgress;
 use super::servo_args::ServoArgs;
 
 #[derive(Debug, Args)]

@@ -1,87 +1,86 @@
-//! Report helpers every subcommand shares: one-line JSON, the lines of a
-//! closed-loop simulation's outcome and of the windows its J covers, the
-//! trace CSV, warnings about pointless settings.
+//! `servogp report`: the tables, figures and HTML page of an experiment
+//! directory, from whatever runs have finished ([`gp::report`]).
 
-use std::path::Path;
+use std::path::PathBuf;
+use std::process::ExitCode;
 
-use gp::sim::{Scenario, TraceRow};
+use clap::Args;
+use serde_json::json;
 
-/// Prints a JSON value on one line.
-pub(super) fn print_json(value: &serde_json::Value) {
-    println!("{value}");
+use gp::report::{CycleData, DEFAULT_LEARNING, Options, write};
+
+use super::output::print_json;
+
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    /// The experiment directory (written by `servogp experiment`).
+    #[arg(value_name = "EXPDIR")]
+    dir: PathBuf,
+    /// Folder of the report (default: EXPDIR/report).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Configurations whose learning curves are drawn (those present).
+    #[arg(long, value_name = "NAME,...", value_delimiter = ',',
+          default_values_t = DEFAULT_LEARNING.map(String::from))]
+    learning: Vec<String>,
+    /// Skip the champion section (tracking, sensitivity, explain, trees of the best runs).
+    #[arg(long)]
+    no_champions: bool,
+    /// Do not keep the champions' per-cycle CSVs (megabytes each); the page
+    /// then links only the files that remain and says how to get the rest.
+    #[arg(long)]
+    no_cycle_data: bool,
+    /// Print one JSON object instead of a report.
+    #[arg(long)]
+    json: bool,
 }
 
-/// One closed-loop outcome as JSON: `Outcome`'s own serialization (`j`,
-/// `mse` with +∞ as `null`, `zero_crossings`, `direction_changes`,
-/// `penalized`, `valid`), the one every command prints.
-pub(super) fn outcome_json(o: &gp::sim::Outcome) -> serde_json::Value {
-    serde_json::to_value(o).expect("an outcome serializes")
-}
-
-/// An outcome as [`outcome_json`] writes it, with the keys of `extra` (an
-/// object) added; `extra` cannot replace an outcome's key.
-pub(super) fn outcome_json_with(
-    o: &gp::sim::Outcome,
-    extra: serde_json::Value,
-) -> serde_json::Value {
-    let mut v = outcome_json(o);
-    let (Some(map), serde_json::Value::Object(extra)) = (v.as_object_mut(), extra) else {
-        unreachable!("an outcome and its extra keys are JSON objects")
+pub fn run(a: ReportArgs) -> anyhow::Result<ExitCode> {
+    let options = Options {
+        out: a.out.clone().unwrap_or_else(|| a.dir.join("report")),
+        learning: a.learning.clone(),
+        champions: !a.no_champions,
+        cycle_data: if a.no_cycle_data {
+            CycleData::Drop
+        } else {
+            CycleData::Keep
+        },
     };
-    for (key, value) in extra {
-        debug_assert!(!map.contains_key(&key), "{key} is an outcome's own key");
-        map.insert(key, value);
-    }
-    v
-}
-
-/// The report lines of one closed-loop simulation.
-pub(super) fn print_outcome(outcome: &gp::sim::Outcome) {
-    let mark = if outcome.penalized {
-        "  (penalized)"
+    let quiet = a.json;
+    let written = write(&a.dir, &options, &|stage| {
+        if !quiet {
+            eprintln!("servogp: report: {stage}");
+        }
+    })?;
+    if a.json {
+        print_json(&json!({
+            "experiment": a.dir,
+            "out": written.out,
+            "html": written.html,
+            "runs_finished": written.finished,
+            "runs_total": written.total,
+            "runs_missing": written.total - written.finished,
+            "tables": written.tables,
+            "figures": written.figures.iter().map(|f| json!({"id": f.id, "svg": f.svg})).collect::<Vec<_>>(),
+            "champions": written.champions,
+        }));
     } else {
-        ""
-    };
-    println!("J              {:.6e}{mark}", outcome.j);
-    println!("MSE            {:.6e}", outcome.mse);
-    println!("zero crossings {}", outcome.zero_crossings);
-    println!("dir. changes   {}", outcome.direction_changes);
-    if !outcome.valid {
-        println!("invalid        the controller produced a non-finite control; J = +inf");
+        println!(
+            "runs           {} of {} finished ({} missing)",
+            written.finished,
+            written.total,
+            written.total - written.finished
+        );
+        for [md, _, _] in &written.tables {
+            println!("table          {} (and .csv, .json)", md.display());
+        }
+        println!(
+            "figures        {} in {} ({} champions)",
+            written.figures.len(),
+            written.out.display(),
+            written.champions
+        );
+        println!("page           {}", written.html.display());
     }
-}
-
-/// The line saying which trajectory was simulated and which windows J covers.
-pub(super) fn print_windows(scenario: &Scenario) {
-    let windows: Vec<String> = scenario
-        .window_seconds()
-        .iter()
-        .map(|[a, b]| format!("({a}, {b}]"))
-        .collect();
-    println!(
-        "J covers       {} s of the {} trajectory ({} s)",
-        windows.join(" ∪ "),
-        scenario.params().trajectory.kind.name(),
-        scenario.trajectory().duration()
-    );
-}
-
-/// The windows J covers, as `[[a, b], …]` in seconds.
-pub(super) fn windows_json(scenario: &Scenario) -> serde_json::Value {
-    serde_json::json!(scenario.window_seconds())
-}
-
-/// Writes a per-cycle trace as CSV, atomically.
-pub(super) fn write_trace(path: &Path, rows: &[TraceRow]) -> anyhow::Result<()> {
-    let mut buf = Vec::new();
-    gp::sim::write_trace_csv(rows, &mut buf)?;
-    gp::runs::atomic_file::write_atomic(path, &buf)?;
-    Ok(())
-}
-
-/// Prints each warning about pointless settings on stderr.
-pub(super) fn warn_pointless(servo: &gp::sim::params::ServoParams) {
-    for warning in servo.warnings() {
-        eprintln!("servogp: warning: {warning}");
-    }
+    Ok(ExitCode::SUCCESS)
 }

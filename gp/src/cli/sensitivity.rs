@@ -14,8 +14,8 @@ use gp::json_float::number_or_null;
 use gp::sim::pid::PidGains;
 
 use super::controller_args::{ControllerArgs, OutputArgs, PID_TS_HELP, PidTs, pid_choice};
+use super::output::{outcome_json, print_json};
 use super::progress::StepProgress;
-use super::report::{outcome_json, print_json};
 use super::servo_args::ServoArgs;
 
 #[derive(Debug, Args)]

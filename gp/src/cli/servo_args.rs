@@ -52,7 +52,7 @@ impl ServoArgs {
             self.config_file.as_deref(),
             &overrides,
         )?;
-        super::report::warn_pointless(&config.servo);
+        super::output::warn_pointless(&config.servo);
         Ok(config)
     }
 
@@ -83,17 +83,19 @@ pub fn flag_overrides(
         out.push(format!("servo.sensor.kind={}", quoted(kind.name())));
     }
     if let Some(t) = trajectory {
-        let kind = match t {
-            "learning" => TrajectoryKind::Learning,
-            "composite-a" => TrajectoryKind::CompositeA,
-            "composite-b" => TrajectoryKind::CompositeB,
-            path if path.ends_with(".csv") || std::path::Path::new(path).exists() => {
-                out.push(format!("servo.trajectory.csv={}", quoted(path)));
+        let kind = match TrajectoryKind::built_in(t) {
+            Some(kind) => kind,
+            None if t.ends_with(".csv") || std::path::Path::new(t).exists() => {
+                out.push(format!("servo.trajectory.csv={}", quoted(t)));
                 TrajectoryKind::Csv
             }
-            other => anyhow::bail!(
-                "--trajectory: unknown trajectory `{other}`; use learning, composite-a, composite-b or a .csv file"
-            ),
+            None => {
+                let names: Vec<&str> = TrajectoryKind::BUILT_IN.map(TrajectoryKind::name).into();
+                anyhow::bail!(
+                    "--trajectory: unknown trajectory `{t}`; use {} or a .csv file",
+                    names.join(", ")
+                )
+            }
         };
         out.push(format!("servo.trajectory.kind={}", quoted(kind.name())));
     }

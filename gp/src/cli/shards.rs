@@ -10,7 +10,7 @@ use serde_json::json;
 
 use gp::runs::experiment::Experiment;
 
-use super::report::print_json;
+use super::output::print_json;
 
 #[derive(Debug, Args)]
 pub struct ShardsArgs {

@@ -16,7 +16,7 @@ use gp::sim::pid::PidGains;
 use super::controller_args::{
     Chosen, ControllerArgs, OutputArgs, PID_TS_HELP, PidChoice, PidTs, pid_choice,
 };
-use super::report::{outcome_json_with, print_json, windows_json};
+use super::output::{outcome_json_with, print_json, windows_json};
 use super::servo_args::ServoArgs;
 
 #[derive(Debug, Args)]
@@ -89,7 +89,7 @@ fn run_json(r: &Tracked) -> serde_json::Value {
 
 fn print_report(chosen: &Chosen, scenario: &Scenario, pid: &PidChoice, runs: &[Tracked]) {
     println!("controller     {}", chosen.label);
-    super::report::print_windows(scenario);
+    super::output::print_windows(scenario);
     println!("PID            t_s = {} s ({})", pid.ts, pid.why());
     println!("{:<8} {:>13} {:>6} {:>6}", "", "J", "Z", "D");
     for r in runs {

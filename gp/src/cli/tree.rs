@@ -11,7 +11,7 @@ use serde_json::json;
 use gp::figures::tree::{FormReport, TreeOptions, write_figures};
 
 use super::controller_args::{ControllerArgs, OutputArgs};
-use super::report::print_json;
+use super::output::print_json;
 
 /// The deepest `--max-depth`: more rows than this are not legible anyway.
 const MAX_DEPTH_LIMIT: usize = 100;

@@ -19,8 +19,8 @@ use gp::eval::{Backend, SimEvaluator};
 use gp::sim::{Outcome, Scenario};
 
 use super::controller_args::ControllerArgs;
+use super::output::{outcome_json_with, print_json, windows_json};
 use super::progress::StepProgress;
-use super::report::{outcome_json_with, print_json, windows_json};
 use super::servo_args::ServoArgs;
 
 #[derive(Debug, Args)]

@@ -105,16 +105,14 @@ impl Default for PlantParams {
 
 /// Which sensor model conditions the plant's samples (docs/model.md §4).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum SensorKind {
     /// Exact position, velocity and acceleration (paper §3.2).
     #[default]
-    #[serde(rename = "ideal")]
     Ideal,
     /// Quantized position; velocity and acceleration by differences (paper §3.3, scenario a).
-    #[serde(rename = "real-a")]
     RealA,
     /// Quantized position; velocity and acceleration by a filtered derivative (scenario b).
-    #[serde(rename = "real-b")]
     RealB,
 }
 
@@ -187,14 +185,13 @@ fn is_default_direction_change_limit(limit: &u32) -> bool {
 
 /// What the oscillation penalty counts (docs/model.md §6, §12.3).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Oscillation {
     /// Z, the sign changes of the applied control u* (the paper's).
     #[default]
-    #[serde(rename = "zero-crossings")]
     ZeroCrossings,
     /// D, the sign changes of Δu* within the fitness windows: also catches
     /// chatter that never changes the sign of u*.
-    #[serde(rename = "direction-changes")]
     DirectionChanges,
 }
 
@@ -272,20 +269,19 @@ impl FitnessParams {
 }
 
 /// The shape of the reference trajectory (docs/model.md §5).
+/// Its names in configuration files are those of [`TrajectoryKind::name`]
+/// (kebab case).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum TrajectoryKind {
     /// The triangle of eq. 3, 10 s: up at `slope` for 5 s, back down for 5 s.
     #[default]
-    #[serde(rename = "learning")]
     Learning,
     /// Composite (a), 16 s: steps and a sine.
-    #[serde(rename = "composite-a")]
     CompositeA,
     /// Composite (b), 10 s: piecewise parabolic.
-    #[serde(rename = "composite-b")]
     CompositeB,
     /// User points (t, p) from a CSV file, linearly interpolated.
-    #[serde(rename = "csv")]
     Csv,
 }
 
@@ -329,6 +325,20 @@ impl SensorKind {
 }
 
 impl TrajectoryKind {
+    /// The trajectories built in (all but CSV), as `--trajectory` names them.
+    pub const BUILT_IN: [TrajectoryKind; 3] = [
+        TrajectoryKind::Learning,
+        TrajectoryKind::CompositeA,
+        TrajectoryKind::CompositeB,
+    ];
+
+    /// The built-in trajectory called `name`, if any.
+    pub fn built_in(name: &str) -> Option<TrajectoryKind> {
+        TrajectoryKind::BUILT_IN
+            .into_iter()
+            .find(|k| k.name() == name)
+    }
+
     /// The name used by `--trajectory` and in configuration files.
     pub fn name(self) -> &'static str {
         match self {

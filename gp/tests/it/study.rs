@@ -78,6 +78,11 @@ const SEARCH_RUNS: [&str; 6] = [
     "search/tuning/runs/NA02b-r001",
 ];
 
+/// A run of the `deploy` profile at the paper's scale (`docs/study/deploy/`),
+/// made at an earlier commit than most of the study's runs, so its first
+/// generations show that later code makes the same runs.
+const DEPLOY_RUNS: [&str; 1] = ["deploy/profile/runs/NA02-r002"];
+
 /// Generations of each option run re-run: a fifth of the 100, since the
 /// first generations do not depend on how many follow.
 const OPTION_GENERATIONS: usize = 20;
@@ -85,7 +90,7 @@ const OPTION_GENERATIONS: usize = 20;
 #[test]
 fn committed_option_runs_reproduce_their_first_generations() {
     let dir = tempfile::tempdir().unwrap();
-    for run in OPTION_RUNS.iter().chain(&SEARCH_RUNS) {
+    for run in OPTION_RUNS.iter().chain(&SEARCH_RUNS).chain(&DEPLOY_RUNS) {
         let (fresh, committed) = rerun(run, Some(OPTION_GENERATIONS), dir.path());
         assert_eq!(
             fresh["per_generation"].as_array().unwrap()[..],
