@@ -8,8 +8,8 @@ use std::path::Path;
 
 use serde_json::Value;
 
+use crate::browser::render_in_chromium;
 use crate::common::{csv_rows, eval_j, servogp_ok};
-use crate::report::render_in_chromium;
 
 /// A tiny experiment of NA02 × 3 in `dir/NAME` with `extra` settings (about a second).
 fn tiny(dir: &Path, name: &str, extra: &[&str]) {

@@ -6,6 +6,7 @@
 //! threads of one process, so none changes the process's environment or
 //! working directory.
 
+mod browser;
 mod cli;
 mod common;
 mod compare;
