@@ -21,7 +21,7 @@ struct Profile {
 }
 
 /// Every version of every profile, each name's versions in increasing order.
-const PROFILES: [Profile; 3] = [
+const PROFILES: [Profile; 4] = [
     Profile {
         name: "deploy",
         version: 1,
@@ -72,6 +72,28 @@ migration_interval = 10
 migrants = 2
 nursery_every = 20
 hall_of_fame = true
+",
+    },
+    Profile {
+        name: "deploy",
+        version: 4,
+        purpose: "version 3 trained on half and twice the default slope and on both composite \
+                  trajectories too, so that the champions are unpenalized where a drive runs \
+                  them (docs/study/deploy/README.md has the pilot)",
+        settings: "[gp]
+tune_every = 5
+tune_best = 4
+tune_evaluations = 100
+tune_damping = true
+elites = 5
+islands = 4
+migration_interval = 10
+migrants = 2
+nursery_every = 20
+hall_of_fame = true
+
+[servo]
+extra_trajectories = [{ kind = \"learning\", slope = 0.05 }, { kind = \"learning\", slope = 0.2 }, { kind = \"composite-a\" }, { kind = \"composite-b\" }]
 ",
     },
 ];
@@ -153,10 +175,25 @@ mod tests {
             assert!(layer.contains_key("gp"), "{}", profile.name);
         }
         let comment = profile_comment("deploy").unwrap();
-        assert!(comment.contains("(version 3)"), "{comment}");
+        assert!(comment.contains("(version 4)"), "{comment}");
         assert!(comment.contains("#   gp.nursery_every = 20"), "{comment}");
         assert!(comment.contains("#   gp.tune_damping = true"), "{comment}");
-        assert_eq!(latest_version("deploy"), Ok(3));
+        assert!(
+            comment
+                .contains("#   servo.extra_trajectories = [{ kind = \"learning\", slope = 0.05 }"),
+            "{comment}"
+        );
+        assert_eq!(latest_version("deploy"), Ok(4));
+        // Version 3 is version 4 trained on the learning trajectory alone.
+        let third = profile_layer("deploy", Some(3)).unwrap();
+        assert!(!third.contains_key("servo"), "{third}");
+        let fourth = profile_layer("deploy", Some(4)).unwrap();
+        assert_eq!(
+            fourth["servo"]["extra_trajectories"]
+                .as_array()
+                .map(Vec::len),
+            Some(4)
+        );
         // Version 2 is version 3 without damping completion.
         let second = profile_layer("deploy", Some(2)).unwrap().to_string();
         assert!(!second.contains("tune_damping"), "{second}");
@@ -171,7 +208,7 @@ mod tests {
         );
         let err = profile_layer("deploy", Some(7)).unwrap_err();
         assert!(
-            err.contains("profile_version = 7: profile \"deploy\" has versions 1 to 3"),
+            err.contains("profile_version = 7: profile \"deploy\" has versions 1 to 4"),
             "{err}"
         );
     }
