@@ -389,7 +389,7 @@ fn compare_scores_every_champion_as_eval_does_under_the_paper_fitness() {
                 .to_string()
         );
     }
-    let paper = shares.iter().find(|r| r["variant"] == "paper").unwrap();
+    let paper = shares.iter().find(|r| r["variant"] == "the paper").unwrap();
     assert_eq!(
         (paper["below_j_min_pid"].as_str(), paper["runs"].as_str()),
         ("38", "100")

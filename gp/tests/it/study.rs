@@ -2,8 +2,9 @@
 //! definition their `run.json` records give the same `run.json` apart from
 //! the machine-dependent `timing` (two of the paper's study; of one run per
 //! option beyond the paper and of each search option, the first
-//! generations), and the comparisons of `docs/study/beyond/` and
-//! `docs/study/search/` are the ones committed, byte for byte.
+//! generations), and the comparisons of `docs/study/beyond/`,
+//! `docs/study/search/` and `docs/study/deploy/` are the ones committed,
+//! byte for byte.
 
 use std::path::{Path, PathBuf};
 
@@ -119,7 +120,12 @@ fn assert_comparison_reproduces(study_dir: &str, variants: &[&str]) {
     args.extend(variants);
     args.extend(["--out", out.to_str().unwrap(), "--json"]);
     servogp_ok(&args, &root);
-    for file in ["summary.csv", "runs.csv", "slopes.csv"] {
+    for file in [
+        "summary.csv",
+        "runs.csv",
+        "slopes.csv",
+        "below-j-min-pid.csv",
+    ] {
         let committed = root.join("compare").join(file);
         assert!(
             std::fs::read(&committed).unwrap() == std::fs::read(out.join(file)).unwrap(),
@@ -150,4 +156,11 @@ const SEARCH: [&str; 8] = [
 #[test]
 fn committed_search_comparison_reproduces_from_the_committed_runs() {
     assert_comparison_reproduces("search", &SEARCH);
+}
+
+/// The study at the paper's scale (`docs/study/deploy/`): the paper's
+/// settings, then the `deploy` profile.
+#[test]
+fn committed_deploy_comparison_reproduces_from_the_committed_runs() {
+    assert_comparison_reproduces("deploy", &["paper", "profile"]);
 }

@@ -433,8 +433,9 @@ pub fn below_j_min_pid(c: &Comparison, dir: &Path) -> Result<Written, FigureErro
                 &s,
                 true,
             );
-            csv.push(share_row("paper", config, None, &s));
-            names.push("paper".into());
+            // "the paper", not "paper": a study may call its baseline `paper/`.
+            csv.push(share_row("the paper", config, None, &s));
+            names.push("the paper".into());
         }
         let mut share_panel = Panel::new(
             &format!("{config}: share below J_minPID at the end, 95 % CI"),
