@@ -47,7 +47,7 @@ fn splitmix64_finish(mut x: u64) -> u64 {
     x ^ (x >> 31)
 }
 
-/// One SplitMix64 step: the output for state `x`, i.e. [`splitmix64_finish`]
+/// One SplitMix64 step: the output for state `x`, i.e. `splitmix64_finish`
 /// of `x +` [`GOLDEN_GAMMA`].
 #[inline]
 pub fn splitmix64(x: u64) -> u64 {
@@ -70,7 +70,7 @@ pub fn with_child(hash: u64, child: u64) -> u64 {
 
 /// A fast [`Hasher`] for keys made of small integers, such as the
 /// simplifier's intern keys: a multiply-rotate step per word and
-/// [`splitmix64_finish`] at the end. No protection against adversarial
+/// `splitmix64_finish` at the end. No protection against adversarial
 /// collisions is needed where it is used.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct WordHasher(u64);

@@ -47,7 +47,7 @@ pub fn compact(tree: &Tree, width: usize) -> String {
     })
 }
 
-/// The subtree of `nodes` at `root` (`end` from [`subtree_ends`]) as one
+/// The subtree of `nodes` at `root` (`end` from `subtree_ends`) as one
 /// line: whole if it fits in `width` characters, else cut at the deepest
 /// level that fits, function nodes below it written `…`. A node for which
 /// `mark` gives `Some(k)` is written `#k` in place of its subtree. The first

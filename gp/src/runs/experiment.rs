@@ -110,7 +110,7 @@ pub enum Selection {
     All,
     /// The run with this index.
     Index(usize),
-    /// Shard `k` of `n`, balanced by expected cost (see [`Experiment::shard_plan`]).
+    /// Shard `k` of `n`, balanced by expected cost (see `Experiment::shard_plan`).
     Shard { k: usize, n: usize },
 }
 

@@ -83,7 +83,7 @@ fn at_ts(scn: &Scenario, ts: f64) -> SweepPoint {
     }
 }
 
-/// [`at_ts`] on each training scenario, as one point whose outcome is their
+/// `at_ts` on each training scenario, as one point whose outcome is their
 /// mean ([`Outcome::mean`]), the J a controller's fitness is set beside.
 pub fn at_ts_training(scenarios: &[Scenario], ts: f64) -> SweepPoint {
     let outcomes: Vec<Outcome> = scenarios.iter().map(|s| at_ts(s, ts).outcome).collect();
