@@ -267,8 +267,17 @@ fn the_deploy_profile_sets_its_options_which_can_be_overridden() {
             .unwrap();
     assert_eq!(record["config"]["profile"], "deploy");
     assert_eq!(
-        record["config"]["profile_version"], 3,
+        record["config"]["profile_version"], 4,
         "the latest, recorded"
+    );
+    let extra = record["config"]["servo"]["extra_trajectories"]
+        .as_array()
+        .expect("set by the profile");
+    let kinds: Vec<&str> = extra.iter().map(|t| t["kind"].as_str().unwrap()).collect();
+    assert_eq!(
+        kinds,
+        ["learning", "learning", "composite-a", "composite-b"],
+        "set by the profile"
     );
     let gp = &record["config"]["gp"];
     assert_eq!(gp["tune_every"], 5, "set by the profile");
