@@ -340,16 +340,13 @@ impl PidChoice {
 
     /// [`PidChoice::json`] with the fields of the object `extra` added (gains, J).
     pub fn json_with(&self, extra: serde_json::Value) -> serde_json::Value {
-        let mut value = serde_json::json!({
+        let value = serde_json::json!({
             "ts": self.ts,
             "from_sweep": self.swept,
             "default": self.default,
             "why": self.why(),
         });
-        if let (Some(object), serde_json::Value::Object(extra)) = (value.as_object_mut(), extra) {
-            object.extend(extra);
-        }
-        value
+        super::output::with_keys(value, extra)
     }
 }
 

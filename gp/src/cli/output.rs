@@ -18,21 +18,23 @@ pub(super) fn outcome_json(o: &gp::sim::Outcome) -> serde_json::Value {
     serde_json::to_value(o).expect("an outcome serializes")
 }
 
-/// An outcome as [`outcome_json`] writes it, with the keys of `extra` (an
-/// object) added; `extra` cannot replace an outcome's key.
+/// An outcome as [`outcome_json`] writes it, with the keys of `extra` added.
 pub(super) fn outcome_json_with(
     o: &gp::sim::Outcome,
     extra: serde_json::Value,
 ) -> serde_json::Value {
-    let mut v = outcome_json(o);
-    let (Some(map), serde_json::Value::Object(extra)) = (v.as_object_mut(), extra) else {
-        unreachable!("an outcome and its extra keys are JSON objects")
-    };
-    for (key, value) in extra {
-        debug_assert!(!map.contains_key(&key), "{key} is an outcome's own key");
-        map.insert(key, value);
+    with_keys(outcome_json(o), extra)
+}
+
+/// The JSON object `value` with the keys of the object `extra` added.
+pub(super) fn with_keys(
+    mut value: serde_json::Value,
+    extra: serde_json::Value,
+) -> serde_json::Value {
+    if let (Some(object), serde_json::Value::Object(extra)) = (value.as_object_mut(), extra) {
+        object.extend(extra);
     }
-    v
+    value
 }
 
 /// The report lines of one closed-loop simulation.

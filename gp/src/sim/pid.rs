@@ -105,14 +105,7 @@ pub fn default_sweep_best(scn: &Scenario, done: &(dyn Fn() + Sync)) -> SweepPoin
 /// [`default_sweep_best`] for one scenario); `done()` after each point.
 pub fn default_sweep_best_training(scenarios: &[Scenario], done: &(dyn Fn() + Sync)) -> SweepPoint {
     let (from, to, step) = DEFAULT_SWEEP;
-    let points: Vec<SweepPoint> = settling_time_grid(from, to, step)
-        .par_iter()
-        .map(|&ts| {
-            let point = at_ts_training(scenarios, ts);
-            done();
-            point
-        })
-        .collect();
+    let points = sweep_observed_training(scenarios, &settling_time_grid(from, to, step), done);
     *best(&points).expect("the default grid is not empty")
 }
 
@@ -268,15 +261,19 @@ pub fn sweep(scn: &Scenario, ts: &[f64]) -> Vec<SweepPoint> {
 
 /// [`sweep`], calling `done()` after each simulation (for a progress bar).
 pub fn sweep_observed(scn: &Scenario, ts: &[f64], done: &(dyn Fn() + Sync)) -> Vec<SweepPoint> {
-    let plant = &scn.params().plant;
-    let control_period = scn.params().clock.control_period;
+    sweep_observed_training(std::slice::from_ref(scn), ts, done)
+}
+
+/// [`sweep_observed`] where each point is the mean outcome over the
+/// training scenarios ([`at_ts_training`]; the same points for one scenario).
+fn sweep_observed_training(
+    scenarios: &[Scenario],
+    ts: &[f64],
+    done: &(dyn Fn() + Sync),
+) -> Vec<SweepPoint> {
     ts.par_iter()
         .map(|&ts| {
-            let mut pid = Pid::new(PidGains::from_settling_time(ts, plant), control_period);
-            let point = SweepPoint {
-                ts,
-                outcome: simulate(scn, &mut pid),
-            };
+            let point = at_ts_training(scenarios, ts);
             done();
             point
         })
